@@ -1,0 +1,43 @@
+//! The registry of contact laws: one line per law.
+//!
+//! `register_laws!` generates [`LawName`] (the values of `contact.law` in a scene) and
+//! [`build_engine`], which monomorphises the engine for the chosen law. Dispatch
+//! happens once, when the scene is compiled; the step loop has no virtual call per
+//! contact.
+
+use crate::engine::{Engine, EngineError, Simulation};
+use crate::scene::Scene;
+use std::path::Path;
+
+macro_rules! register_laws {
+    ($( $variant:ident => $ty:ty ),+ $(,)?) => {
+        /// Contact laws selectable with `contact.law` in a scene file.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+        #[serde(rename_all = "snake_case")]
+        pub enum LawName {
+            #[default]
+            $($variant),+
+        }
+
+        impl LawName {
+            /// Every registered law.
+            pub const ALL: &'static [LawName] = &[$(LawName::$variant),+];
+            /// The law's name as written in scene files.
+            pub fn as_str(self) -> &'static str {
+                match self { $(LawName::$variant => <$ty as crate::contact::ContactLaw>::NAME),+ }
+            }
+        }
+
+        /// Compile a scene into an engine monomorphised for its contact law.
+        pub fn build_engine(scene: &Scene, base_dir: &Path) -> Result<Box<dyn Engine>, EngineError> {
+            match scene.contact.law {
+                $(LawName::$variant => Ok(Box::new(Simulation::<$ty>::from_scene(scene, base_dir)?))),+
+            }
+        }
+    };
+}
+
+register_laws! {
+    Linear => crate::contact::linear::Linear,
+    HertzMindlin => crate::contact::hertz::HertzMindlin,
+}

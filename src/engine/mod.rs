@@ -1,0 +1,903 @@
+//! The engine: a scene compiled into state plus the stages one step runs.
+//!
+//! One step, as data flows:
+//! `rebuild neighbour list if needed -> pair forces (parallel, one slot per pair) ->
+//! gather per particle (parallel, fixed order) -> wall contacts (parallel compute,
+//! sequential apply) -> [controllers change wall velocities] -> integrate
+//! (leapfrog with local damping) -> move walls`.
+//!
+//! Parallel loops work on fixed-size chunks and every sum runs in a fixed order, so the
+//! results are bitwise identical for any number of threads.
+
+use crate::contact::{geom, Body, ContactGeom, ContactLaw, LawConfig, Material, Stiffness};
+use crate::detect::{self, CellGrid};
+use crate::integrate;
+use crate::scene::{invalid, Scene, SceneError, WallCfg};
+use crate::world::{Particles, Wall, WallShape};
+use crate::V3;
+use rayon::prelude::*;
+use std::path::Path;
+
+/// Items per parallel task in the contact loops (fixed: determinism).
+pub const CHUNK: usize = 1024;
+
+/// Errors from building or running an engine.
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    /// The scene is invalid.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+}
+
+/// Everything that is not specific to the contact law.
+#[derive(Clone, Debug)]
+pub struct World {
+    /// Particles.
+    pub particles: Particles,
+    /// Walls.
+    pub walls: Vec<Wall>,
+    /// Material table.
+    pub materials: Vec<Material>,
+    /// Time step, s.
+    pub dt: f64,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Steps done.
+    pub step: u64,
+    /// Gravity, m/s^2.
+    pub gravity: V3,
+    /// Cundall local damping coefficient.
+    pub local_damping: f64,
+    /// Verlet skin, m.
+    pub skin: f64,
+}
+
+/// Energy bookkeeping, J.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Energies {
+    /// Kinetic energy (translation and rotation), at synchronised velocities.
+    pub kinetic: f64,
+    /// Elastic energy stored in contacts.
+    pub elastic: f64,
+    /// Gravitational potential, `-sum m g . x`.
+    pub potential: f64,
+    /// Energy dissipated so far by contacts (dashpots, slip) and local damping.
+    pub dissipated: f64,
+    /// Work done on the particles by moving walls so far.
+    pub external_work: f64,
+}
+
+impl Energies {
+    /// `kinetic + elastic + potential + dissipated - external_work`: constant in an
+    /// exact integration.
+    pub fn balance(&self) -> f64 {
+        self.kinetic + self.elastic + self.potential + self.dissipated - self.external_work
+    }
+}
+
+/// One contact, for measurement (stress, force chains).
+#[derive(Clone, Copy, Debug)]
+pub struct ContactRecord {
+    /// Particle A.
+    pub a: u32,
+    /// Particle B, or `None` for a wall contact.
+    pub b: Option<u32>,
+    /// Wall index for wall contacts.
+    pub wall: Option<u16>,
+    /// Contact point, m.
+    pub point: V3,
+    /// Unit normal from A to B.
+    pub normal: V3,
+    /// Force on A, N.
+    pub force: V3,
+}
+
+/// The law-independent interface of an engine, used by protocols and the CLI. Calls
+/// through it happen per step or per run, never per contact.
+pub trait Engine: Send {
+    /// Shared state.
+    fn world(&self) -> &World;
+    /// Shared state, mutable. After moving or resizing particles or walls by hand,
+    /// call [`Engine::invalidate_neighbours`].
+    fn world_mut(&mut self) -> &mut World;
+    /// Force the neighbour list to be rebuilt at the next step.
+    fn invalidate_neighbours(&mut self);
+    /// Compute contact forces for the current positions (first half of a step).
+    fn compute_forces(&mut self);
+    /// Integrate, move walls and advance time (second half of a step).
+    fn advance(&mut self);
+    /// One whole step.
+    fn step(&mut self) {
+        self.compute_forces();
+        self.advance();
+    }
+    /// Energies; call between `compute_forces` and `advance`.
+    fn energies(&self) -> Energies;
+    /// Touching contacts: (particle-particle, particle-wall).
+    fn contact_count(&self) -> (usize, usize);
+    /// Mean |net force| on free particles over mean |contact force|; call between
+    /// `compute_forces` and `advance`.
+    fn unbalanced_force_ratio(&self) -> f64;
+    /// The critical time step estimate, s.
+    fn critical_dt(&self) -> f64;
+    /// The contact law's name.
+    fn law_name(&self) -> &'static str;
+    /// Neighbour-list rebuilds so far.
+    fn rebuilds(&self) -> u64;
+    /// Bytes held by particles, contacts and the neighbour structures.
+    fn memory_bytes(&self) -> usize;
+    /// Every touching contact with its force (after `compute_forces`).
+    fn contacts(&self) -> Vec<ContactRecord>;
+}
+
+/// Output of one particle pair for the current step.
+#[derive(Clone, Copy, Debug, Default)]
+struct PairSlot {
+    /// Force on i.
+    f: V3,
+    /// Torque on i.
+    ti: V3,
+    /// Torque on j.
+    tj: V3,
+}
+
+/// Output of one particle-wall candidate.
+#[derive(Clone, Copy, Debug, Default)]
+struct WallSlot {
+    f: V3,
+    t: V3,
+    /// Velocity of the wall surface at the contact, for the external work.
+    vw: V3,
+    /// Outward normal (particle to wall), for the radial force of cylinders.
+    n: V3,
+    touching: bool,
+}
+
+/// The engine for one contact law.
+pub struct Simulation<L: ContactLaw> {
+    /// Shared state.
+    pub world: World,
+    law: L,
+    dt_crit: f64,
+    // particle pairs within the skin, sorted by (i, j)
+    pairs: Vec<[u32; 2]>,
+    pair_params: Vec<L::Params>,
+    pair_hist: Vec<L::History>,
+    pair_out: Vec<PairSlot>,
+    // per particle: the pair slots it belongs to (high bit set when it is the j side)
+    adj_start: Vec<u32>,
+    adj: Vec<u32>,
+    // particle-wall candidates, sorted by (wall, particle)
+    wall_pairs: Vec<(u16, u32)>,
+    wall_params: Vec<L::Params>,
+    wall_hist: Vec<L::History>,
+    wall_out: Vec<WallSlot>,
+    // Verlet bookkeeping
+    grid: CellGrid,
+    ref_pos: Vec<V3>,
+    ref_radius: Vec<f64>,
+    wall_ref: Vec<Wall>,
+    max_disp: f64,
+    needs_rebuild: bool,
+    rebuilds: u64,
+    chunk_sums: Vec<f64>,
+    // energy ledger
+    dissipated: f64,
+    external_work: f64,
+}
+
+const J_FLAG: u32 = 1 << 31;
+
+impl<L: ContactLaw> Simulation<L> {
+    /// Compile a validated scene: materials, particles, walls, time step.
+    pub fn from_scene(scene: &Scene, base_dir: &Path) -> Result<Self, EngineError> {
+        let law = L::new(&LawConfig {
+            contact: scene.contact.clone(),
+            damping: scene.damping.clone(),
+        });
+        let materials: Vec<Material> = scene
+            .materials
+            .iter()
+            .map(|m| Material {
+                name: m.name.clone(),
+                density: m.density,
+                kn: m.kn.unwrap_or(f64::NAN),
+                ks: m.ks.or(m.kn).unwrap_or(f64::NAN),
+                friction: m.friction,
+                young: m.young.unwrap_or(f64::NAN),
+                poisson: m.poisson.unwrap_or(f64::NAN),
+            })
+            .collect();
+        let mat_index =
+            |name: &str| materials.iter().position(|m| m.name == name).unwrap_or(0) as u16;
+
+        let mut particles = Particles::default();
+        for p in &scene.particles {
+            let m = mat_index(&p.material);
+            particles.push(
+                V3::from(p.position),
+                p.radius,
+                materials[m as usize].density,
+                m,
+                V3::from(p.velocity),
+                V3::from(p.angular_velocity),
+                p.fixed,
+            );
+        }
+        if let Some(pk) = &scene.packing {
+            let path = base_dir.join(&pk.file);
+            let rows = crate::io::packing::read(&path)?;
+            for (k, row) in rows.iter().enumerate() {
+                let name = row.material.as_deref().unwrap_or(&pk.material);
+                let Some(m) = materials.iter().position(|m| m.name == name) else {
+                    return Err(SceneError::Packing {
+                        path: path.display().to_string(),
+                        msg: format!("row {}: material `{name}` is not in [[materials]]", k + 2),
+                    }
+                    .into());
+                };
+                particles.push(
+                    row.pos,
+                    row.r,
+                    materials[m].density,
+                    m as u16,
+                    V3::zeros(),
+                    V3::zeros(),
+                    false,
+                );
+            }
+        }
+        if let Some(g) = &scene.generate {
+            let m = mat_index(&g.material);
+            for (x, r, v) in crate::world::generate::place(g, "generate")? {
+                particles.push(
+                    x,
+                    r,
+                    materials[m as usize].density,
+                    m,
+                    v,
+                    V3::zeros(),
+                    false,
+                );
+            }
+        }
+
+        let mut walls = Vec::new();
+        for (i, w) in scene.walls.iter().enumerate() {
+            walls.push(match w {
+                WallCfg::Plane(p) => Wall {
+                    name: p.name.clone().unwrap_or_else(|| format!("wall{i}")),
+                    shape: WallShape::Plane {
+                        point: V3::from(p.point),
+                        normal: V3::from(p.normal).normalize(),
+                    },
+                    velocity: V3::from(p.velocity),
+                    radial_velocity: 0.0,
+                    material: mat_index(&p.material),
+                    force: V3::zeros(),
+                    radial_force: 0.0,
+                    contacts: 0,
+                },
+                WallCfg::Cylinder(c) => Wall {
+                    name: c.name.clone().unwrap_or_else(|| format!("wall{i}")),
+                    shape: WallShape::Cylinder {
+                        center: V3::from(c.center),
+                        axis: V3::from(c.axis).normalize(),
+                        radius: c.radius,
+                    },
+                    velocity: V3::zeros(),
+                    radial_velocity: c.radial_velocity,
+                    material: mat_index(&c.material),
+                    force: V3::zeros(),
+                    radial_force: 0.0,
+                    contacts: 0,
+                },
+            });
+        }
+        for (i, w) in walls.iter().enumerate() {
+            if walls[..i].iter().any(|o| o.name == w.name) {
+                return Err(
+                    invalid(format!("walls[{i}].name"), &w.name, "unique among walls").into(),
+                );
+            }
+        }
+
+        // Every material in use must have what the law needs.
+        for (k, m) in materials.iter().enumerate() {
+            let used_by_particle = particles.material.iter().any(|&pm| pm as usize == k);
+            let used_by_wall = walls.iter().any(|w| w.material as usize == k);
+            if used_by_particle || used_by_wall {
+                law.check_material(m, !used_by_particle)
+                    .map_err(|(field, value, allowed)| {
+                        invalid(format!("materials[{k}].{field}"), value, allowed)
+                    })?;
+            }
+        }
+
+        let n = particles.len();
+        let mean_r = particles.radius.iter().sum::<f64>() / n.max(1) as f64;
+        let skin = scene.simulation.skin.unwrap_or(0.1 * mean_r);
+        let world = World {
+            particles,
+            walls,
+            materials,
+            dt: 0.0,
+            time: 0.0,
+            step: 0,
+            gravity: V3::from(scene.simulation.gravity),
+            local_damping: scene.damping.local,
+            skin,
+        };
+        let mut sim = Simulation {
+            world,
+            law,
+            dt_crit: 0.0,
+            pairs: Vec::new(),
+            pair_params: Vec::new(),
+            pair_hist: Vec::new(),
+            pair_out: Vec::new(),
+            adj_start: Vec::new(),
+            adj: Vec::new(),
+            wall_pairs: Vec::new(),
+            wall_params: Vec::new(),
+            wall_hist: Vec::new(),
+            wall_out: Vec::new(),
+            grid: CellGrid::default(),
+            ref_pos: Vec::new(),
+            ref_radius: Vec::new(),
+            wall_ref: Vec::new(),
+            max_disp: 0.0,
+            needs_rebuild: true,
+            rebuilds: 0,
+            chunk_sums: Vec::new(),
+            dissipated: 0.0,
+            external_work: 0.0,
+        };
+        sim.dt_crit = sim.estimate_critical_dt(scene.damping.normal_ratio());
+        let dt = match scene.simulation.dt {
+            Some(dt) => {
+                if dt > sim.dt_crit {
+                    return Err(invalid(
+                        "simulation.dt",
+                        format!("{dt:e} s"),
+                        format!("at most the critical time step {:e} s (or leave dt out and set dt_factor)", sim.dt_crit),
+                    )
+                    .into());
+                }
+                dt
+            }
+            None => scene.simulation.dt_factor * sim.dt_crit,
+        };
+        sim.world.dt = dt;
+        Ok(sim)
+    }
+
+    /// Critical time step, s: the smallest over particles of `sqrt(m / k)` for
+    /// translation and `sqrt(I / (ks r^2))` for rotation, k the stiffest single contact
+    /// the particle can make (with any material in the scene, walls included), times
+    /// `sqrt(1 + beta^2) - beta` for a viscous damping ratio beta.
+    fn estimate_critical_dt(&self, beta: f64) -> f64 {
+        let p = &self.world.particles;
+        let mats = &self.world.materials;
+        // Partner bodies: the smallest particle of each material, and each wall.
+        let mut partners: Vec<(u16, f64, f64)> = Vec::new();
+        for k in 0..mats.len() as u16 {
+            let smallest = (0..p.len())
+                .filter(|&i| p.material[i] == k)
+                .min_by(|&a, &b| p.radius[a].total_cmp(&p.radius[b]));
+            if let Some(i) = smallest {
+                partners.push((k, p.radius[i], p.mass[i]));
+            }
+        }
+        for w in &self.world.walls {
+            partners.push((w.material, f64::INFINITY, f64::INFINITY));
+        }
+        let rmin = p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        let mut dt = f64::INFINITY;
+        for i in 0..p.len() {
+            if p.is_fixed(i) {
+                continue;
+            }
+            let a = Body {
+                material: &mats[p.material[i] as usize],
+                radius: p.radius[i],
+                mass: p.mass[i],
+            };
+            let mut k = Stiffness::default();
+            for &(m, r, mass) in &partners {
+                let b = Body {
+                    material: &mats[m as usize],
+                    radius: r,
+                    mass,
+                };
+                let s = self
+                    .law
+                    .stiffness_bound(&self.law.params(&a, &b), 0.01 * rmin);
+                k.normal = k.normal.max(s.normal);
+                k.tangential = k.tangential.max(s.tangential);
+            }
+            let kt = k.normal.max(k.tangential);
+            if kt > 0.0 {
+                dt = dt.min((p.mass[i] / kt).sqrt());
+            }
+            if k.tangential > 0.0 {
+                dt = dt.min((p.inertia[i] / (k.tangential * p.radius[i] * p.radius[i])).sqrt());
+            }
+        }
+        dt * ((1.0 + beta * beta).sqrt() - beta)
+    }
+
+    fn rebuild(&mut self) {
+        let w = &self.world;
+        let p = &w.particles;
+        let mut pairs = std::mem::take(&mut self.pairs);
+        let old_pairs = pairs.clone();
+        detect::sphere_pairs(&mut self.grid, &p.pos, &p.radius, w.skin, &mut pairs);
+        // Carry histories over by a merge of the two sorted lists.
+        let mut hist = vec![L::History::default(); pairs.len()];
+        let mut k = 0;
+        for (slot, pr) in pairs.iter().enumerate() {
+            while k < old_pairs.len() && old_pairs[k] < *pr {
+                k += 1;
+            }
+            if k < old_pairs.len() && old_pairs[k] == *pr {
+                hist[slot] = self.pair_hist[k];
+            }
+        }
+        let mats = &w.materials;
+        let body = |i: usize| Body {
+            material: &mats[p.material[i] as usize],
+            radius: p.radius[i],
+            mass: p.mass[i],
+        };
+        self.pair_params = pairs
+            .par_iter()
+            .map(|&[i, j]| self.law.params(&body(i as usize), &body(j as usize)))
+            .collect();
+        self.pair_hist = hist;
+        self.pair_out.clear();
+        self.pair_out.resize(pairs.len(), PairSlot::default());
+        // Adjacency in slot order, so each particle sums its contacts in a fixed order.
+        let n = p.len();
+        self.adj_start.clear();
+        self.adj_start.resize(n + 1, 0);
+        for &[i, j] in &pairs {
+            self.adj_start[i as usize + 1] += 1;
+            self.adj_start[j as usize + 1] += 1;
+        }
+        for i in 0..n {
+            self.adj_start[i + 1] += self.adj_start[i];
+        }
+        self.adj.clear();
+        self.adj.resize(2 * pairs.len(), 0);
+        let mut fill: Vec<u32> = self.adj_start[..n].to_vec();
+        for (slot, &[i, j]) in pairs.iter().enumerate() {
+            self.adj[fill[i as usize] as usize] = slot as u32;
+            fill[i as usize] += 1;
+            self.adj[fill[j as usize] as usize] = slot as u32 | J_FLAG;
+            fill[j as usize] += 1;
+        }
+        self.pairs = pairs;
+
+        // Particle-wall candidates.
+        let mut wall_pairs = Vec::new();
+        for (wi, wall) in w.walls.iter().enumerate() {
+            for i in 0..n {
+                if wall.gap(&p.pos[i], p.radius[i]) < w.skin {
+                    wall_pairs.push((wi as u16, i as u32));
+                }
+            }
+        }
+        let mut whist = vec![L::History::default(); wall_pairs.len()];
+        let mut k = 0;
+        for (slot, pr) in wall_pairs.iter().enumerate() {
+            while k < self.wall_pairs.len() && self.wall_pairs[k] < *pr {
+                k += 1;
+            }
+            if k < self.wall_pairs.len() && self.wall_pairs[k] == *pr {
+                whist[slot] = self.wall_hist[k];
+            }
+        }
+        self.wall_params = wall_pairs
+            .iter()
+            .map(|&(wi, i)| {
+                let wall_body = Body {
+                    material: &mats[w.walls[wi as usize].material as usize],
+                    radius: f64::INFINITY,
+                    mass: f64::INFINITY,
+                };
+                self.law.params(&body(i as usize), &wall_body)
+            })
+            .collect();
+        self.wall_hist = whist;
+        self.wall_out.clear();
+        self.wall_out.resize(wall_pairs.len(), WallSlot::default());
+        self.wall_pairs = wall_pairs;
+
+        self.ref_pos.clone_from(&p.pos);
+        self.ref_radius.clone_from(&p.radius);
+        self.wall_ref.clone_from(&w.walls);
+        self.max_disp = 0.0;
+        self.needs_rebuild = false;
+        self.rebuilds += 1;
+        let nchunks = self
+            .pairs
+            .len()
+            .div_ceil(CHUNK)
+            .max(self.wall_pairs.len().div_ceil(CHUNK))
+            .max(n.div_ceil(CHUNK))
+            .max(1);
+        self.chunk_sums.resize(nchunks, 0.0);
+    }
+
+    /// Largest distance any wall moved since the last rebuild, m.
+    fn wall_drift(&self) -> f64 {
+        let mut d: f64 = 0.0;
+        for (w, r) in self.world.walls.iter().zip(&self.wall_ref) {
+            d = d.max(match (&w.shape, &r.shape) {
+                (WallShape::Plane { point, .. }, WallShape::Plane { point: p0, .. }) => {
+                    (point - p0).norm()
+                }
+                (
+                    WallShape::Cylinder { center, radius, .. },
+                    WallShape::Cylinder {
+                        center: c0,
+                        radius: r0,
+                        ..
+                    },
+                ) => (center - c0).norm() + (radius - r0).abs(),
+                _ => f64::INFINITY,
+            });
+        }
+        d
+    }
+
+    fn sum_chunks(&self, n: usize) -> f64 {
+        self.chunk_sums[..n].iter().sum()
+    }
+
+    fn pair_forces(&mut self) {
+        let p = &self.world.particles;
+        let (pos, vel, omega, radius) = (&p.pos, &p.vel, &p.omega, &p.radius);
+        let law = &self.law;
+        let dt = self.world.dt;
+        let nchunks = self.pairs.len().div_ceil(CHUNK);
+        self.pairs
+            .par_chunks(CHUNK)
+            .zip(self.pair_params.par_chunks(CHUNK))
+            .zip(self.pair_hist.par_chunks_mut(CHUNK))
+            .zip(self.pair_out.par_chunks_mut(CHUNK))
+            .zip(self.chunk_sums[..nchunks].par_iter_mut())
+            .for_each(|((((pairs, params), hist), out), diss)| {
+                let mut d = 0.0;
+                for k in 0..pairs.len() {
+                    let [i, j] = pairs[k];
+                    let (i, j) = (i as usize, j as usize);
+                    let Some(t) = geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j])
+                    else {
+                        hist[k] = L::History::default();
+                        out[k] = PairSlot::default();
+                        continue;
+                    };
+                    let ca = t.normal * t.arm_a;
+                    let cb = -t.normal * t.arm_b;
+                    let g = ContactGeom {
+                        normal: t.normal,
+                        overlap: t.overlap,
+                        vrel: (vel[i] + omega[i].cross(&ca)) - (vel[j] + omega[j].cross(&cb)),
+                        omega_a: omega[i],
+                        omega_b: omega[j],
+                    };
+                    let c = law.force(&params[k], &g, &mut hist[k], dt);
+                    d += c.dissipated;
+                    out[k] = PairSlot {
+                        f: c.force,
+                        ti: ca.cross(&c.force) + c.moment,
+                        tj: cb.cross(&(-c.force)) - c.moment,
+                    };
+                }
+                *diss = d;
+            });
+        self.dissipated += self.sum_chunks(nchunks);
+    }
+
+    fn gather(&mut self) {
+        let p = &mut self.world.particles;
+        let g = self.world.gravity;
+        let (adj_start, adj, out) = (&self.adj_start, &self.adj, &self.pair_out);
+        let mass = &p.mass;
+        p.force
+            .par_chunks_mut(CHUNK)
+            .zip(p.torque.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, (force, torque))| {
+                for k in 0..force.len() {
+                    let i = c * CHUNK + k;
+                    let mut f = g * mass[i];
+                    let mut t = V3::zeros();
+                    for &e in &adj[adj_start[i] as usize..adj_start[i + 1] as usize] {
+                        let s = &out[(e & !J_FLAG) as usize];
+                        if e & J_FLAG == 0 {
+                            f += s.f;
+                            t += s.ti;
+                        } else {
+                            f -= s.f;
+                            t += s.tj;
+                        }
+                    }
+                    force[k] = f;
+                    torque[k] = t;
+                }
+            });
+    }
+
+    fn wall_forces(&mut self) {
+        let w = &mut self.world;
+        let p = &w.particles;
+        let walls = &w.walls;
+        let law = &self.law;
+        let dt = w.dt;
+        let nchunks = self.wall_pairs.len().div_ceil(CHUNK);
+        self.wall_pairs
+            .par_chunks(CHUNK)
+            .zip(self.wall_params.par_chunks(CHUNK))
+            .zip(self.wall_hist.par_chunks_mut(CHUNK))
+            .zip(self.wall_out.par_chunks_mut(CHUNK))
+            .zip(self.chunk_sums[..nchunks].par_iter_mut())
+            .for_each(|((((pairs, params), hist), out), diss)| {
+                let mut d = 0.0;
+                for k in 0..pairs.len() {
+                    let (wi, i) = (pairs[k].0 as usize, pairs[k].1 as usize);
+                    let wall = &walls[wi];
+                    let touch = match &wall.shape {
+                        WallShape::Plane { point, normal } => {
+                            geom::sphere_plane(&p.pos[i], p.radius[i], point, normal)
+                        }
+                        WallShape::Cylinder {
+                            center,
+                            axis,
+                            radius,
+                        } => {
+                            geom::sphere_in_cylinder(&p.pos[i], p.radius[i], center, axis, *radius)
+                        }
+                    };
+                    let Some(t) = touch else {
+                        hist[k] = L::History::default();
+                        out[k] = WallSlot::default();
+                        continue;
+                    };
+                    let ca = t.normal * t.arm_a;
+                    let vw = wall.surface_velocity(&t.normal);
+                    let g = ContactGeom {
+                        normal: t.normal,
+                        overlap: t.overlap,
+                        vrel: p.vel[i] + p.omega[i].cross(&ca) - vw,
+                        omega_a: p.omega[i],
+                        omega_b: V3::zeros(),
+                    };
+                    let c = law.force(&params[k], &g, &mut hist[k], dt);
+                    d += c.dissipated;
+                    out[k] = WallSlot {
+                        f: c.force,
+                        t: ca.cross(&c.force) + c.moment,
+                        vw,
+                        n: t.normal,
+                        touching: true,
+                    };
+                }
+                *diss = d;
+            });
+        self.dissipated += self.chunk_sums[..nchunks].iter().sum::<f64>();
+        for wall in w.walls.iter_mut() {
+            wall.force = V3::zeros();
+            wall.radial_force = 0.0;
+            wall.contacts = 0;
+        }
+        let p = &mut w.particles;
+        let mut work = 0.0;
+        for (k, &(wi, i)) in self.wall_pairs.iter().enumerate() {
+            let s = &self.wall_out[k];
+            if !s.touching {
+                continue;
+            }
+            let i = i as usize;
+            p.force[i] += s.f;
+            p.torque[i] += s.t;
+            let wall = &mut w.walls[wi as usize];
+            wall.force -= s.f;
+            wall.radial_force -= s.f.dot(&s.n);
+            wall.contacts += 1;
+            work += s.f.dot(&s.vw) * dt;
+        }
+        self.external_work += work;
+    }
+}
+
+impl<L: ContactLaw> Engine for Simulation<L> {
+    fn world(&self) -> &World {
+        &self.world
+    }
+    fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+    fn invalidate_neighbours(&mut self) {
+        self.needs_rebuild = true;
+    }
+
+    fn compute_forces(&mut self) {
+        let skin = self.world.skin;
+        if self.needs_rebuild
+            || self.ref_pos.len() != self.world.particles.len()
+            || self.wall_ref.len() != self.world.walls.len()
+            || 2.0 * self.max_disp >= skin
+            || self.max_disp + self.wall_drift() >= skin
+        {
+            self.rebuild();
+        }
+        self.pair_forces();
+        self.gather();
+        self.wall_forces();
+    }
+
+    fn advance(&mut self) {
+        let w = &mut self.world;
+        let nchunks = w.particles.len().div_ceil(integrate::CHUNK);
+        let (disp, diss) = integrate::leapfrog(
+            &mut w.particles,
+            w.dt,
+            w.local_damping,
+            &self.ref_pos,
+            &self.ref_radius,
+            &mut self.chunk_sums[..nchunks],
+        );
+        self.max_disp = disp;
+        self.dissipated += diss;
+        for wall in &mut w.walls {
+            wall.advance(w.dt);
+        }
+        w.time += w.dt;
+        w.step += 1;
+    }
+
+    fn energies(&self) -> Energies {
+        let w = &self.world;
+        let p = &w.particles;
+        let h = 0.5 * w.dt;
+        let mut kinetic = 0.0;
+        let mut potential = 0.0;
+        for i in 0..p.len() {
+            let v = p.vel[i] + p.force[i] * (p.inv_mass[i] * h);
+            let om = p.omega[i] + p.torque[i] * (p.inv_inertia[i] * h);
+            kinetic += 0.5 * p.mass[i] * v.norm_squared() + 0.5 * p.inertia[i] * om.norm_squared();
+            potential -= p.mass[i] * w.gravity.dot(&p.pos[i]);
+        }
+        let mut elastic = 0.0;
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            if let Some(t) = geom::sphere_sphere(&p.pos[i], p.radius[i], &p.pos[j], p.radius[j]) {
+                elastic +=
+                    self.law
+                        .elastic_energy(&self.pair_params[k], t.overlap, &self.pair_hist[k]);
+            }
+        }
+        for (k, &(wi, i)) in self.wall_pairs.iter().enumerate() {
+            let i = i as usize;
+            let gap = w.walls[wi as usize].gap(&p.pos[i], p.radius[i]);
+            if gap < 0.0 {
+                elastic += self
+                    .law
+                    .elastic_energy(&self.wall_params[k], -gap, &self.wall_hist[k]);
+            }
+        }
+        Energies {
+            kinetic,
+            elastic,
+            potential,
+            dissipated: self.dissipated,
+            external_work: self.external_work,
+        }
+    }
+
+    fn contact_count(&self) -> (usize, usize) {
+        let p = &self.world.particles;
+        let pp = self
+            .pairs
+            .iter()
+            .filter(|&&[i, j]| {
+                let (i, j) = (i as usize, j as usize);
+                let r = p.radius[i] + p.radius[j];
+                (p.pos[i] - p.pos[j]).norm_squared() < r * r
+            })
+            .count();
+        let pw = self.wall_out.iter().filter(|s| s.touching).count();
+        (pp, pw)
+    }
+
+    fn unbalanced_force_ratio(&self) -> f64 {
+        let p = &self.world.particles;
+        let (mut net, mut nfree) = (0.0, 0usize);
+        for i in 0..p.len() {
+            if !p.is_fixed(i) {
+                net += p.force[i].norm();
+                nfree += 1;
+            }
+        }
+        let (mut cf, mut nc) = (0.0, 0usize);
+        for s in &self.pair_out {
+            let m = s.f.norm();
+            if m > 0.0 {
+                cf += m;
+                nc += 1;
+            }
+        }
+        for s in self.wall_out.iter().filter(|s| s.touching) {
+            cf += s.f.norm();
+            nc += 1;
+        }
+        if nc == 0 || cf == 0.0 || nfree == 0 {
+            return 0.0;
+        }
+        (net / nfree as f64) / (cf / nc as f64)
+    }
+
+    fn critical_dt(&self) -> f64 {
+        self.dt_crit
+    }
+    fn law_name(&self) -> &'static str {
+        L::NAME
+    }
+    fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+
+    fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.world.particles.bytes()
+            + self.pairs.capacity() * size_of::<[u32; 2]>()
+            + self.pair_params.capacity() * size_of::<L::Params>()
+            + self.pair_hist.capacity() * size_of::<L::History>()
+            + self.pair_out.capacity() * size_of::<PairSlot>()
+            + (self.adj.capacity() + self.adj_start.capacity()) * 4
+            + self.wall_pairs.capacity() * size_of::<(u16, u32)>()
+            + self.wall_params.capacity() * size_of::<L::Params>()
+            + self.wall_hist.capacity() * size_of::<L::History>()
+            + self.wall_out.capacity() * size_of::<WallSlot>()
+            + self.ref_pos.capacity() * size_of::<V3>()
+            + self.ref_radius.capacity() * 8
+            + self.grid.bytes()
+    }
+
+    fn contacts(&self) -> Vec<ContactRecord> {
+        let p = &self.world.particles;
+        let mut out = Vec::new();
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            let (iu, ju) = (i as usize, j as usize);
+            if let Some(t) = geom::sphere_sphere(&p.pos[iu], p.radius[iu], &p.pos[ju], p.radius[ju])
+            {
+                out.push(ContactRecord {
+                    a: i,
+                    b: Some(j),
+                    wall: None,
+                    point: p.pos[iu] + t.normal * t.arm_a,
+                    normal: t.normal,
+                    force: self.pair_out[k].f,
+                });
+            }
+        }
+        for (k, &(wi, i)) in self.wall_pairs.iter().enumerate() {
+            let s = &self.wall_out[k];
+            if s.touching {
+                let iu = i as usize;
+                out.push(ContactRecord {
+                    a: i,
+                    b: None,
+                    wall: Some(wi),
+                    point: p.pos[iu] + s.n * p.radius[iu],
+                    normal: s.n,
+                    force: s.f,
+                });
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,4 @@
+//! Files: packing CSV, the incremental `series.csv`, `summary.json`.
+
+pub mod packing;
+pub mod series;

@@ -1,0 +1,164 @@
+//! `hydem`: the command-line front end. It parses, calls the library and prints; the
+//! physics lives in the library.
+
+use anyhow::{bail, Result};
+use clap::{Parser, Subcommand};
+use hydem::scene::{self, presets, LoadedScene};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "hydem",
+    version,
+    about = "Discrete element solver for granular soils and hydrate-bearing sands, with cross-code verification against YADE and LIGGGHTS"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene (a preset name or a TOML file); the embedded default without one.
+    Run {
+        /// Preset name or path to a scene file.
+        scene: Option<String>,
+        /// Output directory.
+        #[arg(short, long, default_value = "hydem-run")]
+        out: PathBuf,
+        /// Worker threads (0: one per core).
+        #[arg(short = 'j', long, default_value_t = 0)]
+        threads: usize,
+    },
+    /// Run the elementary verification tests and print the table.
+    Verify {
+        /// Worker threads (0: one per core).
+        #[arg(short = 'j', long, default_value_t = 1)]
+        threads: usize,
+    },
+    /// Embedded scenes.
+    Scene {
+        #[command(subcommand)]
+        action: SceneAction,
+    },
+    /// Check a scene file without running it.
+    Check {
+        /// Preset name or path to a scene file.
+        scene: String,
+    },
+}
+
+#[derive(Subcommand)]
+enum SceneAction {
+    /// List the embedded scenes.
+    List,
+    /// Print an embedded scene's TOML.
+    Show {
+        /// Preset name.
+        name: String,
+    },
+}
+
+/// A preset name or a path.
+fn resolve(arg: &str) -> Result<LoadedScene> {
+    if let Some(p) = presets::find(arg) {
+        let scene = scene::parse(p.toml, p.name)?;
+        return Ok(LoadedScene {
+            scene,
+            base_dir: PathBuf::from("."),
+            text: p.toml.to_string(),
+        });
+    }
+    let path = PathBuf::from(arg);
+    if !path.exists() {
+        let names: Vec<_> = presets::PRESETS.iter().map(|p| p.name).collect();
+        bail!(
+            "no scene file `{arg}` and no preset of that name (presets: {})",
+            names.join(", ")
+        );
+    }
+    Ok(scene::load(&path)?)
+}
+
+fn real_main() -> Result<ExitCode> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run {
+            scene,
+            out,
+            threads,
+        } => {
+            let name = scene.unwrap_or_else(|| presets::DEFAULT.to_string());
+            let loaded = resolve(&name)?;
+            let opts = hydem::run::RunOptions {
+                out_dir: out.clone(),
+                threads,
+            };
+            let s = hydem::run::run_scene(&loaded, &opts)?;
+            println!(
+                "{}: {} particles, {} steps of {:.3e} s (critical {:.3e} s) in {:.2} s wall, {:.3e} particle-steps/s on {} threads; output in {}",
+                s.scene,
+                s.particles,
+                s.steps,
+                s.dt,
+                s.dt_critical,
+                s.wall_time_s,
+                s.particle_steps_per_s,
+                s.threads,
+                out.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Verify { threads } => {
+            let rows = hydem::run::with_threads(threads, hydem::verify::run_all)?;
+            print!("{}", hydem::verify::table(&rows));
+            let failed = rows.iter().filter(|r| !r.pass()).count();
+            if failed > 0 {
+                eprintln!("{failed} of {} checks failed", rows.len());
+                return Ok(ExitCode::from(1));
+            }
+            println!("all {} checks within tolerance", rows.len());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Scene { action } => {
+            match action {
+                SceneAction::List => {
+                    for p in presets::PRESETS {
+                        println!("{:<24} {}", p.name, p.about);
+                    }
+                }
+                SceneAction::Show { name } => match presets::find(&name) {
+                    Some(p) => print!("{}", p.toml),
+                    None => bail!("no preset `{name}` (see `hydem scene list`)"),
+                },
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Check { scene } => {
+            let loaded = resolve(&scene)?;
+            let e = hydem::contact::registry::build_engine(&loaded.scene, &loaded.base_dir)?;
+            println!(
+                "ok: {} particles, {} walls, law {}, dt {:.3e} s (critical {:.3e} s)",
+                e.world().particles.len(),
+                e.world().walls.len(),
+                e.law_name(),
+                e.world().dt,
+                e.critical_dt()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(code) => code,
+        Err(e) => {
+            // One line, no backtrace.
+            let msg = format!("{e:#}").replace('\n', " ");
+            eprintln!("hydem: error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,785 @@
+//! Scenes: what to simulate, as TOML (serde, unknown keys rejected), with validation
+//! errors that name the field, the value and the allowed range.
+//!
+//! Every field, its unit, default and range is documented in `docs/scenes.md`.
+
+pub mod presets;
+
+use crate::contact::registry::LawName;
+use crate::contact::ShearRotation;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Errors in reading or validating a scene. Each renders as one line.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("cannot read scene file {path}: {source}")]
+    Io {
+        /// File path.
+        path: String,
+        /// OS error.
+        source: std::io::Error,
+    },
+    /// The file is not UTF-8 text.
+    #[error("scene file {path} is not UTF-8 text (is it a binary file?)")]
+    NotText {
+        /// File path.
+        path: String,
+    },
+    /// TOML syntax or type error.
+    #[error("scene {path}: {msg}")]
+    Parse {
+        /// File path.
+        path: String,
+        /// Message with line and column.
+        msg: String,
+    },
+    /// A field has a value outside its allowed range.
+    #[error("scene field `{field}` = {value}: must be {allowed}")]
+    Invalid {
+        /// Dotted path of the field, e.g. `materials[0].kn`.
+        field: String,
+        /// The offending value.
+        value: String,
+        /// The allowed range, with unit.
+        allowed: String,
+    },
+    /// The packing file is missing or malformed.
+    #[error("packing file {path}: {msg}")]
+    Packing {
+        /// File path.
+        path: String,
+        /// What is wrong, with the line number.
+        msg: String,
+    },
+}
+
+/// Shorthand for an [`SceneError::Invalid`].
+pub fn invalid(
+    field: impl Into<String>,
+    value: impl std::fmt::Display,
+    allowed: impl Into<String>,
+) -> SceneError {
+    SceneError::Invalid {
+        field: field.into(),
+        value: value.to_string(),
+        allowed: allowed.into(),
+    }
+}
+
+/// A whole scene.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Short name, shown in logs and reports.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Free text.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Time stepping and output.
+    pub simulation: SimulationCfg,
+    /// Contact law and its options.
+    #[serde(default)]
+    pub contact: ContactCfg,
+    /// Damping (local and viscous).
+    #[serde(default)]
+    pub damping: DampingCfg,
+    /// Materials, referred to by name.
+    pub materials: Vec<MaterialCfg>,
+    /// Particles given inline.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub particles: Vec<ParticleCfg>,
+    /// Particles read from a packing file (CSV `x,y,z,r[,material]`, metres).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub packing: Option<PackingCfg>,
+    /// Particles placed at random (seeded), without overlap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generate: Option<GenerateCfg>,
+    /// Walls.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub walls: Vec<WallCfg>,
+}
+
+/// Size distribution of generated particles.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SizeDistribution {
+    /// Uniform in [min, max].
+    Uniform,
+    /// Gaussian of mean (min + max) / 2, truncated to [min, max].
+    #[default]
+    Gaussian,
+}
+
+/// `[generate]`: random, seeded, non-overlapping placement.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GenerateCfg {
+    /// Number of particles.
+    pub count: usize,
+    /// Material name.
+    pub material: String,
+    /// Random seed.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Smallest diameter, m.
+    pub diameter_min: f64,
+    /// Largest diameter, m.
+    pub diameter_max: f64,
+    /// `gaussian` (default) or `uniform`.
+    #[serde(default)]
+    pub distribution: SizeDistribution,
+    /// Standard deviation of a Gaussian, m. Default (max - min) / 4.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diameter_std: Option<f64>,
+    /// Largest initial speed, m/s (random direction, magnitude uniform in [0, speed]).
+    #[serde(default)]
+    pub speed: f64,
+    /// Placement attempts per particle before giving up.
+    #[serde(default = "default_attempts")]
+    pub max_attempts: usize,
+    /// Where to place them.
+    pub region: RegionCfg,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+fn default_attempts() -> usize {
+    100_000
+}
+
+/// A region for placement.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RegionCfg {
+    /// Axis-aligned box.
+    Box {
+        /// Lower corner, m.
+        lo: [f64; 3],
+        /// Upper corner, m.
+        hi: [f64; 3],
+    },
+    /// Cylinder along z.
+    Cylinder {
+        /// Axis point (x, y used), m.
+        center: [f64; 3],
+        /// Radius, m.
+        radius: f64,
+        /// Lower end, m.
+        z_min: f64,
+        /// Upper end, m.
+        z_max: f64,
+    },
+}
+
+/// `[simulation]`: time stepping and output.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationCfg {
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Time step, s. When absent, `dt_factor` times the critical step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// Safety factor on the critical time step, (0, 1].
+    #[serde(default = "default_dt_factor")]
+    pub dt_factor: f64,
+    /// Steps between two rows of `series.csv`.
+    #[serde(default = "default_output_interval")]
+    pub output_interval: u64,
+    /// Gravity, m/s^2.
+    #[serde(default)]
+    pub gravity: [f64; 3],
+    /// Verlet skin, m. Default: 0.1 of the mean particle radius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skin: Option<f64>,
+}
+
+fn default_dt_factor() -> f64 {
+    0.5
+}
+fn default_output_interval() -> u64 {
+    1000
+}
+
+/// How contact stiffnesses are read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum StiffnessRule {
+    /// Body stiffnesses in series: `kA kB / (kA + kB)` (PFC3D, YADE ViscElMat).
+    #[default]
+    Ball,
+    /// The value is the contact stiffness, used as given (LIGGGHTS hooke/stiffness).
+    Contact,
+}
+
+/// `[contact]`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ContactCfg {
+    /// Contact law: `linear` or `hertz_mindlin`.
+    #[serde(default)]
+    pub law: LawName,
+    /// `ball` (series rule) or `contact` (value used as is).
+    #[serde(default)]
+    pub stiffness_rule: StiffnessRule,
+    /// `rotate` (PFC, YADE) or `project` (LIGGGHTS).
+    #[serde(default)]
+    pub shear_rotation: ShearRotation,
+}
+
+/// `[damping]`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DampingCfg {
+    /// Cundall local (non-viscous) damping coefficient, [0, 1).
+    #[serde(default)]
+    pub local: f64,
+    /// Normal viscous damping ratio (fraction of critical), [0, 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_ratio: Option<f64>,
+    /// Shear viscous damping ratio, [0, 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shear_ratio: Option<f64>,
+    /// Normal coefficient of restitution, (0, 1]; sets `normal_ratio`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restitution: Option<f64>,
+    /// Clip the normal force at zero (no tension from the dashpot).
+    #[serde(default = "yes")]
+    pub no_tension: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for DampingCfg {
+    fn default() -> Self {
+        DampingCfg {
+            local: 0.0,
+            normal_ratio: None,
+            shear_ratio: None,
+            restitution: None,
+            no_tension: true,
+        }
+    }
+}
+
+impl DampingCfg {
+    /// The normal damping ratio, from `normal_ratio` or `restitution`.
+    pub fn normal_ratio(&self) -> f64 {
+        match (self.normal_ratio, self.restitution) {
+            (Some(b), _) => b,
+            (None, Some(e)) => crate::contact::damping_ratio_from_restitution(e),
+            (None, None) => 0.0,
+        }
+    }
+}
+
+/// `[[materials]]`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialCfg {
+    /// Unique name.
+    pub name: String,
+    /// Density, kg/m^3 (ignored for walls).
+    #[serde(default = "default_density")]
+    pub density: f64,
+    /// Normal stiffness, N/m (linear law).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kn: Option<f64>,
+    /// Shear stiffness, N/m (linear law). Default: equal to `kn`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ks: Option<f64>,
+    /// Coulomb friction coefficient, [0, 10].
+    #[serde(default)]
+    pub friction: f64,
+    /// Young's modulus, Pa (Hertz-Mindlin).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub young: Option<f64>,
+    /// Poisson's ratio (Hertz-Mindlin).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poisson: Option<f64>,
+}
+
+fn default_density() -> f64 {
+    2650.0
+}
+
+/// `[[particles]]`: one sphere.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleCfg {
+    /// Centre, m.
+    pub position: [f64; 3],
+    /// Radius, m.
+    pub radius: f64,
+    /// Material name.
+    pub material: String,
+    /// Velocity, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Angular velocity, rad/s.
+    #[serde(default)]
+    pub angular_velocity: [f64; 3],
+    /// Fixed: moves at its given velocity whatever the forces.
+    #[serde(default)]
+    pub fixed: bool,
+}
+
+/// `[packing]`: particles from a CSV file.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PackingCfg {
+    /// Path to the CSV file, relative to the scene file.
+    pub file: PathBuf,
+    /// Material of rows without a `material` column.
+    pub material: String,
+}
+
+/// `[[walls]]`: a plane or an inner cylinder.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum WallCfg {
+    /// Infinite plane.
+    Plane(PlaneCfg),
+    /// Cylinder holding particles inside.
+    Cylinder(CylinderCfg),
+}
+
+/// An infinite plane wall.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneCfg {
+    /// Name used in output columns. Default `wall<index>`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// A point on the plane, m.
+    pub point: [f64; 3],
+    /// Normal pointing towards the particles (normalised on load).
+    pub normal: [f64; 3],
+    /// Velocity, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Material name.
+    pub material: String,
+}
+
+/// A cylindrical wall, particles inside.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderCfg {
+    /// Name used in output columns. Default `wall<index>`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// A point on the axis, m.
+    pub center: [f64; 3],
+    /// Axis direction (normalised on load).
+    #[serde(default = "z_axis")]
+    pub axis: [f64; 3],
+    /// Radius, m.
+    pub radius: f64,
+    /// Radial velocity, m/s (positive outwards).
+    #[serde(default)]
+    pub radial_velocity: f64,
+    /// Material name.
+    pub material: String,
+}
+
+fn z_axis() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+
+/// A scene read from disk, with the directory its relative paths refer to.
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    /// The scene.
+    pub scene: Scene,
+    /// Directory of the scene file (for the packing path).
+    pub base_dir: PathBuf,
+    /// The text it was read from.
+    pub text: String,
+}
+
+/// Parse a scene from TOML text; `origin` names the source in errors.
+pub fn parse(text: &str, origin: &str) -> Result<Scene, SceneError> {
+    let scene: Scene = toml::from_str(text).map_err(|e| SceneError::Parse {
+        path: origin.to_string(),
+        msg: toml_message(text, &e),
+    })?;
+    validate(&scene)?;
+    Ok(scene)
+}
+
+/// Read and validate a scene file.
+pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
+    let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let text = String::from_utf8(bytes).map_err(|_| SceneError::NotText {
+        path: path.display().to_string(),
+    })?;
+    if text.contains('\0') {
+        return Err(SceneError::NotText {
+            path: path.display().to_string(),
+        });
+    }
+    let scene = parse(&text, &path.display().to_string())?;
+    let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    Ok(LoadedScene {
+        scene,
+        base_dir,
+        text,
+    })
+}
+
+/// One-line TOML error: message plus line and column.
+fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let upto = &text[..span.start.min(text.len())];
+            let line = upto.matches('\n').count() + 1;
+            let col = upto.len() - upto.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
+            format!("{msg} (line {line}, column {col})")
+        }
+        None => msg,
+    }
+}
+
+fn finite3(field: &str, v: &[f64; 3]) -> Result<(), SceneError> {
+    for (k, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(invalid(format!("{field}[{k}]"), x, "a finite number"));
+        }
+    }
+    Ok(())
+}
+
+fn unit3(field: &str, v: &[f64; 3]) -> Result<(), SceneError> {
+    finite3(field, v)?;
+    let n2: f64 = v.iter().map(|x| x * x).sum();
+    if !(n2 > 0.0) {
+        return Err(invalid(field, format!("{v:?}"), "a non-zero vector"));
+    }
+    Ok(())
+}
+
+fn range(
+    field: &str,
+    x: f64,
+    lo: f64,
+    hi: f64,
+    lo_open: bool,
+    hi_open: bool,
+    unit: &str,
+) -> Result<(), SceneError> {
+    let ok_lo = if lo_open { x > lo } else { x >= lo };
+    let ok_hi = if hi_open { x < hi } else { x <= hi };
+    if x.is_finite() && ok_lo && ok_hi {
+        return Ok(());
+    }
+    let (l, h) = (
+        if lo_open { "(" } else { "[" },
+        if hi_open { ")" } else { "]" },
+    );
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    Err(invalid(
+        field,
+        x,
+        format!("in {l}{lo}, {h_}{h}{unit}", h_ = fmt_hi(hi)),
+    ))
+}
+
+fn fmt_hi(hi: f64) -> String {
+    if hi.is_infinite() {
+        "inf".into()
+    } else {
+        hi.to_string()
+    }
+}
+
+/// Check every field of a scene that does not depend on the particles' data.
+pub fn validate(s: &Scene) -> Result<(), SceneError> {
+    let sim = &s.simulation;
+    range(
+        "simulation.duration",
+        sim.duration,
+        0.0,
+        1e6,
+        true,
+        false,
+        "s",
+    )?;
+    if let Some(dt) = sim.dt {
+        range("simulation.dt", dt, 0.0, 1.0, true, false, "s")?;
+    }
+    range(
+        "simulation.dt_factor",
+        sim.dt_factor,
+        0.0,
+        1.0,
+        true,
+        false,
+        "",
+    )?;
+    if sim.output_interval == 0 {
+        return Err(invalid("simulation.output_interval", 0, "at least 1 step"));
+    }
+    finite3("simulation.gravity", &sim.gravity)?;
+    if let Some(skin) = sim.skin {
+        range("simulation.skin", skin, 0.0, 1.0, true, false, "m")?;
+    }
+    let d = &s.damping;
+    range("damping.local", d.local, 0.0, 1.0, false, true, "")?;
+    if let Some(b) = d.normal_ratio {
+        range("damping.normal_ratio", b, 0.0, 1.0, false, true, "")?;
+    }
+    if let Some(b) = d.shear_ratio {
+        range("damping.shear_ratio", b, 0.0, 1.0, false, true, "")?;
+    }
+    if let Some(e) = d.restitution {
+        range("damping.restitution", e, 0.0, 1.0, true, false, "")?;
+        if d.normal_ratio.is_some() {
+            return Err(invalid(
+                "damping.restitution",
+                e,
+                "absent when damping.normal_ratio is given (give one of the two)",
+            ));
+        }
+    }
+    if s.materials.is_empty() {
+        return Err(invalid(
+            "materials",
+            "[]",
+            "at least one [[materials]] entry",
+        ));
+    }
+    for (i, m) in s.materials.iter().enumerate() {
+        let f = |k: &str| format!("materials[{i}].{k}");
+        if m.name.is_empty() {
+            return Err(invalid(f("name"), "\"\"", "a non-empty name"));
+        }
+        if s.materials[..i].iter().any(|o| o.name == m.name) {
+            return Err(invalid(f("name"), &m.name, "unique among materials"));
+        }
+        range(&f("density"), m.density, 0.0, 1e6, true, false, "kg/m^3")?;
+        range(&f("friction"), m.friction, 0.0, 10.0, false, false, "")?;
+        if let Some(k) = m.kn {
+            range(&f("kn"), k, 0.0, 1e15, true, false, "N/m")?;
+        }
+        if let Some(k) = m.ks {
+            range(&f("ks"), k, 0.0, 1e15, false, false, "N/m")?;
+        }
+        if let Some(y) = m.young {
+            range(&f("young"), y, 0.0, 1e15, true, false, "Pa")?;
+        }
+        if let Some(nu) = m.poisson {
+            range(&f("poisson"), nu, -1.0, 0.5, true, true, "")?;
+        }
+    }
+    let has_material = |name: &str| s.materials.iter().any(|m| m.name == name);
+    let names = || {
+        s.materials
+            .iter()
+            .map(|m| m.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    for (i, p) in s.particles.iter().enumerate() {
+        finite3(&format!("particles[{i}].position"), &p.position)?;
+        finite3(&format!("particles[{i}].velocity"), &p.velocity)?;
+        finite3(
+            &format!("particles[{i}].angular_velocity"),
+            &p.angular_velocity,
+        )?;
+        range(
+            &format!("particles[{i}].radius"),
+            p.radius,
+            0.0,
+            1.0,
+            true,
+            false,
+            "m",
+        )?;
+        if !has_material(&p.material) {
+            return Err(invalid(
+                format!("particles[{i}].material"),
+                &p.material,
+                format!("one of: {}", names()),
+            ));
+        }
+    }
+    if let Some(p) = &s.packing {
+        if !has_material(&p.material) {
+            return Err(invalid(
+                "packing.material",
+                &p.material,
+                format!("one of: {}", names()),
+            ));
+        }
+    }
+    if let Some(g) = &s.generate {
+        if g.count == 0 || g.count > 100_000_000 {
+            return Err(invalid("generate.count", g.count, "in [1, 100000000]"));
+        }
+        if !has_material(&g.material) {
+            return Err(invalid(
+                "generate.material",
+                &g.material,
+                format!("one of: {}", names()),
+            ));
+        }
+        range(
+            "generate.diameter_min",
+            g.diameter_min,
+            0.0,
+            1.0,
+            true,
+            false,
+            "m",
+        )?;
+        range(
+            "generate.diameter_max",
+            g.diameter_max,
+            g.diameter_min,
+            1.0,
+            false,
+            false,
+            "m",
+        )?;
+        if let Some(sd) = g.diameter_std {
+            range("generate.diameter_std", sd, 0.0, 1.0, true, false, "m")?;
+        }
+        range("generate.speed", g.speed, 0.0, 1e3, false, false, "m/s")?;
+        if g.max_attempts == 0 {
+            return Err(invalid("generate.max_attempts", 0, "at least 1"));
+        }
+        match &g.region {
+            RegionCfg::Box { lo, hi } => {
+                finite3("generate.region.lo", lo)?;
+                finite3("generate.region.hi", hi)?;
+                for k in 0..3 {
+                    if !(hi[k] > lo[k]) {
+                        return Err(invalid(
+                            format!("generate.region.hi[{k}]"),
+                            hi[k],
+                            format!("> lo[{k}] = {}", lo[k]),
+                        ));
+                    }
+                }
+            }
+            RegionCfg::Cylinder {
+                center,
+                radius,
+                z_min,
+                z_max,
+            } => {
+                finite3("generate.region.center", center)?;
+                range(
+                    "generate.region.radius",
+                    *radius,
+                    0.0,
+                    1e3,
+                    true,
+                    false,
+                    "m",
+                )?;
+                range(
+                    "generate.region.z_min",
+                    *z_min,
+                    -1e3,
+                    1e3,
+                    false,
+                    false,
+                    "m",
+                )?;
+                range(
+                    "generate.region.z_max",
+                    *z_max,
+                    *z_min,
+                    1e3,
+                    true,
+                    false,
+                    "m",
+                )?;
+            }
+        }
+    }
+    if s.particles.is_empty() && s.packing.is_none() && s.generate.is_none() {
+        return Err(invalid(
+            "particles",
+            "[]",
+            "at least one particle ([[particles]], [packing] or [generate])",
+        ));
+    }
+    for (i, w) in s.walls.iter().enumerate() {
+        let (name, material) = match w {
+            WallCfg::Plane(p) => {
+                finite3(&format!("walls[{i}].point"), &p.point)?;
+                unit3(&format!("walls[{i}].normal"), &p.normal)?;
+                finite3(&format!("walls[{i}].velocity"), &p.velocity)?;
+                (&p.name, &p.material)
+            }
+            WallCfg::Cylinder(c) => {
+                finite3(&format!("walls[{i}].center"), &c.center)?;
+                unit3(&format!("walls[{i}].axis"), &c.axis)?;
+                range(
+                    &format!("walls[{i}].radius"),
+                    c.radius,
+                    0.0,
+                    1e3,
+                    true,
+                    false,
+                    "m",
+                )?;
+                range(
+                    &format!("walls[{i}].radial_velocity"),
+                    c.radial_velocity,
+                    -1e3,
+                    1e3,
+                    false,
+                    false,
+                    "m/s",
+                )?;
+                (&c.name, &c.material)
+            }
+        };
+        if !has_material(material) {
+            return Err(invalid(
+                format!("walls[{i}].material"),
+                material,
+                format!("one of: {}", names()),
+            ));
+        }
+        if let Some(n) = name {
+            if n.is_empty()
+                || !n
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+            {
+                return Err(invalid(
+                    format!("walls[{i}].name"),
+                    n,
+                    "a non-empty name of letters, digits, _ and -",
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+impl Scene {
+    /// Canonical TOML of the scene (used for hashing and `scene show`).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+}

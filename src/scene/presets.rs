@@ -1,0 +1,27 @@
+//! Embedded scenes, addressable by name.
+
+/// An embedded scene: name, one-line description, TOML text.
+pub struct Preset {
+    /// Name, as given to `hydem run NAME`.
+    pub name: &'static str,
+    /// One line.
+    pub about: &'static str,
+    /// The TOML.
+    pub toml: &'static str,
+}
+
+/// All embedded presets.
+pub const PRESETS: &[Preset] = &[Preset {
+    name: "settle-small",
+    about:
+        "about 1,000 sand grains settling under gravity in a cylinder with a bottom platen (0.01 s)",
+    toml: include_str!("../../scenes/settle-small.toml"),
+}];
+
+/// The scene `hydem run` uses without an argument.
+pub const DEFAULT: &str = "settle-small";
+
+/// Find a preset by name.
+pub fn find(name: &str) -> Option<&'static Preset> {
+    PRESETS.iter().find(|p| p.name == name)
+}
