@@ -14,7 +14,7 @@ pub struct Preset {
 pub const PRESETS: &[Preset] = &[Preset {
     name: "settle-small",
     about:
-        "about 1,000 sand grains settling under gravity in a cylinder with a bottom platen (0.01 s)",
+        "500 sand grains settling under gravity in a cylinder with a bottom platen (0.05 s)",
     toml: include_str!("../../scenes/settle-small.toml"),
 }];
 
