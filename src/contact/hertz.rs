@@ -170,3 +170,24 @@ impl ContactLaw for HertzMindlin {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::conformance::{check, Spec};
+
+    #[test]
+    fn hertz_mindlin_passes_conformance() {
+        check::<HertzMindlin>(&Spec {
+            material: crate::verify::material("grain", 1e7, 1e7, 0.5),
+            impact_duration: |m_star, r_star, v| {
+                let (e, nu) = (7e10, 0.25);
+                let e_star = e / (2.0 * (1.0 - nu * nu));
+                let d_max = (15.0 * m_star * v * v / (16.0 * e_star * r_star.sqrt())).powf(0.4);
+                let g = crate::verify::gamma;
+                2.0 * std::f64::consts::PI.sqrt() * g(1.4) / g(0.9) * d_max / v
+            },
+        })
+        .assert_all();
+    }
+}

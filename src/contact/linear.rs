@@ -177,3 +177,19 @@ impl ContactLaw for Linear {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::conformance::{check, Spec};
+
+    #[test]
+    fn linear_passes_conformance() {
+        check::<Linear>(&Spec {
+            material: crate::verify::material("grain", 1e7, 1e7, 0.5),
+            // k = kn / 2 by the ball (series) rule.
+            impact_duration: |m_star, _r_star, _v| std::f64::consts::PI * (m_star / 5e6).sqrt(),
+        })
+        .assert_all();
+    }
+}

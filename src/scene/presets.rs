@@ -13,8 +13,7 @@ pub struct Preset {
 /// All embedded presets.
 pub const PRESETS: &[Preset] = &[Preset {
     name: "settle-small",
-    about:
-        "500 sand grains settling under gravity in a cylinder with a bottom platen (0.05 s)",
+    about: "500 sand grains settling under gravity in a cylinder with a bottom platen (0.05 s)",
     toml: include_str!("../../scenes/settle-small.toml"),
 }];
 
