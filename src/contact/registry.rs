@@ -41,3 +41,16 @@ register_laws! {
     Linear => crate::contact::linear::Linear,
     HertzMindlin => crate::contact::hertz::HertzMindlin,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn law_names_match_serde() {
+        for law in LawName::ALL {
+            let toml = toml::to_string(&std::collections::BTreeMap::from([("law", law)])).unwrap();
+            assert_eq!(toml.trim(), format!("law = \"{}\"", law.as_str()));
+        }
+    }
+}

@@ -12,14 +12,11 @@ use rayon::prelude::*;
 /// Particles per parallel task (fixed: determinism).
 pub const CHUNK: usize = 1024;
 
+/// The damping force `-alpha |F| sign(v)` per component.
 #[inline(always)]
-fn damped(f: V3, v: V3, alpha: f64, dissipated: &mut f64, dt: f64) -> V3 {
-    if alpha == 0.0 {
-        return f;
-    }
-    let mut out = f;
+fn damping_force(f: V3, v: V3, alpha: f64) -> V3 {
+    let mut out = V3::zeros();
     for k in 0..3 {
-        let d = alpha * f[k].abs();
         let s = if v[k] > 0.0 {
             1.0
         } else if v[k] < 0.0 {
@@ -27,8 +24,7 @@ fn damped(f: V3, v: V3, alpha: f64, dissipated: &mut f64, dt: f64) -> V3 {
         } else {
             0.0
         };
-        out[k] -= d * s;
-        *dissipated += d * v[k].abs() * dt;
+        out[k] = -alpha * f[k].abs() * s;
     }
     out
 }
@@ -69,12 +65,21 @@ pub fn leapfrog(
             let mut m2: f64 = 0.0;
             for k in 0..pos.len() {
                 let i = base + k;
-                let a = if inv_mass[i] == 0.0 { 0.0 } else { alpha };
-                let f = damped(force[i], vel[k], a, &mut d, dt);
-                vel[k] += f * (inv_mass[i] * dt);
+                if alpha == 0.0 || inv_mass[i] == 0.0 {
+                    vel[k] += force[i] * (inv_mass[i] * dt);
+                    omega[k] += torque[i] * (inv_inertia[i] * dt);
+                } else {
+                    // Work of the damping force over the step, at the mean velocity.
+                    let fd = damping_force(force[i], vel[k], alpha);
+                    let v0 = vel[k];
+                    vel[k] += (force[i] + fd) * (inv_mass[i] * dt);
+                    d -= fd.dot(&(v0 + vel[k])) * 0.5 * dt;
+                    let td = damping_force(torque[i], omega[k], alpha);
+                    let w0 = omega[k];
+                    omega[k] += (torque[i] + td) * (inv_inertia[i] * dt);
+                    d -= td.dot(&(w0 + omega[k])) * 0.5 * dt;
+                }
                 pos[k] += vel[k] * dt;
-                let t = damped(torque[i], omega[k], a, &mut d, dt);
-                omega[k] += t * (inv_inertia[i] * dt);
                 let grow = (radius[i] - ref_radius[i]).max(0.0);
                 let moved = (pos[k] - ref_pos[i]).norm() + grow;
                 m2 = m2.max(moved);

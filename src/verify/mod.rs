@@ -63,12 +63,12 @@ fn row(test: &str, quantity: &str, analytical: f64, simulated: f64, tolerance: f
 /// The table as aligned text.
 pub fn table(rows: &[Row]) -> String {
     let mut s = format!(
-        "{:<34} {:<28} {:>14} {:>14} {:>10} {:>9} {:>5}\n",
+        "{:<40} {:<32} {:>14} {:>14} {:>10} {:>9} {:>5}\n",
         "test", "quantity", "analytical", "simulated", "error", "tol", "pass"
     );
     for r in rows {
         s += &format!(
-            "{:<34} {:<28} {:>14.6e} {:>14.6e} {:>10.2e} {:>9.1e} {:>5}\n",
+            "{:<40} {:<32} {:>14.6e} {:>14.6e} {:>10.2e} {:>9.1e} {:>5}\n",
             r.test,
             r.quantity,
             r.analytical,
