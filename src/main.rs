@@ -84,11 +84,7 @@ fn resolve(arg: &str) -> Result<LoadedScene> {
 fn real_main() -> Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run {
-            scene,
-            out,
-            threads,
-        } => {
+        Command::Run { scene, out, threads } => {
             let name = scene.unwrap_or_else(|| presets::DEFAULT.to_string());
             let loaded = resolve(&name)?;
             let opts = hydem::run::RunOptions {

@@ -190,8 +190,7 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
     let scene = &loaded.scene;
     let mut e = build_engine(scene, &loaded.base_dir)?;
     let series_path = opts.out_dir.join("series.csv");
-    let mut series = SeriesWriter::create(&series_path, &series_header(e.as_ref()))
-        .map_err(io_err(&series_path))?;
+    let mut series = SeriesWriter::create(&series_path, &series_header(e.as_ref())).map_err(io_err(&series_path))?;
     let dt = e.world().dt;
     let steps = (scene.simulation.duration / dt).round().max(1.0) as u64;
     let every = scene.simulation.output_interval;
@@ -199,17 +198,13 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
     for s in 0..steps {
         e.compute_forces();
         if s % every == 0 {
-            series
-                .row(&series_row(e.as_ref()))
-                .map_err(io_err(&series_path))?;
+            series.row(&series_row(e.as_ref())).map_err(io_err(&series_path))?;
         }
         e.advance();
     }
     let wall = t0.elapsed().as_secs_f64();
     e.compute_forces();
-    series
-        .row(&series_row(e.as_ref()))
-        .map_err(io_err(&series_path))?;
+    series.row(&series_row(e.as_ref())).map_err(io_err(&series_path))?;
     let n = e.world().particles.len();
     let (pp, pw) = e.contact_count();
     let mem = e.memory_bytes();

@@ -35,11 +35,7 @@ impl Report {
             .iter()
             .filter_map(|(n, e)| e.as_ref().map(|e| format!("{n}: {e}")))
             .collect();
-        assert!(
-            failed.is_empty(),
-            "conformance failures:\n{}",
-            failed.join("\n")
-        );
+        assert!(failed.is_empty(), "conformance failures:\n{}", failed.join("\n"));
     }
     fn push(&mut self, name: &'static str, r: Result<(), String>) {
         self.results.push((name, r.err()));
@@ -151,9 +147,7 @@ pub fn check<L: ContactLaw>(spec: &Spec) -> Report {
         if worst < 1e-12 {
             Ok(())
         } else {
-            Err(format!(
-                "F(B,A) differs from -F(A,B) by {worst:e} (relative)"
-            ))
+            Err(format!("F(B,A) differs from -F(A,B) by {worst:e} (relative)"))
         }
     });
 
@@ -178,9 +172,7 @@ pub fn check<L: ContactLaw>(spec: &Spec) -> Report {
         if worst < 1e-10 {
             Ok(())
         } else {
-            Err(format!(
-                "rotated path: forces differ by {worst:e} (relative)"
-            ))
+            Err(format!("rotated path: forces differ by {worst:e} (relative)"))
         }
     });
 
@@ -228,7 +220,9 @@ pub fn check<L: ContactLaw>(spec: &Spec) -> Report {
         } else if mag < 1e-9 && dir < 1e-2 {
             Ok(())
         } else {
-            Err(format!("after a rigid rotation of 1 rad: |Ft| changed by {mag:e}, direction off by {dir:e} rad"))
+            Err(format!(
+                "after a rigid rotation of 1 rad: |Ft| changed by {mag:e}, direction off by {dir:e} rad"
+            ))
         }
     });
 
@@ -252,7 +246,9 @@ pub fn check<L: ContactLaw>(spec: &Spec) -> Report {
         if worst > 0.0 {
             Err(format!("|Ft| exceeded mu Fn by {worst:e} N"))
         } else if at_limit < total / 10 {
-            Err(format!("the paths reached the slip limit in only {at_limit} of {total} steps: the check proves nothing"))
+            Err(format!(
+                "the paths reached the slip limit in only {at_limit} of {total} steps: the check proves nothing"
+            ))
         } else {
             Ok(())
         }
@@ -288,8 +284,7 @@ pub fn check<L: ContactLaw>(spec: &Spec) -> Report {
             prev_f = f;
             prev_d = d;
             let e = law.elastic_energy(&params, d, &h);
-            worst = worst
-                .max((work - e).abs() / law.elastic_energy(&params, dmax, &L::History::default()));
+            worst = worst.max((work - e).abs() / law.elastic_energy(&params, dmax, &L::History::default()));
         }
         if worst < 1e-3 {
             Ok(())
@@ -320,12 +315,11 @@ pub fn check<L: ContactLaw>(spec: &Spec) -> Report {
             let c = law.force(&params, &g, &mut h, DT);
             slip |= c.dissipated > 0.0;
             e_peak = e_peak.max(
-                law.elastic_energy(&params, overlap, &h)
-                    - law.elastic_energy(&params, overlap, &L::History::default()),
+                law.elastic_energy(&params, overlap, &h) - law.elastic_energy(&params, overlap, &L::History::default()),
             );
         }
-        let e_end = law.elastic_energy(&params, overlap, &h)
-            - law.elastic_energy(&params, overlap, &L::History::default());
+        let e_end =
+            law.elastic_energy(&params, overlap, &h) - law.elastic_energy(&params, overlap, &L::History::default());
         if slip {
             Err("the cycle slipped; it should stay below the limit".into())
         } else if e_peak <= 0.0 {
@@ -356,11 +350,7 @@ pub fn check<L: ContactLaw>(spec: &Spec) -> Report {
     report
 }
 
-fn impact<L: ContactLaw>(
-    spec: &Spec,
-    damping: DampingCfg,
-    expect_elastic: bool,
-) -> Result<(), String> {
+fn impact<L: ContactLaw>(spec: &Spec, damping: DampingCfg, expect_elastic: bool) -> Result<(), String> {
     use crate::engine::{Engine, Simulation};
     use crate::verify::{scene, sphere};
     let v = 0.01;
@@ -372,20 +362,14 @@ fn impact<L: ContactLaw>(
         vec![mat.clone()],
         vec![
             sphere([0.0, 0.0, 0.0], R, [v, 0.0, 0.0], &mat.name),
-            sphere(
-                [2.0 * R + 0.2 * v * t_exp, 0.0, 0.0],
-                R,
-                [-v, 0.0, 0.0],
-                &mat.name,
-            ),
+            sphere([2.0 * R + 0.2 * v * t_exp, 0.0, 0.0], R, [-v, 0.0, 0.0], &mat.name),
         ],
         vec![],
         t_exp / 4000.0,
         1.0,
     );
     s.damping = damping;
-    let mut e =
-        Simulation::<L>::from_scene(&s, std::path::Path::new(".")).map_err(|e| e.to_string())?;
+    let mut e = Simulation::<L>::from_scene(&s, std::path::Path::new(".")).map_err(|e| e.to_string())?;
     let gap = |e: &Simulation<L>| {
         let p = &e.world.particles;
         (p.pos[1] - p.pos[0]).norm() - 2.0 * R
@@ -459,24 +443,14 @@ mod tests {
                 fn new($cfg: &LawConfig) -> Self {
                     $t($make)
                 }
-                fn check_material(
-                    &self,
-                    m: &Material,
-                    w: bool,
-                ) -> Result<(), (&'static str, f64, &'static str)> {
+                fn check_material(&self, m: &Material, w: bool) -> Result<(), (&'static str, f64, &'static str)> {
                     self.0.check_material(m, w)
                 }
                 fn params(&self, a: &Body, b: &Body) -> LinearParams {
                     let $p = self.0.params(a, b);
                     $params
                 }
-                fn force(
-                    &self,
-                    p: &LinearParams,
-                    g: &ContactGeom,
-                    h: &mut LinearHistory,
-                    dt: f64,
-                ) -> ContactForce {
+                fn force(&self, p: &LinearParams, g: &ContactGeom, h: &mut LinearHistory, dt: f64) -> ContactForce {
                     self.0.force(p, g, h, dt)
                 }
                 fn elastic_energy(&self, p: &LinearParams, d: f64, h: &LinearHistory) -> f64 {
@@ -496,11 +470,7 @@ mod tests {
     }, p => p);
 
     fn failed(r: &Report) -> Vec<&'static str> {
-        r.results
-            .iter()
-            .filter(|(_, e)| e.is_some())
-            .map(|(n, _)| *n)
-            .collect()
+        r.results.iter().filter(|(_, e)| e.is_some()).map(|(n, _)| *n).collect()
     }
 
     fn spec() -> Spec {

@@ -12,8 +12,7 @@
 //! Materials need `young` (Pa) and `poisson`; `kn`, `ks` are ignored.
 
 use super::{
-    rotate_tangential, Body, ContactForce, ContactGeom, ContactLaw, LawConfig, Material,
-    ShearRotation, Stiffness,
+    rotate_tangential, Body, ContactForce, ContactGeom, ContactLaw, LawConfig, Material, ShearRotation, Stiffness,
 };
 use crate::V3;
 
@@ -64,32 +63,19 @@ impl ContactLaw for HertzMindlin {
         }
     }
 
-    fn check_material(
-        &self,
-        m: &Material,
-        _is_wall: bool,
-    ) -> Result<(), (&'static str, f64, &'static str)> {
+    fn check_material(&self, m: &Material, _is_wall: bool) -> Result<(), (&'static str, f64, &'static str)> {
         if !(m.young > 0.0 && m.young.is_finite()) {
-            return Err((
-                "young",
-                m.young,
-                "a finite value > 0 Pa (required by hertz_mindlin)",
-            ));
+            return Err(("young", m.young, "a finite value > 0 Pa (hertz_mindlin needs it)"));
         }
         if !(m.poisson > -1.0 && m.poisson < 0.5) {
-            return Err((
-                "poisson",
-                m.poisson,
-                "(-1, 0.5) (required by hertz_mindlin)",
-            ));
+            return Err(("poisson", m.poisson, "in (-1, 0.5) (hertz_mindlin needs it)"));
         }
         Ok(())
     }
 
     fn params(&self, a: &Body, b: &Body) -> HertzParams {
         let (ma, mb) = (a.material, b.material);
-        let e_star =
-            1.0 / ((1.0 - ma.poisson.powi(2)) / ma.young + (1.0 - mb.poisson.powi(2)) / mb.young);
+        let e_star = 1.0 / ((1.0 - ma.poisson.powi(2)) / ma.young + (1.0 - mb.poisson.powi(2)) / mb.young);
         let g_star = 1.0
             / (2.0 * (2.0 - ma.poisson) * (1.0 + ma.poisson) / ma.young
                 + 2.0 * (2.0 - mb.poisson) * (1.0 + mb.poisson) / mb.young);
@@ -103,13 +89,7 @@ impl ContactLaw for HertzMindlin {
     }
 
     #[inline(always)]
-    fn force(
-        &self,
-        p: &HertzParams,
-        g: &ContactGeom,
-        h: &mut HertzHistory,
-        dt: f64,
-    ) -> ContactForce {
+    fn force(&self, p: &HertzParams, g: &ContactGeom, h: &mut HertzHistory, dt: f64) -> ContactForce {
         let n = g.normal;
         let d = g.overlap;
         let vn = g.vrel.dot(&n);

@@ -14,8 +14,7 @@
 //! - Dashpots: `c = 2 beta sqrt(m* k)`, beta the damping ratio of the scene.
 
 use super::{
-    rotate_tangential, Body, ContactForce, ContactGeom, ContactLaw, LawConfig, Material,
-    ShearRotation, Stiffness,
+    rotate_tangential, Body, ContactForce, ContactGeom, ContactLaw, LawConfig, Material, ShearRotation, Stiffness,
 };
 use crate::scene::StiffnessRule;
 use crate::V3;
@@ -55,7 +54,13 @@ pub struct LinearHistory {
 /// Combine two stiffnesses by the scene's rule.
 pub fn combine(rule: StiffnessRule, ka: f64, kb: f64, a_is_wall: bool, b_is_wall: bool) -> f64 {
     match rule {
-        StiffnessRule::Ball => ka * kb / (ka + kb),
+        StiffnessRule::Ball => {
+            if ka + kb > 0.0 {
+                ka * kb / (ka + kb)
+            } else {
+                0.0
+            }
+        }
         StiffnessRule::Contact => {
             if b_is_wall {
                 kb
@@ -83,24 +88,12 @@ impl ContactLaw for Linear {
         }
     }
 
-    fn check_material(
-        &self,
-        m: &Material,
-        _is_wall: bool,
-    ) -> Result<(), (&'static str, f64, &'static str)> {
+    fn check_material(&self, m: &Material, _is_wall: bool) -> Result<(), (&'static str, f64, &'static str)> {
         if !(m.kn > 0.0 && m.kn.is_finite()) {
-            return Err((
-                "kn",
-                m.kn,
-                "a finite value > 0 N/m (required by the linear law)",
-            ));
+            return Err(("kn", m.kn, "a finite value > 0 N/m (the linear law needs it)"));
         }
         if !(m.ks >= 0.0 && m.ks.is_finite()) {
-            return Err((
-                "ks",
-                m.ks,
-                "a finite value >= 0 N/m (required by the linear law)",
-            ));
+            return Err(("ks", m.ks, "a finite value >= 0 N/m (the linear law needs it)"));
         }
         Ok(())
     }
@@ -121,13 +114,7 @@ impl ContactLaw for Linear {
     }
 
     #[inline(always)]
-    fn force(
-        &self,
-        p: &LinearParams,
-        g: &ContactGeom,
-        h: &mut LinearHistory,
-        dt: f64,
-    ) -> ContactForce {
+    fn force(&self, p: &LinearParams, g: &ContactGeom, h: &mut LinearHistory, dt: f64) -> ContactForce {
         let n = g.normal;
         let vn = g.vrel.dot(&n);
         let vt = g.vrel - n * vn;

@@ -45,12 +45,12 @@ pub struct Body<'a> {
     pub material: &'a Material,
     /// Radius, m (`f64::INFINITY` for a wall).
     pub radius: f64,
-    /// Mass, kg (`f64::INFINITY` for a wall or a fixed particle).
+    /// Mass, kg (`f64::INFINITY` for a wall).
     pub mass: f64,
 }
 
 impl Body<'_> {
-    /// Effective mass m_a m_b / (m_a + m_b), kg; a wall or fixed body counts as infinite.
+    /// Effective mass m_a m_b / (m_a + m_b), kg; a wall counts as infinite.
     pub fn effective_mass(a: &Body, b: &Body) -> f64 {
         1.0 / (inv(a.mass) + inv(b.mass))
     }
@@ -145,24 +145,14 @@ pub trait ContactLaw: Send + Sync + Sized + 'static {
 
     /// Check that a material has the properties this law needs.
     /// Errors name the field (relative to the material) and the allowed range.
-    fn check_material(
-        &self,
-        m: &Material,
-        is_wall: bool,
-    ) -> Result<(), (&'static str, f64, &'static str)>;
+    fn check_material(&self, m: &Material, is_wall: bool) -> Result<(), (&'static str, f64, &'static str)>;
 
     /// Parameters of a contact between `a` and `b`.
     fn params(&self, a: &Body, b: &Body) -> Self::Params;
 
     /// Force on A for the current geometry; updates the history. Called only when
     /// `g.overlap > 0`; the engine resets the history to `Default` on separation.
-    fn force(
-        &self,
-        p: &Self::Params,
-        g: &ContactGeom,
-        h: &mut Self::History,
-        dt: f64,
-    ) -> ContactForce;
+    fn force(&self, p: &Self::Params, g: &ContactGeom, h: &mut Self::History, dt: f64) -> ContactForce;
 
     /// Elastic energy stored in the contact, J.
     fn elastic_energy(&self, p: &Self::Params, overlap: f64, h: &Self::History) -> f64;

@@ -41,9 +41,7 @@ impl CellGrid {
         // away enlarges the cells instead of exhausting memory.
         let mut cell = cell;
         loop {
-            let d: Vec<usize> = (0..3)
-                .map(|k| ((hi[k] - lo[k]) / cell).floor() as usize + 1)
-                .collect();
+            let d: Vec<usize> = (0..3).map(|k| ((hi[k] - lo[k]) / cell).floor() as usize + 1).collect();
             let total = d[0] as f64 * d[1] as f64 * d[2] as f64;
             if total <= (8 * n.max(8)) as f64 {
                 self.dims = [d[0], d[1], d[2]];
@@ -92,13 +90,7 @@ impl CellGrid {
 }
 
 /// All pairs `(i, j)`, `i < j`, with `|xi - xj| < ri + rj + skin`, sorted.
-pub fn sphere_pairs(
-    grid: &mut CellGrid,
-    pos: &[V3],
-    radius: &[f64],
-    skin: f64,
-    out: &mut Vec<[u32; 2]>,
-) {
+pub fn sphere_pairs(grid: &mut CellGrid, pos: &[V3], radius: &[f64], skin: f64, out: &mut Vec<[u32; 2]>) {
     out.clear();
     let n = pos.len();
     if n < 2 {
@@ -120,10 +112,7 @@ pub fn sphere_pairs(
                     for gy in cy.saturating_sub(1)..=(cy + 1).min(grid.dims[1] - 1) {
                         for gz in cz.saturating_sub(1)..=(cz + 1).min(grid.dims[2] - 1) {
                             let id = (gx * grid.dims[1] + gy) * grid.dims[2] + gz;
-                            let (a, b) = (
-                                grid.cell_start[id] as usize,
-                                grid.cell_start[id + 1] as usize,
-                            );
+                            let (a, b) = (grid.cell_start[id] as usize, grid.cell_start[id + 1] as usize);
                             for &j in &grid.sorted[a..b] {
                                 if (j as usize) <= i {
                                     continue;
@@ -172,22 +161,10 @@ mod tests {
         let rmax = 0.41e-3;
         let side = (n as f64).cbrt() * 1.6 * rmax;
         let pos = (0..n)
-            .map(|_| {
-                V3::new(
-                    rng.range(0.0, side),
-                    rng.range(0.0, side),
-                    rng.range(0.0, side),
-                )
-            })
+            .map(|_| V3::new(rng.range(0.0, side), rng.range(0.0, side), rng.range(0.0, side)))
             .collect();
         let radius = (0..n)
-            .map(|_| {
-                if rng.uniform() < 0.5 {
-                    rmax
-                } else {
-                    rmax / ratio
-                }
-            })
+            .map(|_| if rng.uniform() < 0.5 { rmax } else { rmax / ratio })
             .collect();
         (pos, radius)
     }

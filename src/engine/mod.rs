@@ -208,8 +208,7 @@ impl<L: ContactLaw> Simulation<L> {
                 poisson: m.poisson.unwrap_or(f64::NAN),
             })
             .collect();
-        let mat_index =
-            |name: &str| materials.iter().position(|m| m.name == name).unwrap_or(0) as u16;
+        let mat_index = |name: &str| materials.iter().position(|m| m.name == name).unwrap_or(0) as u16;
 
         let mut particles = Particles::default();
         for p in &scene.particles {
@@ -227,12 +226,12 @@ impl<L: ContactLaw> Simulation<L> {
         if let Some(pk) = &scene.packing {
             let path = base_dir.join(&pk.file);
             let rows = crate::io::packing::read(&path)?;
-            for (k, row) in rows.iter().enumerate() {
+            for row in &rows {
                 let name = row.material.as_deref().unwrap_or(&pk.material);
                 let Some(m) = materials.iter().position(|m| m.name == name) else {
                     return Err(SceneError::Packing {
                         path: path.display().to_string(),
-                        msg: format!("row {}: material `{name}` is not in [[materials]]", k + 2),
+                        msg: format!("line {}: material `{name}` is not in [[materials]]", row.line),
                     }
                     .into());
                 };
@@ -250,15 +249,7 @@ impl<L: ContactLaw> Simulation<L> {
         if let Some(g) = &scene.generate {
             let m = mat_index(&g.material);
             for (x, r, v) in crate::world::generate::place(g, "generate")? {
-                particles.push(
-                    x,
-                    r,
-                    materials[m as usize].density,
-                    m,
-                    v,
-                    V3::zeros(),
-                    false,
-                );
+                particles.push(x, r, materials[m as usize].density, m, v, V3::zeros(), false);
             }
         }
 
@@ -296,9 +287,7 @@ impl<L: ContactLaw> Simulation<L> {
         }
         for (i, w) in walls.iter().enumerate() {
             if walls[..i].iter().any(|o| o.name == w.name) {
-                return Err(
-                    invalid(format!("walls[{i}].name"), &w.name, "unique among walls").into(),
-                );
+                return Err(invalid(format!("walls[{i}].name"), &w.name, "unique among walls").into());
             }
         }
 
@@ -309,6 +298,11 @@ impl<L: ContactLaw> Simulation<L> {
             if used_by_particle || used_by_wall {
                 law.check_material(m, !used_by_particle)
                     .map_err(|(field, value, allowed)| {
+                        let value = if value.is_nan() {
+                            "missing".to_string()
+                        } else {
+                            value.to_string()
+                        };
                         invalid(format!("materials[{k}].{field}"), value, allowed)
                     })?;
             }
@@ -354,13 +348,24 @@ impl<L: ContactLaw> Simulation<L> {
             external_work: 0.0,
         };
         sim.dt_crit = sim.estimate_critical_dt(scene.damping.normal_ratio());
+        if !sim.dt_crit.is_finite() && scene.simulation.dt.is_none() {
+            return Err(invalid(
+                "simulation.dt",
+                "absent",
+                "given when no free particle has a stiff contact (the critical time step is then unbounded)",
+            )
+            .into());
+        }
         let dt = match scene.simulation.dt {
             Some(dt) => {
                 if dt > sim.dt_crit {
                     return Err(invalid(
                         "simulation.dt",
                         format!("{dt:e} s"),
-                        format!("at most the critical time step {:e} s (or leave dt out and set dt_factor)", sim.dt_crit),
+                        format!(
+                            "at most the critical time step {:e} s (or leave dt out and set dt_factor)",
+                            sim.dt_crit
+                        ),
                     )
                     .into());
                 }
@@ -379,13 +384,14 @@ impl<L: ContactLaw> Simulation<L> {
     fn estimate_critical_dt(&self, beta: f64) -> f64 {
         let p = &self.world.particles;
         let mats = &self.world.materials;
-        // Partner bodies: the smallest particle of each material, and each wall.
+        // Partner bodies: the smallest and the largest particle of each material (the
+        // stiffness may grow with the partner's size, as in Hertz), and each wall.
         let mut partners: Vec<(u16, f64, f64)> = Vec::new();
         for k in 0..mats.len() as u16 {
-            let smallest = (0..p.len())
-                .filter(|&i| p.material[i] == k)
-                .min_by(|&a, &b| p.radius[a].total_cmp(&p.radius[b]));
-            if let Some(i) = smallest {
+            let of_k = || (0..p.len()).filter(|&i| p.material[i] == k);
+            let smallest = of_k().min_by(|&a, &b| p.radius[a].total_cmp(&p.radius[b]));
+            let largest = of_k().max_by(|&a, &b| p.radius[a].total_cmp(&p.radius[b]));
+            for i in smallest.into_iter().chain(largest) {
                 partners.push((k, p.radius[i], p.mass[i]));
             }
         }
@@ -410,9 +416,7 @@ impl<L: ContactLaw> Simulation<L> {
                     radius: r,
                     mass,
                 };
-                let s = self
-                    .law
-                    .stiffness_bound(&self.law.params(&a, &b), 0.01 * rmin);
+                let s = self.law.stiffness_bound(&self.law.params(&a, &b), 0.01 * rmin);
                 k.normal = k.normal.max(s.normal);
                 k.tangential = k.tangential.max(s.tangential);
             }
@@ -535,15 +539,11 @@ impl<L: ContactLaw> Simulation<L> {
         let mut d: f64 = 0.0;
         for (w, r) in self.world.walls.iter().zip(&self.wall_ref) {
             d = d.max(match (&w.shape, &r.shape) {
-                (WallShape::Plane { point, .. }, WallShape::Plane { point: p0, .. }) => {
-                    (point - p0).norm()
-                }
+                (WallShape::Plane { point, .. }, WallShape::Plane { point: p0, .. }) => (point - p0).norm(),
                 (
                     WallShape::Cylinder { center, radius, .. },
                     WallShape::Cylinder {
-                        center: c0,
-                        radius: r0,
-                        ..
+                        center: c0, radius: r0, ..
                     },
                 ) => (center - c0).norm() + (radius - r0).abs(),
                 _ => f64::INFINITY,
@@ -573,8 +573,7 @@ impl<L: ContactLaw> Simulation<L> {
                 for k in 0..pairs.len() {
                     let [i, j] = pairs[k];
                     let (i, j) = (i as usize, j as usize);
-                    let Some(t) = geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j])
-                    else {
+                    let Some(t) = geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j]) else {
                         hist[k] = L::History::default();
                         out[k] = PairSlot::default();
                         continue;
@@ -650,14 +649,8 @@ impl<L: ContactLaw> Simulation<L> {
                     let (wi, i) = (pairs[k].0 as usize, pairs[k].1 as usize);
                     let wall = &walls[wi];
                     let touch = match &wall.shape {
-                        WallShape::Plane { point, normal } => {
-                            geom::sphere_plane(&p.pos[i], p.radius[i], point, normal)
-                        }
-                        WallShape::Cylinder {
-                            center,
-                            axis,
-                            radius,
-                        } => {
+                        WallShape::Plane { point, normal } => geom::sphere_plane(&p.pos[i], p.radius[i], point, normal),
+                        WallShape::Cylinder { center, axis, radius } => {
                             geom::sphere_in_cylinder(&p.pos[i], p.radius[i], center, axis, *radius)
                         }
                     };
@@ -775,18 +768,16 @@ impl<L: ContactLaw> Engine for Simulation<L> {
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
             let (i, j) = (i as usize, j as usize);
             if let Some(t) = geom::sphere_sphere(&p.pos[i], p.radius[i], &p.pos[j], p.radius[j]) {
-                elastic +=
-                    self.law
-                        .elastic_energy(&self.pair_params[k], t.overlap, &self.pair_hist[k]);
+                elastic += self
+                    .law
+                    .elastic_energy(&self.pair_params[k], t.overlap, &self.pair_hist[k]);
             }
         }
         for (k, &(wi, i)) in self.wall_pairs.iter().enumerate() {
             let i = i as usize;
             let gap = w.walls[wi as usize].gap(&p.pos[i], p.radius[i]);
             if gap < 0.0 {
-                elastic += self
-                    .law
-                    .elastic_energy(&self.wall_params[k], -gap, &self.wall_hist[k]);
+                elastic += self.law.elastic_energy(&self.wall_params[k], -gap, &self.wall_hist[k]);
             }
         }
         Energies {
@@ -872,8 +863,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
         let mut out = Vec::new();
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
             let (iu, ju) = (i as usize, j as usize);
-            if let Some(t) = geom::sphere_sphere(&p.pos[iu], p.radius[iu], &p.pos[ju], p.radius[ju])
-            {
+            if let Some(t) = geom::sphere_sphere(&p.pos[iu], p.radius[iu], &p.pos[ju], p.radius[ju]) {
                 out.push(ContactRecord {
                     a: i,
                     b: Some(j),

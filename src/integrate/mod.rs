@@ -51,8 +51,7 @@ pub fn leapfrog(
         inv_inertia,
         ..
     } = p;
-    let (force, torque, radius, inv_mass, inv_inertia) =
-        (&*force, &*torque, &*radius, &*inv_mass, &*inv_inertia);
+    let (force, torque, radius, inv_mass, inv_inertia) = (&*force, &*torque, &*radius, &*inv_mass, &*inv_inertia);
     let max_disp = pos
         .par_chunks_mut(CHUNK)
         .zip(vel.par_chunks_mut(CHUNK))

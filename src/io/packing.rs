@@ -15,6 +15,8 @@ pub struct PackingRow {
     pub r: f64,
     /// Material name, when the file has the column.
     pub material: Option<String>,
+    /// Line of the file the row came from (0 when not read from a file).
+    pub line: u64,
 }
 
 /// Read and check a packing file.
@@ -48,9 +50,12 @@ pub fn parse(bytes: &[u8]) -> Result<Vec<PackingRow>, String> {
     };
     let im = col("material");
     let mut rows = Vec::new();
-    for (k, rec) in rdr.records().enumerate() {
-        let line = k + 2;
-        let rec = rec.map_err(|e| format!("line {line}: {e}"))?;
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| match e.position() {
+            Some(p) => format!("line {}: {e}", p.line()),
+            None => e.to_string(),
+        })?;
+        let line = rec.position().map(|p| p.line()).unwrap_or(0);
         let num = |idx: usize, name: &str| -> Result<f64, String> {
             let s = rec
                 .get(idx)
@@ -72,7 +77,7 @@ pub fn parse(bytes: &[u8]) -> Result<Vec<PackingRow>, String> {
             .and_then(|i| rec.get(i))
             .map(str::to_string)
             .filter(|s| !s.is_empty());
-        rows.push(PackingRow { pos, r, material });
+        rows.push(PackingRow { pos, r, material, line });
     }
     if rows.is_empty() {
         return Err("no particle rows after the header".into());
@@ -86,11 +91,7 @@ pub fn write(path: &Path, rows: &[PackingRow]) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(f, "x,y,z,r{}", if with_mat { ",material" } else { "" })?;
     for r in rows {
-        write!(
-            f,
-            "{:.16e},{:.16e},{:.16e},{:.16e}",
-            r.pos.x, r.pos.y, r.pos.z, r.r
-        )?;
+        write!(f, "{:.16e},{:.16e},{:.16e},{:.16e}", r.pos.x, r.pos.y, r.pos.z, r.r)?;
         if with_mat {
             write!(f, ",{}", r.material.as_deref().unwrap_or(""))?;
         }
@@ -110,11 +111,13 @@ mod tests {
                 pos: V3::new(0.1, -1.0 / 3.0, 2e-3 * std::f64::consts::PI),
                 r: 0.41e-3 / 7.0,
                 material: Some("sand".into()),
+                line: 0,
             },
             PackingRow {
                 pos: V3::new(1e-300, 5.0, -0.0),
                 r: 1.1e-4,
                 material: None,
+                line: 0,
             },
         ];
         let dir = tempfile::tempdir().unwrap();
@@ -131,6 +134,9 @@ mod tests {
     fn errors_name_line_and_column() {
         let e = parse(b"x,y,z,r\n0,0,0,1e-3\n0,zero,0,1e-3\n").unwrap_err();
         assert!(e.contains("line 3") && e.contains("column y"), "{e}");
+        // Comment lines count: the bad value is on line 4 of the file.
+        let e = parse(b"x,y,z,r\n# a comment\n0,0,0,1e-3\n0,zero,0,1e-3\n").unwrap_err();
+        assert!(e.contains("line 4"), "{e}");
         let e = parse(b"a,b,c\n1,2,3\n").unwrap_err();
         assert!(e.contains("header"), "{e}");
         let e = parse(b"x,y,z,r\n0,0,0,-1\n").unwrap_err();

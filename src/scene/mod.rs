@@ -56,11 +56,7 @@ pub enum SceneError {
 }
 
 /// Shorthand for an [`SceneError::Invalid`].
-pub fn invalid(
-    field: impl Into<String>,
-    value: impl std::fmt::Display,
-    allowed: impl Into<String>,
-) -> SceneError {
+pub fn invalid(field: impl Into<String>, value: impl std::fmt::Display, allowed: impl Into<String>) -> SceneError {
     SceneError::Invalid {
         field: field.into(),
         value: value.to_string(),
@@ -430,11 +426,7 @@ pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
     }
     let scene = parse(&text, &path.display().to_string())?;
     let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    Ok(LoadedScene {
-        scene,
-        base_dir,
-        text,
-    })
+    Ok(LoadedScene { scene, base_dir, text })
 }
 
 /// One-line TOML error: message plus line and column.
@@ -469,34 +461,19 @@ fn unit3(field: &str, v: &[f64; 3]) -> Result<(), SceneError> {
     Ok(())
 }
 
-fn range(
-    field: &str,
-    x: f64,
-    lo: f64,
-    hi: f64,
-    lo_open: bool,
-    hi_open: bool,
-    unit: &str,
-) -> Result<(), SceneError> {
+fn range(field: &str, x: f64, lo: f64, hi: f64, lo_open: bool, hi_open: bool, unit: &str) -> Result<(), SceneError> {
     let ok_lo = if lo_open { x > lo } else { x >= lo };
     let ok_hi = if hi_open { x < hi } else { x <= hi };
     if x.is_finite() && ok_lo && ok_hi {
         return Ok(());
     }
-    let (l, h) = (
-        if lo_open { "(" } else { "[" },
-        if hi_open { ")" } else { "]" },
-    );
+    let (l, h) = (if lo_open { "(" } else { "[" }, if hi_open { ")" } else { "]" });
     let unit = if unit.is_empty() {
         String::new()
     } else {
         format!(" {unit}")
     };
-    Err(invalid(
-        field,
-        x,
-        format!("in {l}{lo}, {h_}{h}{unit}", h_ = fmt_hi(hi)),
-    ))
+    Err(invalid(field, x, format!("in {l}{lo}, {h_}{h}{unit}", h_ = fmt_hi(hi))))
 }
 
 fn fmt_hi(hi: f64) -> String {
@@ -510,27 +487,11 @@ fn fmt_hi(hi: f64) -> String {
 /// Check every field of a scene that does not depend on the particles' data.
 pub fn validate(s: &Scene) -> Result<(), SceneError> {
     let sim = &s.simulation;
-    range(
-        "simulation.duration",
-        sim.duration,
-        0.0,
-        1e6,
-        true,
-        false,
-        "s",
-    )?;
+    range("simulation.duration", sim.duration, 0.0, 1e6, true, false, "s")?;
     if let Some(dt) = sim.dt {
         range("simulation.dt", dt, 0.0, 1.0, true, false, "s")?;
     }
-    range(
-        "simulation.dt_factor",
-        sim.dt_factor,
-        0.0,
-        1.0,
-        true,
-        false,
-        "",
-    )?;
+    range("simulation.dt_factor", sim.dt_factor, 0.0, 1.0, true, false, "")?;
     if sim.output_interval == 0 {
         return Err(invalid("simulation.output_interval", 0, "at least 1 step"));
     }
@@ -557,11 +518,7 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
         }
     }
     if s.materials.is_empty() {
-        return Err(invalid(
-            "materials",
-            "[]",
-            "at least one [[materials]] entry",
-        ));
+        return Err(invalid("materials", "[]", "at least one [[materials]] entry"));
     }
     for (i, m) in s.materials.iter().enumerate() {
         let f = |k: &str| format!("materials[{i}].{k}");
@@ -597,19 +554,8 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
     for (i, p) in s.particles.iter().enumerate() {
         finite3(&format!("particles[{i}].position"), &p.position)?;
         finite3(&format!("particles[{i}].velocity"), &p.velocity)?;
-        finite3(
-            &format!("particles[{i}].angular_velocity"),
-            &p.angular_velocity,
-        )?;
-        range(
-            &format!("particles[{i}].radius"),
-            p.radius,
-            0.0,
-            1.0,
-            true,
-            false,
-            "m",
-        )?;
+        finite3(&format!("particles[{i}].angular_velocity"), &p.angular_velocity)?;
+        range(&format!("particles[{i}].radius"), p.radius, 0.0, 1.0, true, false, "m")?;
         if !has_material(&p.material) {
             return Err(invalid(
                 format!("particles[{i}].material"),
@@ -620,11 +566,7 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
     }
     if let Some(p) = &s.packing {
         if !has_material(&p.material) {
-            return Err(invalid(
-                "packing.material",
-                &p.material,
-                format!("one of: {}", names()),
-            ));
+            return Err(invalid("packing.material", &p.material, format!("one of: {}", names())));
         }
     }
     if let Some(g) = &s.generate {
@@ -638,15 +580,7 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
                 format!("one of: {}", names()),
             ));
         }
-        range(
-            "generate.diameter_min",
-            g.diameter_min,
-            0.0,
-            1.0,
-            true,
-            false,
-            "m",
-        )?;
+        range("generate.diameter_min", g.diameter_min, 0.0, 1.0, true, false, "m")?;
         range(
             "generate.diameter_max",
             g.diameter_max,
@@ -684,33 +618,9 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
                 z_max,
             } => {
                 finite3("generate.region.center", center)?;
-                range(
-                    "generate.region.radius",
-                    *radius,
-                    0.0,
-                    1e3,
-                    true,
-                    false,
-                    "m",
-                )?;
-                range(
-                    "generate.region.z_min",
-                    *z_min,
-                    -1e3,
-                    1e3,
-                    false,
-                    false,
-                    "m",
-                )?;
-                range(
-                    "generate.region.z_max",
-                    *z_max,
-                    *z_min,
-                    1e3,
-                    true,
-                    false,
-                    "m",
-                )?;
+                range("generate.region.radius", *radius, 0.0, 1e3, true, false, "m")?;
+                range("generate.region.z_min", *z_min, -1e3, 1e3, false, false, "m")?;
+                range("generate.region.z_max", *z_max, *z_min, 1e3, true, false, "m")?;
             }
         }
     }
@@ -732,15 +642,7 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
             WallCfg::Cylinder(c) => {
                 finite3(&format!("walls[{i}].center"), &c.center)?;
                 unit3(&format!("walls[{i}].axis"), &c.axis)?;
-                range(
-                    &format!("walls[{i}].radius"),
-                    c.radius,
-                    0.0,
-                    1e3,
-                    true,
-                    false,
-                    "m",
-                )?;
+                range(&format!("walls[{i}].radius"), c.radius, 0.0, 1e3, true, false, "m")?;
                 range(
                     &format!("walls[{i}].radial_velocity"),
                     c.radial_velocity,
@@ -761,11 +663,7 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
             ));
         }
         if let Some(n) = name {
-            if n.is_empty()
-                || !n
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-            {
+            if n.is_empty() || !n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
                 return Err(invalid(
                     format!("walls[{i}].name"),
                     n,

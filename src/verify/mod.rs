@@ -260,12 +260,7 @@ pub fn normal_impact_spheres(law: LawName) -> Vec<Row> {
         vec![material("grain", 1e7, 1e7, 0.5)],
         vec![
             sphere([0.0, 0.0, 0.0], r, [v, 0.0, 0.0], "grain"),
-            sphere(
-                [2.0 * r + 0.2 * v * t_expected, 0.0, 0.0],
-                r,
-                [-v, 0.0, 0.0],
-                "grain",
-            ),
+            sphere([2.0 * r + 0.2 * v * t_expected, 0.0, 0.0], r, [-v, 0.0, 0.0], "grain"),
         ],
         vec![],
         t_expected / 4000.0,
@@ -292,16 +287,8 @@ pub fn normal_impact_plane() -> Vec<Row> {
     let k = 1e7 * 2e7 / 3e7;
     let t_expected = PI * (mass(r) / k).sqrt();
     let s = scene(
-        vec![
-            material("grain", 1e7, 1e7, 0.5),
-            material("wall", 2e7, 2e7, 0.0),
-        ],
-        vec![sphere(
-            [0.0, 0.0, r + 0.1 * v * t_expected],
-            r,
-            [0.0, 0.0, -v],
-            "grain",
-        )],
+        vec![material("grain", 1e7, 1e7, 0.5), material("wall", 2e7, 2e7, 0.0)],
+        vec![sphere([0.0, 0.0, r + 0.1 * v * t_expected], r, [0.0, 0.0, -v], "grain")],
         vec![plane([0.0; 3], [0.0, 0.0, 1.0], [0.0; 3], "wall")],
         t_expected / 4000.0,
         1.0,
@@ -317,13 +304,7 @@ pub fn normal_impact_plane() -> Vec<Row> {
             imp.duration,
             5e-3,
         ),
-        row(
-            "normal impact on a plane",
-            "restitution",
-            1.0,
-            imp.vel[0].z / v,
-            5e-3,
-        ),
+        row("normal impact on a plane", "restitution", 1.0, imp.vel[0].z / v, 5e-3),
     ]
 }
 
@@ -339,12 +320,7 @@ pub fn viscous_restitution(e_req: f64) -> Vec<Row> {
     let t_expected = PI / ((k / m).sqrt() * (1.0 - beta * beta).sqrt());
     let mut s = scene(
         vec![material("grain", 1e7, 1e7, 0.5)],
-        vec![sphere(
-            [0.0, 0.0, r + 0.1 * v * t_expected],
-            r,
-            [0.0, 0.0, -v],
-            "grain",
-        )],
+        vec![sphere([0.0, 0.0, r + 0.1 * v * t_expected], r, [0.0, 0.0, -v], "grain")],
         vec![plane([0.0; 3], [0.0, 0.0, 1.0], [0.0; 3], "grain")],
         t_expected / 4000.0,
         1.0,
@@ -357,13 +333,7 @@ pub fn viscous_restitution(e_req: f64) -> Vec<Row> {
     let name = format!("viscous restitution e = {e_req}");
     vec![
         row(&name, "restitution", e_req, imp.vel[0].z / v, 5e-3),
-        row(
-            &name,
-            "contact duration (s)",
-            t_expected,
-            imp.duration,
-            5e-3,
-        ),
+        row(&name, "contact duration (s)", t_expected, imp.duration, 5e-3),
     ]
 }
 
@@ -386,12 +356,7 @@ pub fn oblique_impact() -> Vec<Row> {
                 material("grain", kn, kn * 2.0 / 7.0, mu),
                 material("wall", kn, kn * 2.0 / 7.0, mu),
             ],
-            vec![sphere(
-                [0.0, 0.0, r + 0.1 * vn * t],
-                r,
-                [vt, 0.0, -vn],
-                "grain",
-            )],
+            vec![sphere([0.0, 0.0, r + 0.1 * vn * t], r, [vt, 0.0, -vn], "grain")],
             vec![plane([0.0; 3], [0.0, 0.0, 1.0], [0.0; 3], "wall")],
             t / 4000.0,
             1.0,
@@ -406,13 +371,7 @@ pub fn oblique_impact() -> Vec<Row> {
         };
         let name = format!("oblique impact, {regime} (tan a = {tan_a})");
         let vz = imp.vel[0].z;
-        rows.push(row(
-            &name,
-            "tan of rebound angle",
-            vt_exp / vn,
-            imp.vel[0].x / vz,
-            5e-3,
-        ));
+        rows.push(row(&name, "tan of rebound angle", vt_exp / vn, imp.vel[0].x / vz, 5e-3));
         rows.push(row(
             &name,
             "rebound spin |w| r (m/s)",
@@ -462,13 +421,7 @@ pub fn sliding_under_load() -> Vec<Row> {
     let f_end = -e.world().walls[0].force.x;
     let t_half = half as f64 * dt;
     vec![
-        row(
-            "sliding under load",
-            "normal force (N)",
-            k * d0,
-            normal,
-            5e-3,
-        ),
+        row("sliding under load", "normal force (N)", k * d0, normal, 5e-3),
         row(
             "sliding under load",
             "Ft at t_sat/2 (N)",
@@ -476,13 +429,7 @@ pub fn sliding_under_load() -> Vec<Row> {
             f_half,
             5e-3,
         ),
-        row(
-            "sliding under load",
-            "saturated Ft = mu Fn (N)",
-            fmax,
-            f_end,
-            5e-3,
-        ),
+        row("sliding under load", "saturated Ft = mu Fn (N)", fmax, f_end, 5e-3),
     ]
 }
 
@@ -536,10 +483,7 @@ pub fn gas_energy_drift(count: usize, steps: u64) -> Row {
     e.compute_forces();
     let e1 = e.energies().balance();
     // The check means something only if the spheres collided often.
-    assert!(
-        collisions > 20 * count,
-        "gas too dilute: {collisions} contact-steps"
-    );
+    assert!(collisions > 20 * count, "gas too dilute: {collisions} contact-steps");
     Row {
         test: format!("undamped gas, {count} spheres"),
         quantity: format!("energy drift over {steps} steps"),

@@ -86,9 +86,7 @@ pub fn draw_diameter(cfg: &GenerateCfg, rng: &mut Rng) -> f64 {
 /// given seed.
 pub fn place(cfg: &GenerateCfg, field: &str) -> Result<Vec<(V3, f64, V3)>, SceneError> {
     let mut rng = Rng::new(cfg.seed);
-    let radii: Vec<f64> = (0..cfg.count)
-        .map(|_| 0.5 * draw_diameter(cfg, &mut rng))
-        .collect();
+    let radii: Vec<f64> = (0..cfg.count).map(|_| 0.5 * draw_diameter(cfg, &mut rng)).collect();
     let rmax = radii.iter().cloned().fold(0.0, f64::max);
     let (lo, hi) = region_bounds(&cfg.region);
     let cell = 2.0 * rmax;
@@ -123,12 +121,7 @@ pub fn place(cfg: &GenerateCfg, field: &str) -> Result<Vec<(V3, f64, V3)>, Scene
                 for dy in -1i64..=1 {
                     for dz in -1i64..=1 {
                         let (i, j, k) = (c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz);
-                        if i < 0
-                            || j < 0
-                            || k < 0
-                            || i >= dims[0] as i64
-                            || j >= dims[1] as i64
-                            || k >= dims[2] as i64
+                        if i < 0 || j < 0 || k < 0 || i >= dims[0] as i64 || j >= dims[1] as i64 || k >= dims[2] as i64
                         {
                             continue;
                         }

@@ -44,16 +44,7 @@ impl Particles {
 
     /// Append a sphere of the given density (kg/m^3).
     #[allow(clippy::too_many_arguments)]
-    pub fn push(
-        &mut self,
-        pos: V3,
-        radius: f64,
-        density: f64,
-        material: u16,
-        vel: V3,
-        omega: V3,
-        fixed: bool,
-    ) {
+    pub fn push(&mut self, pos: V3, radius: f64, density: f64, material: u16, vel: V3, omega: V3, fixed: bool) {
         let mass = density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
         let inertia = 0.4 * mass * radius * radius;
         self.pos.push(pos);
@@ -65,8 +56,7 @@ impl Particles {
         self.mass.push(mass);
         self.inertia.push(inertia);
         self.inv_mass.push(if fixed { 0.0 } else { 1.0 / mass });
-        self.inv_inertia
-            .push(if fixed { 0.0 } else { 1.0 / inertia });
+        self.inv_inertia.push(if fixed { 0.0 } else { 1.0 / inertia });
         self.material.push(material);
     }
 
@@ -168,14 +158,10 @@ impl Wall {
     /// Gap between the wall and a sphere, m (negative when overlapping).
     pub fn gap(&self, x: &V3, r: f64) -> f64 {
         match &self.shape {
-            WallShape::Plane { point, normal } => {
-                crate::contact::geom::plane_gap(x, r, point, normal)
+            WallShape::Plane { point, normal } => crate::contact::geom::plane_gap(x, r, point, normal),
+            WallShape::Cylinder { center, axis, radius } => {
+                crate::contact::geom::cylinder_gap(x, r, center, axis, *radius)
             }
-            WallShape::Cylinder {
-                center,
-                axis,
-                radius,
-            } => crate::contact::geom::cylinder_gap(x, r, center, axis, *radius),
         }
     }
 }
