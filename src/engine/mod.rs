@@ -891,3 +891,89 @@ impl<L: ContactLaw> Engine for Simulation<L> {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::linear::Linear;
+    use crate::scene::{GenerateCfg, RegionCfg, SizeDistribution};
+    use crate::verify::{material, plane, scene};
+
+    /// A box of 6 walls holding `count` grains with gravity, friction and damping.
+    fn boxed(count: usize) -> Scene {
+        let side = 0.9e-3 * (count as f64).cbrt();
+        let w = "wall";
+        let mut s = scene(
+            vec![material("grain", 1e7, 1e7, 0.5), material(w, 2e7, 2e7, 0.3)],
+            vec![],
+            vec![
+                plane([0.0; 3], [1.0, 0.0, 0.0], [0.0; 3], w),
+                plane([side, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0; 3], w),
+                plane([0.0; 3], [0.0, 1.0, 0.0], [0.0; 3], w),
+                plane([0.0, side, 0.0], [0.0, -1.0, 0.0], [0.0; 3], w),
+                plane([0.0; 3], [0.0, 0.0, 1.0], [0.0; 3], w),
+                plane([0.0, 0.0, side], [0.0, 0.0, -1.0], [-1e-3, 0.0, -0.05], w),
+            ],
+            1.0,
+            1.0,
+        );
+        s.simulation.dt = None;
+        s.simulation.gravity = [0.0, 0.0, -9.81];
+        s.damping.local = 0.2;
+        s.damping.normal_ratio = Some(0.1);
+        s.generate = Some(GenerateCfg {
+            count,
+            material: "grain".into(),
+            seed: 3,
+            diameter_min: 0.62e-3,
+            diameter_max: 0.82e-3,
+            distribution: SizeDistribution::Gaussian,
+            diameter_std: None,
+            speed: 2.0,
+            max_attempts: 100_000,
+            region: RegionCfg::Box {
+                lo: [0.0; 3],
+                hi: [side; 3],
+            },
+        });
+        s
+    }
+
+    #[test]
+    fn forces_on_particles_and_walls_balance() {
+        let mut e = Simulation::<Linear>::from_scene(&boxed(400), Path::new(".")).unwrap();
+        let mut checked = 0;
+        for step in 0..3000 {
+            e.compute_forces();
+            if step % 100 == 0 && e.contact_count().0 > 0 {
+                let p = &e.world.particles;
+                let sum: V3 = p.force.iter().sum();
+                let weight: V3 = p.mass.iter().map(|m| e.world.gravity * *m).sum();
+                let walls: V3 = e.world.walls.iter().map(|w| w.force).sum();
+                let scale: f64 = p.force.iter().map(|f| f.norm()).sum::<f64>() + weight.norm();
+                assert!((sum - (weight - walls)).norm() < 1e-12 * scale, "step {step}");
+                checked += 1;
+            }
+            e.advance();
+        }
+        assert!(checked > 10);
+    }
+
+    #[test]
+    fn rebuilding_every_step_changes_nothing() {
+        // Histories are carried across rebuilds: forcing a rebuild at every step must
+        // give exactly the same trajectory as the skin criterion.
+        let s = boxed(300);
+        let mut a = Simulation::<Linear>::from_scene(&s, Path::new(".")).unwrap();
+        let mut b = Simulation::<Linear>::from_scene(&s, Path::new(".")).unwrap();
+        for _ in 0..4000 {
+            a.step();
+            b.invalidate_neighbours();
+            b.step();
+        }
+        assert!(b.rebuilds() > 10 * a.rebuilds());
+        assert!(a.contact_count().0 > 0);
+        assert_eq!(a.world.particles.pos, b.world.particles.pos);
+        assert_eq!(a.world.particles.omega, b.world.particles.omega);
+    }
+}
