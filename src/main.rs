@@ -27,15 +27,15 @@ enum Command {
         /// Output directory.
         #[arg(short, long, default_value = "hydem-run")]
         out: PathBuf,
-        /// Worker threads (0: one per core).
-        #[arg(short = 'j', long, default_value_t = 0)]
-        threads: usize,
+        /// Worker threads (0: one per core; at most 256).
+        #[arg(short = 'j', long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
+        threads: u16,
     },
     /// Run the elementary verification tests and print the table.
     Verify {
-        /// Worker threads (0: one per core).
-        #[arg(short = 'j', long, default_value_t = 1)]
-        threads: usize,
+        /// Worker threads (0: one per core; at most 256).
+        #[arg(short = 'j', long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(0..=256))]
+        threads: u16,
     },
     /// Embedded scenes.
     Scene {
@@ -89,7 +89,7 @@ fn real_main() -> Result<ExitCode> {
             let loaded = resolve(&name)?;
             let opts = hydem::run::RunOptions {
                 out_dir: out.clone(),
-                threads,
+                threads: threads as usize,
             };
             let s = hydem::run::run_scene(&loaded, &opts)?;
             println!(
@@ -107,7 +107,7 @@ fn real_main() -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Verify { threads } => {
-            let rows = hydem::run::with_threads(threads, hydem::verify::run_all)?;
+            let rows = hydem::run::with_threads(threads as usize, hydem::verify::run_all)?;
             print!("{}", hydem::verify::table(&rows));
             let failed = rows.iter().filter(|r| !r.pass()).count();
             if failed > 0 {

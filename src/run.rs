@@ -17,12 +17,12 @@ pub enum RunError {
     #[error(transparent)]
     Engine(#[from] EngineError),
     /// Writing output failed.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}: {err}")]
     Io {
         /// File.
         path: String,
         /// OS error.
-        source: std::io::Error,
+        err: std::io::Error,
     },
     /// The thread pool could not be built.
     #[error("cannot start {threads} threads: {msg}")]
@@ -35,9 +35,9 @@ pub enum RunError {
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
-    move |source| RunError::Io {
+    move |err| RunError::Io {
         path: path.display().to_string(),
-        source,
+        err,
     }
 }
 
@@ -182,13 +182,14 @@ pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> Re
 /// Run a scene for its duration, writing `series.csv` as it goes and `summary.json`
 /// at the end.
 pub fn run_scene(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError> {
-    std::fs::create_dir_all(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
     with_threads(opts.threads, || run_inner(loaded, opts))?
 }
 
 fn run_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError> {
     let scene = &loaded.scene;
+    // Compile first, so that a refused scene leaves no output directory behind.
     let mut e = build_engine(scene, &loaded.base_dir)?;
+    std::fs::create_dir_all(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
     let series_path = opts.out_dir.join("series.csv");
     let mut series = SeriesWriter::create(&series_path, &series_header(e.as_ref())).map_err(io_err(&series_path))?;
     let dt = e.world().dt;

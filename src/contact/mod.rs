@@ -177,7 +177,17 @@ pub fn rotate_tangential(v: V3, g: &ContactGeom, mode: ShearRotation, dt: f64) -
     if mode == ShearRotation::Rotate {
         let angle = 0.5 * (g.omega_a + g.omega_b).dot(&n) * dt;
         if angle != 0.0 {
-            let (s, c) = angle.sin_cos();
+            // Per-step angles are tiny (omega dt ~ 1e-6): a Taylor series to fifth
+            // order is exact to rounding below 1e-3 rad and far cheaper than sin_cos.
+            let (s, c) = if angle.abs() < 1e-3 {
+                let a2 = angle * angle;
+                (
+                    angle * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0)),
+                    1.0 - a2 / 2.0 * (1.0 - a2 / 12.0),
+                )
+            } else {
+                angle.sin_cos()
+            };
             t = t * c + n.cross(&t) * s;
         }
     }

@@ -248,7 +248,13 @@ impl<L: ContactLaw> Simulation<L> {
         }
         if let Some(g) = &scene.generate {
             let m = mat_index(&g.material);
-            for (x, r, v) in crate::world::generate::place(g, "generate")? {
+            let existing: Vec<(V3, f64)> = particles
+                .pos
+                .iter()
+                .cloned()
+                .zip(particles.radius.iter().cloned())
+                .collect();
+            for (x, r, v) in crate::world::generate::place(g, "generate", &existing)? {
                 particles.push(x, r, materials[m as usize].density, m, v, V3::zeros(), false);
             }
         }

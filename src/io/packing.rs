@@ -52,10 +52,10 @@ pub fn parse(bytes: &[u8]) -> Result<Vec<PackingRow>, String> {
     let mut rows = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| match e.position() {
-            Some(p) => format!("line {}: {e}", p.line()),
+            Some(p) => format!("line {}: {e}", line_at(bytes, p.byte())),
             None => e.to_string(),
         })?;
-        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        let line = rec.position().map(|p| line_at(bytes, p.byte())).unwrap_or(0);
         let num = |idx: usize, name: &str| -> Result<f64, String> {
             let s = rec
                 .get(idx)
@@ -83,6 +83,16 @@ pub fn parse(bytes: &[u8]) -> Result<Vec<PackingRow>, String> {
         return Err("no particle rows after the header".into());
     }
     Ok(rows)
+}
+
+/// 1-based line of the first non-newline byte at or after `offset` (the csv crate's
+/// own line count is off after blank lines and with CRLF endings).
+fn line_at(bytes: &[u8], offset: u64) -> u64 {
+    let mut o = (offset as usize).min(bytes.len());
+    while o < bytes.len() && (bytes[o] == b'\n' || bytes[o] == b'\r') {
+        o += 1;
+    }
+    1 + bytes[..o].iter().filter(|&&b| b == b'\n').count() as u64
 }
 
 /// Write a packing file (17 significant digits).
@@ -137,6 +147,10 @@ mod tests {
         // Comment lines count: the bad value is on line 4 of the file.
         let e = parse(b"x,y,z,r\n# a comment\n0,0,0,1e-3\n0,zero,0,1e-3\n").unwrap_err();
         assert!(e.contains("line 4"), "{e}");
+        let e = parse(b"x,y,z,r\n0,0,0,1e-3\n\n\n0,zero,0,1e-3\n").unwrap_err();
+        assert!(e.contains("line 5"), "{e}");
+        let e = parse(b"x,y,z,r\r\n0,0,0,1e-3\r\n0,zero,0,1e-3\r\n").unwrap_err();
+        assert!(e.contains("line 3"), "{e}");
         let e = parse(b"a,b,c\n1,2,3\n").unwrap_err();
         assert!(e.contains("header"), "{e}");
         let e = parse(b"x,y,z,r\n0,0,0,-1\n").unwrap_err();

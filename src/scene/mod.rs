@@ -14,12 +14,12 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     /// The file could not be read.
-    #[error("cannot read scene file {path}: {source}")]
+    #[error("cannot read scene file {path}: {err}")]
     Io {
         /// File path.
         path: String,
         /// OS error.
-        source: std::io::Error,
+        err: std::io::Error,
     },
     /// The file is not UTF-8 text.
     #[error("scene file {path} is not UTF-8 text (is it a binary file?)")]
@@ -412,9 +412,9 @@ pub fn parse(text: &str, origin: &str) -> Result<Scene, SceneError> {
 
 /// Read and validate a scene file.
 pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
-    let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
+    let bytes = std::fs::read(path).map_err(|err| SceneError::Io {
         path: path.display().to_string(),
-        source,
+        err,
     })?;
     let text = String::from_utf8(bytes).map_err(|_| SceneError::NotText {
         path: path.display().to_string(),
@@ -455,7 +455,7 @@ fn finite3(field: &str, v: &[f64; 3]) -> Result<(), SceneError> {
 fn unit3(field: &str, v: &[f64; 3]) -> Result<(), SceneError> {
     finite3(field, v)?;
     let n2: f64 = v.iter().map(|x| x * x).sum();
-    if !(n2 > 0.0) {
+    if n2 == 0.0 {
         return Err(invalid(field, format!("{v:?}"), "a non-zero vector"));
     }
     Ok(())
@@ -602,7 +602,7 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
                 finite3("generate.region.lo", lo)?;
                 finite3("generate.region.hi", hi)?;
                 for k in 0..3 {
-                    if !(hi[k] > lo[k]) {
+                    if hi[k] <= lo[k] {
                         return Err(invalid(
                             format!("generate.region.hi[{k}]"),
                             hi[k],

@@ -84,12 +84,15 @@ pub fn draw_diameter(cfg: &GenerateCfg, rng: &mut Rng) -> f64 {
 
 /// Random non-overlapping spheres: `(centre, radius, velocity)`, in a fixed order for a
 /// given seed.
-pub fn place(cfg: &GenerateCfg, field: &str) -> Result<Vec<(V3, f64, V3)>, SceneError> {
+/// Spheres already present (`existing`: centre, radius) are obstacles.
+pub fn place(cfg: &GenerateCfg, field: &str, existing: &[(V3, f64)]) -> Result<Vec<(V3, f64, V3)>, SceneError> {
     let mut rng = Rng::new(cfg.seed);
     let radii: Vec<f64> = (0..cfg.count).map(|_| 0.5 * draw_diameter(cfg, &mut rng)).collect();
     let rmax = radii.iter().cloned().fold(0.0, f64::max);
+    let rmax_old = existing.iter().map(|e| e.1).fold(0.0, f64::max);
     let (lo, hi) = region_bounds(&cfg.region);
-    let cell = 2.0 * rmax;
+    // Any overlapping pair lies within one cell of each other.
+    let cell = 2.0 * rmax.max(0.5 * (rmax + rmax_old));
     let dims: Vec<usize> = (0..3)
         .map(|k| (((hi[k] - lo[k]) / cell).ceil() as usize).max(1))
         .collect();
@@ -110,6 +113,17 @@ pub fn place(cfg: &GenerateCfg, field: &str) -> Result<Vec<(V3, f64, V3)>, Scene
         c
     };
     let mut out: Vec<(V3, f64, V3)> = Vec::with_capacity(cfg.count);
+    // Obstacles: the existing spheres near the region, then the placed ones.
+    let reach = rmax + rmax_old;
+    let mut all: Vec<(V3, f64)> = existing
+        .iter()
+        .filter(|(x, _)| (0..3).all(|k| x[k] > lo[k] - reach && x[k] < hi[k] + reach))
+        .cloned()
+        .collect();
+    for (k, (x, _)) in all.iter().enumerate() {
+        let c = cell_of(x);
+        grid[(c[0] * dims[1] + c[1]) * dims[2] + c[2]].push(k as u32);
+    }
     for (idx, &r) in radii.iter().enumerate() {
         let mut placed = false;
         for _ in 0..cfg.max_attempts {
@@ -127,7 +141,7 @@ pub fn place(cfg: &GenerateCfg, field: &str) -> Result<Vec<(V3, f64, V3)>, Scene
                         }
                         let id = (i as usize * dims[1] + j as usize) * dims[2] + k as usize;
                         for &o in &grid[id] {
-                            let (xo, ro, _) = &out[o as usize];
+                            let (xo, ro) = &all[o as usize];
                             if (x - xo).norm_squared() < (r + ro) * (r + ro) {
                                 ok = false;
                                 break 'search;
@@ -138,7 +152,8 @@ pub fn place(cfg: &GenerateCfg, field: &str) -> Result<Vec<(V3, f64, V3)>, Scene
             }
             if ok {
                 let id = (c[0] * dims[1] + c[1]) * dims[2] + c[2];
-                grid[id].push(out.len() as u32);
+                grid[id].push(all.len() as u32);
+                all.push((x, r));
                 let v = if cfg.speed > 0.0 {
                     rng.unit_vector() * rng.range(0.0, cfg.speed)
                 } else {

@@ -1,0 +1,121 @@
+//! The command line: help, the default run, `verify`, the preset commands and their
+//! errors.
+
+mod common;
+
+use common::{hydem, one_line_error_problem, read_series, read_summary};
+use predicates::prelude::*;
+use std::time::Instant;
+
+const SUBCOMMANDS: &[&[&str]] = &[
+    &["run"],
+    &["verify"],
+    &["scene"],
+    &["scene", "list"],
+    &["scene", "show"],
+    &["check"],
+];
+
+#[test]
+fn help_exits_zero() {
+    hydem(30)
+        .arg("--help")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("Usage"));
+    for cmd in SUBCOMMANDS {
+        let out = hydem(30).args(*cmd).arg("--help").assert().success();
+        let stdout = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+        assert!(
+            stdout.contains("Usage"),
+            "`hydem {} --help` printed: {stdout}",
+            cmd.join(" ")
+        );
+    }
+    hydem(30)
+        .arg("--version")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(env!("CARGO_PKG_VERSION")));
+}
+
+#[test]
+fn run_without_a_scene_runs_the_default_preset() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("default");
+    let t0 = Instant::now();
+    hydem(60)
+        .args(["run", "-o", out.to_str().unwrap()])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("settle-small"));
+    println!("default run: {:.1} s", t0.elapsed().as_secs_f64());
+    let s = read_summary(&out.join("summary.json"));
+    assert_eq!(s["scene"], "settle-small");
+    assert_eq!(s["particles"], 500);
+    assert!(s["steps"].as_u64().unwrap() > 0);
+    let (header, rows) = read_series(&out.join("series.csv"));
+    assert!(header.len() > 10 && rows.len() >= 2, "{header:?}");
+}
+
+#[test]
+fn verify_passes() {
+    hydem(120)
+        .arg("verify")
+        .assert()
+        .success()
+        .stdout(predicate::str::is_match(r"all \d+ checks within tolerance").unwrap());
+}
+
+#[test]
+fn scene_list_and_show() {
+    hydem(30)
+        .args(["scene", "list"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("settle-small"));
+    let out = hydem(30).args(["scene", "show", "settle-small"]).assert().success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    let value: toml::Value = toml::from_str(&text).expect("`scene show` prints TOML");
+    assert_eq!(value["name"].as_str(), Some("settle-small"));
+    hydem::scene::parse(&text, "scene show settle-small").expect("a valid scene");
+}
+
+/// A failure that must be a one-line message containing `needle`.
+fn assert_one_line_error(args: &[&str], needle: &str) {
+    let o = hydem(30).args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "`hydem {}` succeeded", args.join(" "));
+    if let Some(p) = one_line_error_problem(&stderr) {
+        panic!("`hydem {}`: {p}", args.join(" "));
+    }
+    assert!(
+        stderr.contains(needle),
+        "`hydem {}`: stderr lacks `{needle}`: {stderr}",
+        args.join(" ")
+    );
+}
+
+#[test]
+fn unknown_preset_is_a_one_line_error() {
+    assert_one_line_error(&["scene", "show", "no-such-preset"], "no-such-preset");
+    assert_one_line_error(&["check", "no-such-preset"], "no-such-preset");
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("o");
+    assert_one_line_error(
+        &["run", "no-such-preset", "-o", out.to_str().unwrap()],
+        "no-such-preset",
+    );
+}
+
+#[test]
+fn unwritable_output_directory_is_a_one_line_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("a-file");
+    std::fs::write(&file, b"not a directory").unwrap();
+    let scene = common::scenes("good").join("two-spheres.toml");
+    assert_one_line_error(
+        &["run", scene.to_str().unwrap(), "-o", file.to_str().unwrap()],
+        "a-file",
+    );
+}
