@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use std::path::Path;
 
 /// Items per parallel task in the contact loops (fixed: determinism).
-pub const CHUNK: usize = 1024;
+pub const CHUNK: usize = 256;
 
 /// Errors from building or running an engine.
 #[derive(Debug, thiserror::Error)]

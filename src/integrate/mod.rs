@@ -10,7 +10,7 @@ use crate::V3;
 use rayon::prelude::*;
 
 /// Particles per parallel task (fixed: determinism).
-pub const CHUNK: usize = 1024;
+pub const CHUNK: usize = 256;
 
 /// The damping force `-alpha |F| sign(v)` per component.
 #[inline(always)]
