@@ -50,12 +50,13 @@ pub fn parse(bytes: &[u8]) -> Result<Vec<PackingRow>, String> {
     };
     let im = col("material");
     let mut rows = Vec::new();
+    let mut lines = LineCounter::new(bytes);
     for rec in rdr.records() {
         let rec = rec.map_err(|e| match e.position() {
-            Some(p) => format!("line {}: {e}", line_at(bytes, p.byte())),
+            Some(p) => format!("line {}: {e}", lines.line_at(p.byte())),
             None => e.to_string(),
         })?;
-        let line = rec.position().map(|p| line_at(bytes, p.byte())).unwrap_or(0);
+        let line = rec.position().map(|p| lines.line_at(p.byte())).unwrap_or(0);
         let num = |idx: usize, name: &str| -> Result<f64, String> {
             let s = rec
                 .get(idx)
@@ -85,14 +86,32 @@ pub fn parse(bytes: &[u8]) -> Result<Vec<PackingRow>, String> {
     Ok(rows)
 }
 
-/// 1-based line of the first non-newline byte at or after `offset` (the csv crate's
-/// own line count is off after blank lines and with CRLF endings).
-fn line_at(bytes: &[u8], offset: u64) -> u64 {
-    let mut o = (offset as usize).min(bytes.len());
-    while o < bytes.len() && (bytes[o] == b'\n' || bytes[o] == b'\r') {
-        o += 1;
+/// Line numbers from byte offsets (the csv crate's own line count is off after blank
+/// lines and with CRLF endings). Offsets must be asked for in increasing order; the
+/// count runs on from the last one, so a whole file costs O(size).
+struct LineCounter<'a> {
+    bytes: &'a [u8],
+    offset: usize,
+    line: u64,
+}
+
+impl<'a> LineCounter<'a> {
+    fn new(bytes: &'a [u8]) -> Self {
+        LineCounter { bytes, offset: 0, line: 1 }
     }
-    1 + bytes[..o].iter().filter(|&&b| b == b'\n').count() as u64
+    /// 1-based line of the first non-newline byte at or after `offset`.
+    fn line_at(&mut self, offset: u64) -> u64 {
+        let b = self.bytes;
+        let mut o = (offset as usize).min(b.len());
+        while o < b.len() && (b[o] == b'\n' || b[o] == b'\r') {
+            o += 1;
+        }
+        if o >= self.offset {
+            self.line += b[self.offset..o].iter().filter(|&&c| c == b'\n').count() as u64;
+            self.offset = o;
+        }
+        self.line
+    }
 }
 
 /// Write a packing file (17 significant digits).
