@@ -197,11 +197,13 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
     let every = scene.simulation.output_interval;
     let t0 = Instant::now();
     for s in 0..steps {
-        e.compute_forces();
         if s % every == 0 {
+            e.compute_forces();
             series.row(&series_row(e.as_ref())).map_err(io_err(&series_path))?;
+            e.advance();
+        } else {
+            e.step();
         }
-        e.advance();
     }
     let wall = t0.elapsed().as_secs_f64();
     e.compute_forces();

@@ -31,7 +31,7 @@ pub fn sphere_sphere(xa: &V3, ra: f64, xb: &V3, rb: f64) -> Option<Touch> {
     let dist = d2.sqrt();
     let overlap = sum - dist;
     Some(Touch {
-        normal: d / dist,
+        normal: d * (1.0 / dist),
         overlap,
         arm_a: ra - 0.5 * overlap,
         arm_b: rb - 0.5 * overlap,
@@ -67,7 +67,7 @@ pub fn sphere_in_cylinder(x: &V3, r: f64, center: &V3, axis: &V3, radius: f64) -
         return None;
     }
     Some(Touch {
-        normal: rho / rho_n,
+        normal: rho * (1.0 / rho_n),
         overlap,
         arm_a: r - 0.5 * overlap,
         arm_b: 0.0,

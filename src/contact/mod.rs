@@ -173,7 +173,21 @@ pub fn rotate_tangential(v: V3, g: &ContactGeom, mode: ShearRotation, dt: f64) -
     if mag2 == 0.0 {
         return v;
     }
-    let mut t = v - n * n.dot(&v);
+    let out_of_plane = n.dot(&v);
+    let mut t = v - n * out_of_plane;
+    // The twist below keeps |t|; restoring |v| after the projection means scaling by
+    // 1 / sqrt(1 - eps), eps = (n.v)^2 / |v|^2. Per step the plane tilts by ~1e-6 rad,
+    // so eps ~ 1e-12: a two-term series is exact to rounding and avoids a division and
+    // a square root on the critical path of the contact loop.
+    let p2 = out_of_plane * out_of_plane;
+    let scale = if p2 == 0.0 {
+        1.0
+    } else if p2 < 1e-4 * mag2 {
+        let eps = p2 / mag2;
+        1.0 + eps * (0.5 + 0.375 * eps)
+    } else {
+        (mag2 / (mag2 - p2).max(f64::MIN_POSITIVE)).sqrt()
+    };
     if mode == ShearRotation::Rotate {
         let angle = 0.5 * (g.omega_a + g.omega_b).dot(&n) * dt;
         if angle != 0.0 {
@@ -181,9 +195,10 @@ pub fn rotate_tangential(v: V3, g: &ContactGeom, mode: ShearRotation, dt: f64) -
             // order is exact to rounding below 1e-3 rad and far cheaper than sin_cos.
             let (s, c) = if angle.abs() < 1e-3 {
                 let a2 = angle * angle;
+                // Multiplications by constant reciprocals: no division in the loop.
                 (
-                    angle * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0)),
-                    1.0 - a2 / 2.0 * (1.0 - a2 / 12.0),
+                    angle * (1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0))),
+                    1.0 - a2 * 0.5 * (1.0 - a2 * (1.0 / 12.0)),
                 )
             } else {
                 angle.sin_cos()
@@ -191,11 +206,11 @@ pub fn rotate_tangential(v: V3, g: &ContactGeom, mode: ShearRotation, dt: f64) -
             t = t * c + n.cross(&t) * s;
         }
     }
-    let t2 = t.norm_squared();
-    if t2 > 0.0 {
-        t *= (mag2 / t2).sqrt();
+    if p2 >= mag2 {
+        // The stored force was along the new normal: nothing of it lies in the plane.
+        return V3::zeros();
     }
-    t
+    t * scale
 }
 
 /// Damping ratio from a coefficient of restitution for a linear spring-dashpot

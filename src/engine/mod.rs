@@ -102,14 +102,18 @@ pub trait Engine: Send {
     fn world_mut(&mut self) -> &mut World;
     /// Force the neighbour list to be rebuilt at the next step.
     fn invalidate_neighbours(&mut self);
-    /// Compute contact forces for the current positions (first half of a step).
+    /// Compute contact forces and the net force on every particle for the current
+    /// positions (first half of a step; measurements may follow).
     fn compute_forces(&mut self);
     /// Integrate, move walls and advance time (second half of a step).
     fn advance(&mut self);
-    /// One whole step.
+    /// One whole step; `control` runs after the contact forces (wall forces are
+    /// known) and before integration, and may change wall velocities. Faster than
+    /// `compute_forces` + `advance`: the per-particle gather is fused with integration.
+    fn step_with(&mut self, control: &mut dyn FnMut(&mut World));
+    /// One whole step without control.
     fn step(&mut self) {
-        self.compute_forces();
-        self.advance();
+        self.step_with(&mut |_| {});
     }
     /// Energies; call between `compute_forces` and `advance`.
     fn energies(&self) -> Energies;
@@ -179,8 +183,15 @@ pub struct Simulation<L: ContactLaw> {
     wall_ref: Vec<Wall>,
     max_disp: f64,
     needs_rebuild: bool,
+    forces_gathered: bool,
     rebuilds: u64,
-    chunk_sums: Vec<f64>,
+    // per-particle wall slots (CSR), like `adj` for pairs
+    wadj_start: Vec<u32>,
+    wadj: Vec<u32>,
+    // one value per parallel chunk, summed in order (determinism)
+    pair_sums: Vec<f64>,
+    wall_sums: Vec<f64>,
+    particle_sums: Vec<f64>,
     // energy ledger
     dissipated: f64,
     external_work: f64,
@@ -348,8 +359,13 @@ impl<L: ContactLaw> Simulation<L> {
             wall_ref: Vec::new(),
             max_disp: 0.0,
             needs_rebuild: true,
+            forces_gathered: false,
             rebuilds: 0,
-            chunk_sums: Vec::new(),
+            wadj_start: Vec::new(),
+            wadj: Vec::new(),
+            pair_sums: Vec::new(),
+            wall_sums: Vec::new(),
+            particle_sums: Vec::new(),
             dissipated: 0.0,
             external_work: 0.0,
         };
@@ -530,14 +546,25 @@ impl<L: ContactLaw> Simulation<L> {
         self.max_disp = 0.0;
         self.needs_rebuild = false;
         self.rebuilds += 1;
-        let nchunks = self
-            .pairs
-            .len()
-            .div_ceil(CHUNK)
-            .max(self.wall_pairs.len().div_ceil(CHUNK))
-            .max(n.div_ceil(CHUNK))
-            .max(1);
-        self.chunk_sums.resize(nchunks, 0.0);
+        // Wall slots per particle, in slot order.
+        self.wadj_start.clear();
+        self.wadj_start.resize(n + 1, 0);
+        for &(_, i) in &self.wall_pairs {
+            self.wadj_start[i as usize + 1] += 1;
+        }
+        for i in 0..n {
+            self.wadj_start[i + 1] += self.wadj_start[i];
+        }
+        self.wadj.clear();
+        self.wadj.resize(self.wall_pairs.len(), 0);
+        let mut fill: Vec<u32> = self.wadj_start[..n].to_vec();
+        for (slot, &(_, i)) in self.wall_pairs.iter().enumerate() {
+            self.wadj[fill[i as usize] as usize] = slot as u32;
+            fill[i as usize] += 1;
+        }
+        self.pair_sums.resize(self.pairs.len().div_ceil(CHUNK), 0.0);
+        self.wall_sums.resize(self.wall_pairs.len().div_ceil(CHUNK), 0.0);
+        self.particle_sums.resize(n.div_ceil(integrate::CHUNK), 0.0);
     }
 
     /// Largest distance any wall moved since the last rebuild, m.
@@ -558,158 +585,265 @@ impl<L: ContactLaw> Simulation<L> {
         d
     }
 
-    fn sum_chunks(&self, n: usize) -> f64 {
-        self.chunk_sums[..n].iter().sum()
+    fn rebuild_if_needed(&mut self) {
+        let skin = self.world.skin;
+        if self.needs_rebuild
+            || self.ref_pos.len() != self.world.particles.len()
+            || self.wall_ref.len() != self.world.walls.len()
+            || 2.0 * self.max_disp >= skin
+            || self.max_disp + self.wall_drift() >= skin
+        {
+            self.rebuild();
+        }
     }
 
-    fn pair_forces(&mut self) {
-        let p = &self.world.particles;
-        let (pos, vel, omega, radius) = (&p.pos, &p.vel, &p.omega, &p.radius);
-        let law = &self.law;
-        let dt = self.world.dt;
-        let nchunks = self.pairs.len().div_ceil(CHUNK);
-        self.pairs
-            .par_chunks(CHUNK)
-            .zip(self.pair_params.par_chunks(CHUNK))
-            .zip(self.pair_hist.par_chunks_mut(CHUNK))
-            .zip(self.pair_out.par_chunks_mut(CHUNK))
-            .zip(self.chunk_sums[..nchunks].par_iter_mut())
-            .for_each(|((((pairs, params), hist), out), diss)| {
-                let mut d = 0.0;
-                for k in 0..pairs.len() {
-                    let [i, j] = pairs[k];
-                    let (i, j) = (i as usize, j as usize);
-                    let Some(t) = geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j]) else {
-                        hist[k] = L::History::default();
-                        out[k] = PairSlot::default();
-                        continue;
-                    };
-                    let ca = t.normal * t.arm_a;
-                    let cb = -t.normal * t.arm_b;
-                    let g = ContactGeom {
-                        normal: t.normal,
-                        overlap: t.overlap,
-                        vrel: (vel[i] + omega[i].cross(&ca)) - (vel[j] + omega[j].cross(&cb)),
-                        omega_a: omega[i],
-                        omega_b: omega[j],
-                    };
-                    let c = law.force(&params[k], &g, &mut hist[k], dt);
-                    d += c.dissipated;
-                    out[k] = PairSlot {
-                        f: c.force,
-                        ti: ca.cross(&c.force) + c.moment,
-                        tj: cb.cross(&(-c.force)) - c.moment,
-                    };
-                }
-                *diss = d;
-            });
-        self.dissipated += self.sum_chunks(nchunks);
+    /// Pair and wall contact forces into their slots (one parallel region), then the
+    /// totals on each wall (sequential, in slot order).
+    fn contact_forces(&mut self) {
+        let w = &mut self.world;
+        let (law, dt, p, walls) = (&self.law, w.dt, &w.particles, &w.walls);
+        let (pairs, pair_params, pair_hist, pair_out, pair_sums) = (
+            &self.pairs,
+            &self.pair_params,
+            &mut self.pair_hist,
+            &mut self.pair_out,
+            &mut self.pair_sums,
+        );
+        let (wall_pairs, wall_params, wall_hist, wall_out, wall_sums) = (
+            &self.wall_pairs,
+            &self.wall_params,
+            &mut self.wall_hist,
+            &mut self.wall_out,
+            &mut self.wall_sums,
+        );
+        rayon::join(
+            || pair_kernel(law, dt, p, pairs, pair_params, pair_hist, pair_out, pair_sums),
+            || wall_kernel(law, dt, p, walls, wall_pairs, wall_params, wall_hist, wall_out, wall_sums),
+        );
+        self.dissipated += self.pair_sums.iter().sum::<f64>() + self.wall_sums.iter().sum::<f64>();
+        self.external_work += wall_totals(&mut w.walls, &self.wall_pairs, &self.wall_out, dt);
     }
 
+    /// Net force and torque on every particle (parallel, fixed order).
     fn gather(&mut self) {
+        let slots = Slots {
+            gravity: self.world.gravity,
+            adj_start: &self.adj_start,
+            adj: &self.adj,
+            pair_out: &self.pair_out,
+            wadj_start: &self.wadj_start,
+            wadj: &self.wadj,
+            wall_out: &self.wall_out,
+        };
         let p = &mut self.world.particles;
-        let g = self.world.gravity;
-        let (adj_start, adj, out) = (&self.adj_start, &self.adj, &self.pair_out);
-        let mass = &p.mass;
         p.force
             .par_chunks_mut(CHUNK)
             .zip(p.torque.par_chunks_mut(CHUNK))
+            .zip(p.mass.par_chunks(CHUNK))
             .enumerate()
-            .for_each(|(c, (force, torque))| {
+            .for_each(|(c, ((force, torque), mass))| {
                 for k in 0..force.len() {
-                    let i = c * CHUNK + k;
-                    let mut f = g * mass[i];
-                    let mut t = V3::zeros();
-                    for &e in &adj[adj_start[i] as usize..adj_start[i + 1] as usize] {
-                        let s = &out[(e & !J_FLAG) as usize];
-                        if e & J_FLAG == 0 {
-                            f += s.f;
-                            t += s.ti;
-                        } else {
-                            f -= s.f;
-                            t += s.tj;
-                        }
-                    }
-                    force[k] = f;
-                    torque[k] = t;
+                    (force[k], torque[k]) = slots.net(c * CHUNK + k, mass[k]);
                 }
             });
     }
 
-    fn wall_forces(&mut self) {
+    /// Integrate (gathering the forces first when `gather`), move walls, advance time.
+    fn integrate(&mut self, gather: bool) {
+        let slots = Slots {
+            gravity: self.world.gravity,
+            adj_start: &self.adj_start,
+            adj: &self.adj,
+            pair_out: &self.pair_out,
+            wadj_start: &self.wadj_start,
+            wadj: &self.wadj,
+            wall_out: &self.wall_out,
+        };
         let w = &mut self.world;
-        let p = &w.particles;
-        let walls = &w.walls;
-        let law = &self.law;
-        let dt = w.dt;
-        let nchunks = self.wall_pairs.len().div_ceil(CHUNK);
-        self.wall_pairs
-            .par_chunks(CHUNK)
-            .zip(self.wall_params.par_chunks(CHUNK))
-            .zip(self.wall_hist.par_chunks_mut(CHUNK))
-            .zip(self.wall_out.par_chunks_mut(CHUNK))
-            .zip(self.chunk_sums[..nchunks].par_iter_mut())
-            .for_each(|((((pairs, params), hist), out), diss)| {
-                let mut d = 0.0;
-                for k in 0..pairs.len() {
-                    let (wi, i) = (pairs[k].0 as usize, pairs[k].1 as usize);
-                    let wall = &walls[wi];
-                    let touch = match &wall.shape {
-                        WallShape::Plane { point, normal } => geom::sphere_plane(&p.pos[i], p.radius[i], point, normal),
-                        WallShape::Cylinder { center, axis, radius } => {
-                            geom::sphere_in_cylinder(&p.pos[i], p.radius[i], center, axis, *radius)
-                        }
-                    };
-                    let Some(t) = touch else {
-                        hist[k] = L::History::default();
-                        out[k] = WallSlot::default();
-                        continue;
-                    };
-                    let ca = t.normal * t.arm_a;
-                    let vw = wall.surface_velocity(&t.normal);
-                    let g = ContactGeom {
-                        normal: t.normal,
-                        overlap: t.overlap,
-                        vrel: p.vel[i] + p.omega[i].cross(&ca) - vw,
-                        omega_a: p.omega[i],
-                        omega_b: V3::zeros(),
-                    };
-                    let c = law.force(&params[k], &g, &mut hist[k], dt);
-                    d += c.dissipated;
-                    out[k] = WallSlot {
-                        f: c.force,
-                        t: ca.cross(&c.force) + c.moment,
-                        vw,
-                        n: t.normal,
-                        touching: true,
-                    };
-                }
-                *diss = d;
-            });
-        self.dissipated += self.chunk_sums[..nchunks].iter().sum::<f64>();
-        for wall in w.walls.iter_mut() {
-            wall.force = V3::zeros();
-            wall.radial_force = 0.0;
-            wall.contacts = 0;
+        let (dt, alpha) = (w.dt, w.local_damping);
+        let (disp, diss) = if gather {
+            let net = |i: usize, m: f64, f: &mut V3, t: &mut V3| (*f, *t) = slots.net(i, m);
+            integrate::leapfrog(&mut w.particles, dt, alpha, &self.ref_pos, &self.ref_radius, &mut self.particle_sums, net)
+        } else {
+            let keep = |_: usize, _: f64, _: &mut V3, _: &mut V3| {};
+            integrate::leapfrog(&mut w.particles, dt, alpha, &self.ref_pos, &self.ref_radius, &mut self.particle_sums, keep)
+        };
+        self.max_disp = disp;
+        self.dissipated += diss;
+        for wall in &mut w.walls {
+            wall.advance(dt);
         }
-        let p = &mut w.particles;
-        let mut work = 0.0;
-        for (k, &(wi, i)) in self.wall_pairs.iter().enumerate() {
-            let s = &self.wall_out[k];
-            if !s.touching {
-                continue;
-            }
-            let i = i as usize;
-            p.force[i] += s.f;
-            p.torque[i] += s.t;
-            let wall = &mut w.walls[wi as usize];
-            wall.force -= s.f;
-            wall.radial_force -= s.f.dot(&s.n);
-            wall.contacts += 1;
-            work += s.f.dot(&s.vw) * dt;
-        }
-        self.external_work += work;
+        w.time += dt;
+        w.step += 1;
     }
+}
+
+/// Read-only view of the contact slots for gathering per particle.
+struct Slots<'a> {
+    gravity: V3,
+    adj_start: &'a [u32],
+    adj: &'a [u32],
+    pair_out: &'a [PairSlot],
+    wadj_start: &'a [u32],
+    wadj: &'a [u32],
+    wall_out: &'a [WallSlot],
+}
+
+impl Slots<'_> {
+    /// Net force and torque on particle `i` of mass `mass`: gravity, its pair slots
+    /// in slot order, then its wall slots in slot order.
+    #[inline(always)]
+    fn net(&self, i: usize, mass: f64) -> (V3, V3) {
+        let mut f = self.gravity * mass;
+        let mut t = V3::zeros();
+        for &e in &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize] {
+            let s = &self.pair_out[(e & !J_FLAG) as usize];
+            if e & J_FLAG == 0 {
+                f += s.f;
+                t += s.ti;
+            } else {
+                f -= s.f;
+                t += s.tj;
+            }
+        }
+        for &e in &self.wadj[self.wadj_start[i] as usize..self.wadj_start[i + 1] as usize] {
+            let s = &self.wall_out[e as usize];
+            f += s.f;
+            t += s.t;
+        }
+        (f, t)
+    }
+}
+
+/// Forces of every particle pair into its slot; `sums` gets the energy dissipated per
+/// chunk.
+#[allow(clippy::too_many_arguments)]
+fn pair_kernel<L: ContactLaw>(
+    law: &L,
+    dt: f64,
+    p: &Particles,
+    pairs: &[[u32; 2]],
+    params: &[L::Params],
+    hist: &mut [L::History],
+    out: &mut [PairSlot],
+    sums: &mut [f64],
+) {
+    let (pos, vel, omega, radius) = (&p.pos, &p.vel, &p.omega, &p.radius);
+    pairs
+        .par_chunks(CHUNK)
+        .zip(params.par_chunks(CHUNK))
+        .zip(hist.par_chunks_mut(CHUNK))
+        .zip(out.par_chunks_mut(CHUNK))
+        .zip(sums.par_iter_mut())
+        .for_each(|((((pairs, params), hist), out), diss)| {
+            let mut d = 0.0;
+            for k in 0..pairs.len() {
+                let [i, j] = pairs[k];
+                let (i, j) = (i as usize, j as usize);
+                let Some(t) = geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j]) else {
+                    hist[k] = L::History::default();
+                    out[k] = PairSlot::default();
+                    continue;
+                };
+                let ca = t.normal * t.arm_a;
+                let cb = -t.normal * t.arm_b;
+                let g = ContactGeom {
+                    normal: t.normal,
+                    overlap: t.overlap,
+                    vrel: (vel[i] + omega[i].cross(&ca)) - (vel[j] + omega[j].cross(&cb)),
+                    omega_a: omega[i],
+                    omega_b: omega[j],
+                };
+                let c = law.force(&params[k], &g, &mut hist[k], dt);
+                d += c.dissipated;
+                out[k] = PairSlot {
+                    f: c.force,
+                    ti: ca.cross(&c.force) + c.moment,
+                    tj: cb.cross(&(-c.force)) - c.moment,
+                };
+            }
+            *diss = d;
+        });
+}
+
+/// Forces of every particle-wall candidate into its slot.
+#[allow(clippy::too_many_arguments)]
+fn wall_kernel<L: ContactLaw>(
+    law: &L,
+    dt: f64,
+    p: &Particles,
+    walls: &[Wall],
+    wall_pairs: &[(u16, u32)],
+    params: &[L::Params],
+    hist: &mut [L::History],
+    out: &mut [WallSlot],
+    sums: &mut [f64],
+) {
+    wall_pairs
+        .par_chunks(CHUNK)
+        .zip(params.par_chunks(CHUNK))
+        .zip(hist.par_chunks_mut(CHUNK))
+        .zip(out.par_chunks_mut(CHUNK))
+        .zip(sums.par_iter_mut())
+        .for_each(|((((pairs, params), hist), out), diss)| {
+            let mut d = 0.0;
+            for k in 0..pairs.len() {
+                let (wi, i) = (pairs[k].0 as usize, pairs[k].1 as usize);
+                let wall = &walls[wi];
+                let touch = match &wall.shape {
+                    WallShape::Plane { point, normal } => geom::sphere_plane(&p.pos[i], p.radius[i], point, normal),
+                    WallShape::Cylinder { center, axis, radius } => {
+                        geom::sphere_in_cylinder(&p.pos[i], p.radius[i], center, axis, *radius)
+                    }
+                };
+                let Some(t) = touch else {
+                    hist[k] = L::History::default();
+                    out[k] = WallSlot::default();
+                    continue;
+                };
+                let ca = t.normal * t.arm_a;
+                let vw = wall.surface_velocity(&t.normal);
+                let g = ContactGeom {
+                    normal: t.normal,
+                    overlap: t.overlap,
+                    vrel: p.vel[i] + p.omega[i].cross(&ca) - vw,
+                    omega_a: p.omega[i],
+                    omega_b: V3::zeros(),
+                };
+                let c = law.force(&params[k], &g, &mut hist[k], dt);
+                d += c.dissipated;
+                out[k] = WallSlot {
+                    f: c.force,
+                    t: ca.cross(&c.force) + c.moment,
+                    vw,
+                    n: t.normal,
+                    touching: true,
+                };
+            }
+            *diss = d;
+        });
+}
+
+/// Force, radial force and contact count of each wall from the slots, in slot order;
+/// returns the work the walls did on the particles during the step (J).
+fn wall_totals(walls: &mut [Wall], wall_pairs: &[(u16, u32)], out: &[WallSlot], dt: f64) -> f64 {
+    for wall in walls.iter_mut() {
+        wall.force = V3::zeros();
+        wall.radial_force = 0.0;
+        wall.contacts = 0;
+    }
+    let mut work = 0.0;
+    for (s, &(wi, _)) in out.iter().zip(wall_pairs) {
+        if !s.touching {
+            continue;
+        }
+        let wall = &mut walls[wi as usize];
+        wall.force -= s.f;
+        wall.radial_force -= s.f.dot(&s.n);
+        wall.contacts += 1;
+        work += s.f.dot(&s.vw) * dt;
+    }
+    work
 }
 
 impl<L: ContactLaw> Engine for Simulation<L> {
@@ -724,38 +858,25 @@ impl<L: ContactLaw> Engine for Simulation<L> {
     }
 
     fn compute_forces(&mut self) {
-        let skin = self.world.skin;
-        if self.needs_rebuild
-            || self.ref_pos.len() != self.world.particles.len()
-            || self.wall_ref.len() != self.world.walls.len()
-            || 2.0 * self.max_disp >= skin
-            || self.max_disp + self.wall_drift() >= skin
-        {
-            self.rebuild();
-        }
-        self.pair_forces();
+        self.rebuild_if_needed();
+        self.contact_forces();
         self.gather();
-        self.wall_forces();
+        self.forces_gathered = true;
     }
 
     fn advance(&mut self) {
-        let w = &mut self.world;
-        let nchunks = w.particles.len().div_ceil(integrate::CHUNK);
-        let (disp, diss) = integrate::leapfrog(
-            &mut w.particles,
-            w.dt,
-            w.local_damping,
-            &self.ref_pos,
-            &self.ref_radius,
-            &mut self.chunk_sums[..nchunks],
-        );
-        self.max_disp = disp;
-        self.dissipated += diss;
-        for wall in &mut w.walls {
-            wall.advance(w.dt);
-        }
-        w.time += w.dt;
-        w.step += 1;
+        let gather = !self.forces_gathered;
+        self.integrate(gather);
+        self.forces_gathered = false;
+    }
+
+    fn step_with(&mut self, control: &mut dyn FnMut(&mut World)) {
+        self.rebuild_if_needed();
+        self.contact_forces();
+        control(&mut self.world);
+        // Gathering and integrating in one parallel pass saves a synchronisation.
+        self.integrate(true);
+        self.forces_gathered = false;
     }
 
     fn energies(&self) -> Energies {

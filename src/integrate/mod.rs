@@ -32,14 +32,22 @@ fn damping_force(f: V3, v: V3, alpha: f64) -> V3 {
 /// Advance velocities and positions by one step. Returns the largest
 /// `|x - ref_pos| + max(0, r - ref_radius)` (m, for the Verlet criterion) and the energy
 /// dissipated by local damping (J). `scratch` holds one value per chunk.
-pub fn leapfrog(
+///
+/// `net(i, mass, &mut force, &mut torque)` runs first for each particle: it may fill in the
+/// force and torque (the engine gathers them from the contact slots there, saving a
+/// pass) or leave them as they are.
+pub fn leapfrog<F>(
     p: &mut Particles,
     dt: f64,
     alpha: f64,
     ref_pos: &[V3],
     ref_radius: &[f64],
     scratch: &mut [f64],
-) -> (f64, f64) {
+    net: F,
+) -> (f64, f64)
+where
+    F: Fn(usize, f64, &mut V3, &mut V3) + Sync,
+{
     let Particles {
         pos,
         vel,
@@ -47,35 +55,40 @@ pub fn leapfrog(
         force,
         torque,
         radius,
+        mass,
         inv_mass,
         inv_inertia,
         ..
     } = p;
-    let (force, torque, radius, inv_mass, inv_inertia) = (&*force, &*torque, &*radius, &*inv_mass, &*inv_inertia);
+    let (radius, mass, inv_mass, inv_inertia) = (&*radius, &*mass, &*inv_mass, &*inv_inertia);
     let max_disp = pos
         .par_chunks_mut(CHUNK)
         .zip(vel.par_chunks_mut(CHUNK))
         .zip(omega.par_chunks_mut(CHUNK))
+        .zip(force.par_chunks_mut(CHUNK))
+        .zip(torque.par_chunks_mut(CHUNK))
         .zip(scratch.par_iter_mut())
         .enumerate()
-        .map(|(c, (((pos, vel), omega), diss))| {
+        .map(|(c, (((((pos, vel), omega), force), torque), diss))| {
             let base = c * CHUNK;
             let mut d = 0.0;
             let mut m2: f64 = 0.0;
             for k in 0..pos.len() {
                 let i = base + k;
+                net(i, mass[i], &mut force[k], &mut torque[k]);
+                let (force, torque) = (&force[k], &torque[k]);
                 if alpha == 0.0 || inv_mass[i] == 0.0 {
-                    vel[k] += force[i] * (inv_mass[i] * dt);
-                    omega[k] += torque[i] * (inv_inertia[i] * dt);
+                    vel[k] += force * (inv_mass[i] * dt);
+                    omega[k] += torque * (inv_inertia[i] * dt);
                 } else {
                     // Work of the damping force over the step, at the mean velocity.
-                    let fd = damping_force(force[i], vel[k], alpha);
+                    let fd = damping_force(*force, vel[k], alpha);
                     let v0 = vel[k];
-                    vel[k] += (force[i] + fd) * (inv_mass[i] * dt);
+                    vel[k] += (force + fd) * (inv_mass[i] * dt);
                     d -= fd.dot(&(v0 + vel[k])) * 0.5 * dt;
-                    let td = damping_force(torque[i], omega[k], alpha);
+                    let td = damping_force(*torque, omega[k], alpha);
                     let w0 = omega[k];
-                    omega[k] += (torque[i] + td) * (inv_inertia[i] * dt);
+                    omega[k] += (torque + td) * (inv_inertia[i] * dt);
                     d -= td.dot(&(w0 + omega[k])) * 0.5 * dt;
                 }
                 pos[k] += vel[k] * dt;
