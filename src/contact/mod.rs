@@ -139,6 +139,9 @@ pub trait ContactLaw: Send + Sync + Sized + 'static {
 
     /// Name used in scene files (`contact.law`).
     const NAME: &'static str;
+    /// Whether `force` can return a non-zero `moment` (bonds, rolling resistance);
+    /// when false the engine skips adding it.
+    const MOMENTS: bool = false;
 
     /// Build the law from the scene's contact and damping options.
     fn new(cfg: &LawConfig) -> Self;
@@ -180,7 +183,8 @@ pub fn rotate_tangential(v: V3, g: &ContactGeom, mode: ShearRotation, dt: f64) -
     // so eps ~ 1e-12: a two-term series is exact to rounding and avoids a division and
     // a square root on the critical path of the contact loop.
     let p2 = out_of_plane * out_of_plane;
-    let scale = if p2 == 0.0 {
+    let scale = if p2 < f64::EPSILON * mag2 {
+        // 1 + eps/2 rounds to exactly 1.0 here: skip the division.
         1.0
     } else if p2 < 1e-4 * mag2 {
         let eps = p2 / mag2;

@@ -756,11 +756,12 @@ fn pair_kernel<L: ContactLaw>(
                 };
                 let c = law.force(&params[k], &g, &mut hist[k], dt);
                 d += c.dissipated;
-                out[k] = PairSlot {
-                    f: c.force,
-                    ti: ca.cross(&c.force) + c.moment,
-                    tj: cb.cross(&(-c.force)) - c.moment,
-                };
+                let (mut ti, mut tj) = (ca.cross(&c.force), cb.cross(&(-c.force)));
+                if L::MOMENTS {
+                    ti += c.moment;
+                    tj -= c.moment;
+                }
+                out[k] = PairSlot { f: c.force, ti, tj };
             }
             *diss = d;
         });
@@ -812,9 +813,13 @@ fn wall_kernel<L: ContactLaw>(
                 };
                 let c = law.force(&params[k], &g, &mut hist[k], dt);
                 d += c.dissipated;
+                let mut torque = ca.cross(&c.force);
+                if L::MOMENTS {
+                    torque += c.moment;
+                }
                 out[k] = WallSlot {
                     f: c.force,
-                    t: ca.cross(&c.force) + c.moment,
+                    t: torque,
                     vw,
                     n: t.normal,
                     touching: true,
