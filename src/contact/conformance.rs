@@ -403,7 +403,8 @@ fn impact<L: ContactLaw>(spec: &Spec, damping: DampingCfg, expect_elastic: bool)
         return Err("a contact is still reported after separation".into());
     }
     let p = &e.world.particles;
-    let restitution = (p.vel[1].x - p.vel[0].x) / (2.0 * v);
+    let line = (p.pos[1] - p.pos[0]).normalize();
+    let restitution = (p.vel[1] - p.vel[0]).dot(&line) / (2.0 * v);
     if expect_elastic {
         let err_t = ((b - a) - t_exp).abs() / t_exp;
         if err_t > 5e-3 {

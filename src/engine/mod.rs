@@ -78,7 +78,7 @@ impl Energies {
 /// One contact, for measurement (stress, force chains).
 #[derive(Clone, Copy, Debug)]
 pub struct ContactRecord {
-    /// Particle A.
+    /// Particle A (index into the particle arrays; its id is `particles.id[a]`).
     pub a: u32,
     /// Particle B, or `None` for a wall contact.
     pub b: Option<u32>,
@@ -328,6 +328,9 @@ impl<L: ContactLaw> Simulation<L> {
         let n = particles.len();
         let mean_r = particles.radius.iter().sum::<f64>() / n.max(1) as f64;
         let skin = scene.simulation.skin.unwrap_or(0.1 * mean_r);
+        // Spatial order for locality (ids keep the input order).
+        let rmax = particles.radius.iter().cloned().fold(0.0, f64::max);
+        particles.sort_by_cell(2.0 * rmax + skin);
         let world = World {
             particles,
             walls,
@@ -618,7 +621,19 @@ impl<L: ContactLaw> Simulation<L> {
         );
         rayon::join(
             || pair_kernel(law, dt, p, pairs, pair_params, pair_hist, pair_out, pair_sums),
-            || wall_kernel(law, dt, p, walls, wall_pairs, wall_params, wall_hist, wall_out, wall_sums),
+            || {
+                wall_kernel(
+                    law,
+                    dt,
+                    p,
+                    walls,
+                    wall_pairs,
+                    wall_params,
+                    wall_hist,
+                    wall_out,
+                    wall_sums,
+                )
+            },
         );
         self.dissipated += self.pair_sums.iter().sum::<f64>() + self.wall_sums.iter().sum::<f64>();
         self.external_work += wall_totals(&mut w.walls, &self.wall_pairs, &self.wall_out, dt);
@@ -663,10 +678,26 @@ impl<L: ContactLaw> Simulation<L> {
         let (dt, alpha) = (w.dt, w.local_damping);
         let (disp, diss) = if gather {
             let net = |i: usize, m: f64, f: &mut V3, t: &mut V3| (*f, *t) = slots.net(i, m);
-            integrate::leapfrog(&mut w.particles, dt, alpha, &self.ref_pos, &self.ref_radius, &mut self.particle_sums, net)
+            integrate::leapfrog(
+                &mut w.particles,
+                dt,
+                alpha,
+                &self.ref_pos,
+                &self.ref_radius,
+                &mut self.particle_sums,
+                net,
+            )
         } else {
             let keep = |_: usize, _: f64, _: &mut V3, _: &mut V3| {};
-            integrate::leapfrog(&mut w.particles, dt, alpha, &self.ref_pos, &self.ref_radius, &mut self.particle_sums, keep)
+            integrate::leapfrog(
+                &mut w.particles,
+                dt,
+                alpha,
+                &self.ref_pos,
+                &self.ref_radius,
+                &mut self.particle_sums,
+                keep,
+            )
         };
         self.max_disp = disp;
         self.dissipated += diss;

@@ -97,7 +97,11 @@ struct LineCounter<'a> {
 
 impl<'a> LineCounter<'a> {
     fn new(bytes: &'a [u8]) -> Self {
-        LineCounter { bytes, offset: 0, line: 1 }
+        LineCounter {
+            bytes,
+            offset: 0,
+            line: 1,
+        }
     }
     /// 1-based line of the first non-newline byte at or after `offset`.
     fn line_at(&mut self, offset: u64) -> u64 {

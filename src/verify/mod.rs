@@ -273,7 +273,10 @@ pub fn normal_impact_spheres(law: LawName) -> Vec<Row> {
         (p.pos[1] - p.pos[0]).norm() - p.radius[0] - p.radius[1]
     };
     let imp = observe_impact(e.as_mut(), gap, 100_000);
-    let restitution = (imp.vel[1].x - imp.vel[0].x) / (2.0 * v);
+    // Separation speed along the line of centres (independent of storage order).
+    let p = &e.world().particles;
+    let line = (p.pos[1] - p.pos[0]).normalize();
+    let restitution = (imp.vel[1] - imp.vel[0]).dot(&line) / (2.0 * v);
     vec![
         row(name, "contact duration (s)", t_expected, imp.duration, 5e-3),
         row(name, "restitution", 1.0, restitution, 5e-3),

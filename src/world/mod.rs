@@ -30,6 +30,9 @@ pub struct Particles {
     pub inv_inertia: Vec<f64>,
     /// Index into the material table.
     pub material: Vec<u16>,
+    /// Stable identity: the particle's index in the scene's input order. The arrays
+    /// themselves are kept in spatial (cell) order for memory locality.
+    pub id: Vec<u32>,
 }
 
 impl Particles {
@@ -58,6 +61,61 @@ impl Particles {
         self.inv_mass.push(if fixed { 0.0 } else { 1.0 / mass });
         self.inv_inertia.push(if fixed { 0.0 } else { 1.0 / inertia });
         self.material.push(material);
+        self.id.push(self.id.len() as u32);
+    }
+
+    /// Reorder every array by `order` (a permutation: new slot k holds old particle
+    /// `order[k]`).
+    pub fn permute(&mut self, order: &[usize]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+            let old = std::mem::take(v);
+            v.extend(order.iter().map(|&i| old[i]));
+        }
+        apply(&mut self.pos, order);
+        apply(&mut self.vel, order);
+        apply(&mut self.omega, order);
+        apply(&mut self.force, order);
+        apply(&mut self.torque, order);
+        apply(&mut self.radius, order);
+        apply(&mut self.mass, order);
+        apply(&mut self.inv_mass, order);
+        apply(&mut self.inertia, order);
+        apply(&mut self.inv_inertia, order);
+        apply(&mut self.material, order);
+        apply(&mut self.id, order);
+    }
+
+    /// Sort the particles along a Morton (Z-order) curve of cells of edge `cell` (m),
+    /// so that neighbours in space are neighbours in memory. Stable: particles in one
+    /// cell keep their relative order, so the result depends only on the input.
+    pub fn sort_by_cell(&mut self, cell: f64) {
+        if self.len() < 2 || cell.is_nan() || cell <= 0.0 {
+            return;
+        }
+        let mut lo = V3::repeat(f64::INFINITY);
+        for x in &self.pos {
+            lo = lo.inf(x);
+        }
+        let spread = |v: u64| -> u64 {
+            // Spread the low 21 bits of v to every third bit.
+            let mut x = v & 0x1f_ffff;
+            x = (x | x << 32) & 0x001f_0000_0000_ffff;
+            x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+            x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+            x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+            (x | x << 2) & 0x1249_2492_4924_9249
+        };
+        let keys: Vec<u64> = self
+            .pos
+            .iter()
+            .map(|x| {
+                let c = |k: usize| (((x[k] - lo[k]) / cell) as u64).min(0x1f_ffff);
+                spread(c(0)) | spread(c(1)) << 1 | spread(c(2)) << 2
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_by_key(|&i| keys[i]);
+        self.permute(&order);
     }
 
     /// True when particle `i` is fixed (moves at its prescribed velocity).
@@ -81,6 +139,7 @@ impl Particles {
                 + self.inv_inertia.capacity())
                 * 8
             + self.material.capacity() * 2
+            + self.id.capacity() * 4
     }
 
     /// Total volume of the spheres, m^3.
@@ -168,3 +227,33 @@ impl Wall {
 
 /// Material table plus the particles' and walls' indices into it.
 pub type Materials = Vec<Material>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::generate::Rng;
+
+    #[test]
+    fn cell_sort_is_a_permutation_that_keeps_ids_with_their_data() {
+        let mut rng = Rng::new(5);
+        let mut p = Particles::default();
+        for _ in 0..500 {
+            let x = V3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 1e-2;
+            p.push(x, rng.range(1e-4, 4e-4), 2650.0, 0, V3::zeros(), V3::zeros(), false);
+        }
+        let before = p.clone();
+        p.sort_by_cell(1e-3);
+        assert_ne!(p.id, before.id, "500 random points should be reordered");
+        for k in 0..p.len() {
+            let i = p.id[k] as usize;
+            assert_eq!(p.pos[k], before.pos[i]);
+            assert_eq!(p.radius[k], before.radius[i]);
+            assert_eq!(p.mass[k], before.mass[i]);
+        }
+        // Neighbours in memory are near in space: mean distance between consecutive
+        // particles well below that of the input order.
+        let mean_step =
+            |q: &Particles| (1..q.len()).map(|k| (q.pos[k] - q.pos[k - 1]).norm()).sum::<f64>() / q.len() as f64;
+        assert!(mean_step(&p) < 0.5 * mean_step(&before));
+    }
+}
