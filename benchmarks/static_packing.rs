@@ -12,15 +12,23 @@
 //! scene file through the normal scene path, so it is exactly what
 //! `hydem run target/bench-cache/static-packing-N5000-v1.toml` would run.
 //!
-//! Preparation: grains are generated without overlap at a reduced size, filling 0.3
-//! of the space their centres may take, in a box sized for 0.555 at full size; the radii are
-//! grown linearly to full size, then the six walls are servo-controlled to an
-//! isotropic stress of 100 kPa until the wall stresses are within 1 % of it and the
-//! unbalanced force ratio is below 1e-3; the walls are then stopped and the packing
-//! relaxed (local damping 0.5 throughout).
+//! Preparation (once; about a minute on two threads): grains are generated without
+//! overlap at a reduced size, filling 0.3 of the space their centres may take, in a box
+//! sized for a solid fraction of 0.56 at full size; the radii are grown linearly to
+//! full size; the six walls are servo-controlled to an isotropic stress of 1 MPa
+//! with the friction at zero (dense packing) until the wall stresses are within 1 %
+//! and the unbalanced force ratio below 2e-2, then again with mu = 0.5 to 1e-3; the
+//! walls are stopped and the packing relaxed to 1e-4 (local damping 0.5 throughout).
+//! Result for 5,000 grains: solid fraction 0.603, mean coordination 5.6.
+//!
+//! On a shared machine the figures are only as good as the machine is idle: each run
+//! waits for it to be idle (`--quiet-wait`), reports the CPU time other processes
+//! took meanwhile, and runs where they took more than 5 % are marked contended and
+//! left out of the best and the median.
 //!
 //! Usage: `cargo run --release --bin hydem-bench -- [--particles N] [--steps N]
-//! [--threads-list 1,2] [--repeats 3] [--rebuild-cache]`.
+//! [--threads-list 1,2] [--repeats 3] [--rebuild-cache] [--scene FILE]`; see
+//! `benchmarks/README.md`.
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
@@ -569,7 +577,7 @@ fn wait_quiet(max_s: f64) -> bool {
 
 fn loadavg() -> String {
     std::fs::read_to_string("/proc/loadavg")
-        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .map(|s| s.split_whitespace().take(4).collect::<Vec<_>>().join(" "))
         .unwrap_or_else(|_| "?".into())
 }
 
@@ -595,7 +603,9 @@ fn status_kb(key: &str) -> Option<u64> {
 fn benchmark(args: &Args, toml: &Path, loaded: &scene::LoadedScene, hwm_reset: bool) -> Result<()> {
     let rss_before = status_kb("VmRSS:").unwrap_or(0);
     // Packing figures, from the scene exactly as loaded.
+    let t_build = Instant::now();
     let probe = build_engine(&loaded.scene, &loaded.base_dir)?;
+    let build_secs = t_build.elapsed().as_secs_f64();
     let w = probe.world();
     let n = w.particles.len();
     let mut pairs = Vec::new();
@@ -619,8 +629,10 @@ fn benchmark(args: &Args, toml: &Path, loaded: &scene::LoadedScene, hwm_reset: b
         w.skin / mean_r
     );
     println!(
-        "scene: {}\nbox {:.3} x {:.3} x {:.3} mm  solid fraction {:.4}",
+        "scene: {} (packing read and engine built in {:.3} s, not timed below)\n\
+         box {:.3} x {:.3} x {:.3} mm  solid fraction {:.4}",
         toml.display(),
+        build_secs,
         (hi.x - lo.x) * 1e3,
         (hi.y - lo.y) * 1e3,
         (hi.z - lo.z) * 1e3,
@@ -721,7 +733,7 @@ fn benchmark(args: &Args, toml: &Path, loaded: &scene::LoadedScene, hwm_reset: b
          (binary, libraries), so {:.0} bytes per grain above that; RSS now {:.1} MiB",
         hwm as f64 / 1024.0,
         if hwm_reset {
-            " since preparation"
+            " since just before the scene was loaded"
         } else {
             " of the whole process"
         },

@@ -195,9 +195,13 @@ pub fn rotate_tangential(v: V3, g: &ContactGeom, mode: ShearRotation, dt: f64) -
     if mode == ShearRotation::Rotate {
         let angle = 0.5 * (g.omega_a + g.omega_b).dot(&n) * dt;
         if angle != 0.0 {
-            // Per-step angles are tiny (omega dt ~ 1e-6): a Taylor series to fifth
-            // order is exact to rounding below 1e-3 rad and far cheaper than sin_cos.
-            let (s, c) = if angle.abs() < 1e-3 {
+            // Per-step angles are tiny (omega dt ~ 1e-6): Taylor series exact to
+            // rounding, far cheaper than sin_cos.
+            let (s, c) = if angle.abs() < 1e-5 {
+                // Second order: direction error angle^3/6 < 2e-16, magnitude error
+                // angle^4/8 < 2e-21, both below rounding.
+                (angle, 1.0 - 0.5 * angle * angle)
+            } else if angle.abs() < 1e-3 {
                 let a2 = angle * angle;
                 // Multiplications by constant reciprocals: no division in the loop.
                 (

@@ -18,6 +18,11 @@ use crate::V3;
 use rayon::prelude::*;
 use std::path::Path;
 
+/// Default Verlet skin as a fraction of the mean radius. Smaller means fewer listed
+/// pairs that do not touch (a quarter of them at 0.1 in a dense packing) and more
+/// rebuilds; at 0.025 a quasi-static specimen rebuilds every few thousand steps.
+pub const DEFAULT_SKIN: f64 = 0.025;
+
 /// Items per parallel task in the contact loops (fixed: determinism).
 pub const CHUNK: usize = 256;
 
@@ -327,10 +332,11 @@ impl<L: ContactLaw> Simulation<L> {
 
         let n = particles.len();
         let mean_r = particles.radius.iter().sum::<f64>() / n.max(1) as f64;
-        let skin = scene.simulation.skin.unwrap_or(0.1 * mean_r);
+        let skin = scene.simulation.skin.unwrap_or(DEFAULT_SKIN * mean_r);
         // Spatial order for locality (ids keep the input order).
         let rmax = particles.radius.iter().cloned().fold(0.0, f64::max);
         particles.sort_by_cell(2.0 * rmax + skin);
+        particles.shrink_to_fit();
         let world = World {
             particles,
             walls,

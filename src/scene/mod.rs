@@ -189,7 +189,7 @@ pub struct SimulationCfg {
     /// Gravity, m/s^2.
     #[serde(default)]
     pub gravity: [f64; 3],
-    /// Verlet skin, m. Default: 0.1 of the mean particle radius.
+    /// Verlet skin, m. Default: 0.025 of the mean particle radius.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub skin: Option<f64>,
 }

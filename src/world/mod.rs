@@ -118,6 +118,22 @@ impl Particles {
         self.permute(&order);
     }
 
+    /// Release spare capacity of every array.
+    pub fn shrink_to_fit(&mut self) {
+        self.pos.shrink_to_fit();
+        self.vel.shrink_to_fit();
+        self.omega.shrink_to_fit();
+        self.force.shrink_to_fit();
+        self.torque.shrink_to_fit();
+        self.radius.shrink_to_fit();
+        self.mass.shrink_to_fit();
+        self.inv_mass.shrink_to_fit();
+        self.inertia.shrink_to_fit();
+        self.inv_inertia.shrink_to_fit();
+        self.material.shrink_to_fit();
+        self.id.shrink_to_fit();
+    }
+
     /// True when particle `i` is fixed (moves at its prescribed velocity).
     pub fn is_fixed(&self, i: usize) -> bool {
         self.inv_mass[i] == 0.0
