@@ -24,11 +24,14 @@
 //! - [`run`]: the run loop and output files; [`io`]: file formats;
 //! - [`verify`]: elementary tests against analytical answers.
 
+pub mod analysis;
 pub mod contact;
 pub mod detect;
 pub mod engine;
 pub mod integrate;
 pub mod io;
+pub mod measure;
+pub mod protocol;
 pub mod run;
 pub mod scene;
 pub mod verify;

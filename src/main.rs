@@ -91,6 +91,25 @@ fn real_main() -> Result<ExitCode> {
                 out_dir: out.clone(),
                 threads: threads as usize,
             };
+            if loaded.scene.triaxial.is_some() {
+                let t = hydem::run::run_triaxial(&loaded, &opts)?;
+                let m = t.metrics.as_ref();
+                println!(
+                    "{}: {} grains, porosity {:.4} prepared, {:.4} consolidated; shear at I = {:.1e}; peak q {:.3} MPa at eps_a {:.3}, E50 {:.1} MPa; {} steps in {:.1} s wall; output in {}",
+                    t.run.scene,
+                    t.run.particles,
+                    t.porosity_prepared,
+                    t.porosity_consolidated,
+                    t.inertial_number,
+                    m.map(|m| m.peak_q / 1e6).unwrap_or(f64::NAN),
+                    m.map(|m| m.eps_a_at_peak).unwrap_or(f64::NAN),
+                    m.map(|m| m.e50 / 1e6).unwrap_or(f64::NAN),
+                    t.run.steps,
+                    t.run.wall_time_s,
+                    out.display()
+                );
+                return Ok(ExitCode::SUCCESS);
+            }
             let s = hydem::run::run_scene(&loaded, &opts)?;
             println!(
                 "{}: {} particles, {} steps of {:.3e} s (critical {:.3e} s) in {:.2} s wall, {:.3e} particle-steps/s on {} threads; output in {}",

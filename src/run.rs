@@ -5,6 +5,7 @@ use crate::engine::{Engine, EngineError};
 use crate::io::series::SeriesWriter;
 use crate::scene::LoadedScene;
 use crate::world::WallShape;
+use crate::V3;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -230,6 +231,296 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
         memory_bytes: mem,
         bytes_per_particle: mem as f64 / n.max(1) as f64,
         energies: e.energies(),
+    };
+    let path = opts.out_dir.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
+    std::fs::write(&path, text + "\n").map_err(io_err(&path))?;
+    Ok(summary)
+}
+
+/// Columns of a triaxial `series.csv`.
+pub const TRIAXIAL_COLUMNS: &[&str] = &[
+    "stage",
+    "step",
+    "time",
+    "eps_a",
+    "eps_v",
+    "sigma_a",
+    "sigma_r",
+    "p",
+    "q",
+    "porosity",
+    "void_ratio",
+    "coordination",
+    "mechanical_coordination",
+    "unbalanced",
+    "lw_p",
+    "lw_q",
+    "height",
+    "radius",
+    "kinetic",
+];
+
+/// What a triaxial run adds to `summary.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct TriaxialSummary {
+    /// The run's general figures.
+    pub run: Summary,
+    /// Porosity at the end of preparation (whole specimen).
+    pub porosity_prepared: f64,
+    /// Porosity after consolidation (whole specimen).
+    pub porosity_consolidated: f64,
+    /// Axial and radial stress at the end of consolidation, Pa.
+    pub consolidated_stresses: [f64; 2],
+    /// Steps of each stage: preparation, consolidation, shear.
+    pub stage_steps: [u64; 3],
+    /// Axial strain rate of the shear, 1/s.
+    pub strain_rate: f64,
+    /// Inertial number of the shear, rate d_mean sqrt(rho / sigma'o).
+    pub inertial_number: f64,
+    /// Metrics of the shear curve.
+    pub metrics: Option<crate::analysis::TestMetrics>,
+    /// Why the metrics could not be computed, if so.
+    pub metrics_error: Option<String>,
+}
+
+fn triaxial_row(stage: crate::protocol::Stage, e: &dyn Engine, reference: &crate::measure::Reference) -> Vec<f64> {
+    let w = e.world();
+    let contacts = e.contacts();
+    let st = crate::measure::triaxial_state(
+        w,
+        &contacts,
+        crate::protocol::TOP,
+        crate::protocol::BOTTOM,
+        crate::protocol::CYLINDER,
+        reference,
+    );
+    let Ok(st) = st else {
+        return vec![f64::NAN; TRIAXIAL_COLUMNS.len()];
+    };
+    let lw = crate::measure::love_weber(&contacts, &w.particles, st.volume);
+    let lw_p = (lw[0][0] + lw[1][1] + lw[2][2]) / 3.0;
+    let lw_q = lw[2][2] - 0.5 * (lw[0][0] + lw[1][1]);
+    vec![
+        stage as u8 as f64,
+        w.step as f64,
+        w.time,
+        st.eps_a,
+        st.eps_v,
+        st.sigma_a,
+        st.sigma_r,
+        st.p,
+        st.q,
+        st.porosity,
+        st.void_ratio,
+        st.coordination,
+        st.mechanical_coordination,
+        e.unbalanced_force_ratio(),
+        lw_p,
+        lw_q,
+        st.height,
+        st.radius,
+        e.energies().kinetic,
+    ]
+}
+
+/// Run the triaxial protocol of a scene: prepare, consolidate, shear; `series.csv`
+/// grows as the run goes.
+pub fn run_triaxial(loaded: &LoadedScene, opts: &RunOptions) -> Result<TriaxialSummary, RunError> {
+    with_threads(opts.threads, || run_triaxial_inner(loaded, opts))?
+}
+
+fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<TriaxialSummary, RunError> {
+    use crate::protocol::{self as pr, Stage};
+    let scene = &loaded.scene;
+    let Some(t) = scene.triaxial.clone() else {
+        return Err(RunError::Engine(
+            crate::scene::invalid("triaxial", "absent", "a [triaxial] section").into(),
+        ));
+    };
+    let (mut e, full) = pr::build(scene, &t)?;
+    let servo = pr::Servo {
+        alpha: t.servo_gain,
+        k_contact: pr::wall_contact_stiffness(scene, &t.material, &t.wall_material).map_err(EngineError::from)?,
+        max_velocity: t.servo_max_velocity,
+    };
+    std::fs::create_dir_all(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
+    let series_path = opts.out_dir.join("series.csv");
+    let header: Vec<String> = TRIAXIAL_COLUMNS.iter().map(|s| s.to_string()).collect();
+    let mut series = SeriesWriter::create(&series_path, &header).map_err(io_err(&series_path))?;
+    let dt = e.world().dt;
+    let max_steps = (scene.simulation.duration / dt).ceil() as u64;
+    let t0 = Instant::now();
+    let friction = scene
+        .materials
+        .iter()
+        .find(|m| m.name == t.material)
+        .map(|m| m.friction)
+        .unwrap_or(0.0);
+    let mut reference = crate::measure::Reference {
+        height0: t.height,
+        radius0: 0.5 * t.diameter,
+    };
+    let mut stage_steps = [0u64; 3];
+
+    // 1. Radius expansion with the growth friction, then relaxation.
+    pr::set_friction(e.as_mut(), &t.material, t.growth_friction);
+    let every = (t.growth_steps / 20).max(1);
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    let cap = t.growth_stress * t.confining;
+    let mut control = |w: &mut crate::engine::World| pr::growth_control(w, &servo, cap);
+    pr::grow(e.as_mut(), &full, t.growth_steps, &mut control, |e, k| {
+        if k % every == 0 {
+            e.compute_forces();
+            rows.push(triaxial_row(Stage::Prepare, e, &reference));
+            e.advance();
+        }
+    });
+    for r in rows {
+        series.row(&r).map_err(io_err(&series_path))?;
+    }
+    let relax_limit = e.world().step + max_steps / 10;
+    loop {
+        e.compute_forces();
+        let done = e.unbalanced_force_ratio() < t.unbalanced || e.world().step >= relax_limit;
+        if done || e.world().step % 5000 == 0 {
+            series
+                .row(&triaxial_row(Stage::Prepare, e.as_ref(), &reference))
+                .map_err(io_err(&series_path))?;
+        }
+        e.advance();
+        if done {
+            break;
+        }
+        for _ in 0..199 {
+            e.step_with(&mut control);
+        }
+    }
+    e.world_mut().walls[pr::TOP].velocity = V3::zeros();
+    e.world_mut().walls[pr::CYLINDER].radial_velocity = 0.0;
+    stage_steps[0] = e.world().step;
+    e.compute_forces();
+    let porosity_prepared = pr::state(e.as_ref(), &reference)
+        .map(|s| s.porosity)
+        .unwrap_or(f64::NAN);
+    e.advance();
+
+    // 2. Isotropic consolidation (with the consolidation friction, if given).
+    pr::set_friction(e.as_mut(), &t.material, t.consolidation_friction.unwrap_or(friction));
+    let target = t.confining;
+    let limit = e.world().step + max_steps;
+    let consolidated = loop {
+        for _ in 0..200 {
+            e.step_with(&mut |w| pr::consolidation_control(w, &servo, target));
+        }
+        e.compute_forces();
+        let (_, _, sa, sr) = pr::wall_stresses(e.world());
+        let ok = (sa / target - 1.0).abs() < t.tolerance
+            && (sr / target - 1.0).abs() < t.tolerance
+            && e.unbalanced_force_ratio() < t.unbalanced;
+        if ok || e.world().step % 10_000 < 200 || e.world().step >= limit {
+            series
+                .row(&triaxial_row(Stage::Consolidate, e.as_ref(), &reference))
+                .map_err(io_err(&series_path))?;
+        }
+        e.advance();
+        if ok || e.world().step >= limit {
+            break [sa, sr];
+        }
+    };
+    stage_steps[1] = e.world().step - stage_steps[0];
+    e.compute_forces();
+    let st = pr::state(e.as_ref(), &reference).ok();
+    let porosity_consolidated = st.as_ref().map(|s| s.porosity).unwrap_or(f64::NAN);
+    if let Some(s) = &st {
+        reference = crate::measure::Reference {
+            height0: s.height,
+            radius0: s.radius,
+        };
+    }
+    e.advance();
+
+    // 3. Shear at constant axial strain rate with the material's friction, the
+    // cylinder held at the confining stress.
+    if t.consolidation_friction.is_some() {
+        pr::set_friction(e.as_mut(), &t.material, friction);
+    }
+    let p = &e.world().particles;
+    let d_mean = 2.0 * p.radius.iter().sum::<f64>() / p.len().max(1) as f64;
+    let density = scene
+        .materials
+        .iter()
+        .find(|m| m.name == t.material)
+        .map(|m| m.density)
+        .unwrap_or(2650.0);
+    let rate = match (t.strain_rate, t.inertial_number) {
+        (Some(r), _) => r,
+        (None, Some(i)) => pr::strain_rate_for_inertial_number(i, d_mean, density, target),
+        (None, None) => 1.0,
+    };
+    let inertial_number = rate * d_mean * (density / target).sqrt();
+    let v_platen = rate * reference.height0;
+    let steps_per_output = ((t.output_strain / rate) / dt).round().max(1.0) as u64;
+    let shear_start = e.world().step;
+    let mut curve = crate::analysis::Curve::default();
+    loop {
+        e.compute_forces();
+        e.world_mut().walls[pr::TOP].velocity = V3::new(0.0, 0.0, -v_platen);
+        let row = triaxial_row(Stage::Shear, e.as_ref(), &reference);
+        series.row(&row).map_err(io_err(&series_path))?;
+        curve.eps_a.push(row[3]);
+        curve.eps_v.push(row[4]);
+        curve.p.push(row[7]);
+        curve.q.push(row[8]);
+        curve.e.push(row[10]);
+        e.advance();
+        if row[3] >= t.axial_strain || e.world().step - shear_start >= max_steps {
+            break;
+        }
+        for _ in 1..steps_per_output {
+            e.step_with(&mut |w| pr::shear_control(w, &servo, target, v_platen));
+        }
+    }
+    stage_steps[2] = e.world().step - shear_start;
+    let wall = t0.elapsed().as_secs_f64();
+    let (metrics, metrics_error) = match crate::analysis::metrics(&curve, &crate::analysis::Options::default()) {
+        Ok(m) => (Some(m), None),
+        Err(err) => (None, Some(err.to_string())),
+    };
+    e.compute_forces();
+    let n = e.world().particles.len();
+    let (pp, pw) = e.contact_count();
+    let mem = e.memory_bytes();
+    let steps = e.world().step;
+    let summary = TriaxialSummary {
+        run: Summary {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            scene: scene.name.clone().unwrap_or_else(|| "unnamed".into()),
+            scene_hash: scene_hash(loaded),
+            law: e.law_name().to_string(),
+            steps,
+            dt,
+            dt_critical: e.critical_dt(),
+            time: e.world().time,
+            particles: n,
+            contacts: pp,
+            wall_contacts: pw,
+            neighbour_rebuilds: e.rebuilds(),
+            threads: rayon::current_num_threads(),
+            wall_time_s: wall,
+            particle_steps_per_s: (n as f64 * steps as f64) / wall.max(1e-9),
+            memory_bytes: mem,
+            bytes_per_particle: mem as f64 / n.max(1) as f64,
+            energies: e.energies(),
+        },
+        porosity_prepared,
+        porosity_consolidated,
+        consolidated_stresses: consolidated,
+        stage_steps,
+        strain_rate: rate,
+        inertial_number,
+        metrics,
+        metrics_error,
     };
     let path = opts.out_dir.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default();

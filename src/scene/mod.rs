@@ -96,6 +96,117 @@ pub struct Scene {
     /// Walls.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub walls: Vec<WallCfg>,
+    /// A triaxial test: specimen preparation, consolidation and shear. The protocol
+    /// creates the grains and the walls; `[[particles]]`, `[packing]`, `[generate]`
+    /// and `[[walls]]` must then be absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub triaxial: Option<TriaxialCfg>,
+}
+
+/// `[triaxial]`: the study's triaxial test on a cylindrical specimen.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TriaxialCfg {
+    /// Specimen diameter, m.
+    pub diameter: f64,
+    /// Specimen height, m.
+    pub height: f64,
+    /// Number of grains. Give this or `porosity`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub count: Option<usize>,
+    /// Target porosity of the prepared specimen (whole cylinder): grains are drawn
+    /// from the size distribution until their volume reaches (1 - n) V. Give this or
+    /// `count`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub porosity: Option<f64>,
+    /// Grain material.
+    pub material: String,
+    /// Platen material (frictionless platens: friction 0).
+    pub platen_material: String,
+    /// Cylinder material.
+    pub wall_material: String,
+    /// Random seed of the placement.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Smallest grain diameter, m.
+    pub diameter_min: f64,
+    /// Largest grain diameter, m.
+    pub diameter_max: f64,
+    /// `gaussian` (default) or `uniform`, truncated to [min, max].
+    #[serde(default)]
+    pub distribution: SizeDistribution,
+    /// Standard deviation of the Gaussian, m. Default (max - min) / 4.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diameter_std: Option<f64>,
+    /// Size at placement as a fraction of the final size, (0, 1].
+    #[serde(default = "half")]
+    pub initial_scale: f64,
+    /// Steps over which the radii grow to full size.
+    #[serde(default = "default_growth_steps")]
+    pub growth_steps: u64,
+    /// Grain friction during growth (lower gives denser packings).
+    #[serde(default)]
+    pub growth_friction: f64,
+    /// Largest wall stress during growth, as a fraction of `confining`: when the
+    /// growing grains jam before the target porosity, the walls give way to hold this
+    /// stress (the porosity reached is then reported, above the target).
+    #[serde(default = "default_growth_stress")]
+    pub growth_stress: f64,
+    /// Grain friction during consolidation (default: the material's). Lower gives a
+    /// denser specimen; the material's friction is restored for the shear.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub consolidation_friction: Option<f64>,
+    /// Isotropic confining stress sigma'o, Pa.
+    pub confining: f64,
+    /// Servo gain alpha, (0, 1).
+    #[serde(default = "half")]
+    pub servo_gain: f64,
+    /// Servo velocity cap, m/s.
+    #[serde(default = "default_servo_cap")]
+    pub servo_max_velocity: f64,
+    /// Consolidation ends when both stresses are within this fraction of the target...
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// ... and the unbalanced force ratio is below this.
+    #[serde(default = "default_unbalanced")]
+    pub unbalanced: f64,
+    /// Target inertial number of the shear, I = rate d sqrt(rho / sigma'o).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertial_number: Option<f64>,
+    /// Axial strain rate of the shear, 1/s (instead of `inertial_number`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strain_rate: Option<f64>,
+    /// Final axial strain.
+    #[serde(default = "default_axial_strain")]
+    pub axial_strain: f64,
+    /// Axial strain between two rows of the series during shear.
+    #[serde(default = "default_output_strain")]
+    pub output_strain: f64,
+}
+
+fn half() -> f64 {
+    0.5
+}
+fn default_growth_stress() -> f64 {
+    0.1
+}
+fn default_growth_steps() -> u64 {
+    20_000
+}
+fn default_servo_cap() -> f64 {
+    1.0
+}
+fn default_tolerance() -> f64 {
+    0.01
+}
+fn default_unbalanced() -> f64 {
+    0.01
+}
+fn default_axial_strain() -> f64 {
+    0.2
+}
+fn default_output_strain() -> f64 {
+    0.002
 }
 
 /// Size distribution of generated particles.
@@ -624,7 +735,108 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
             }
         }
     }
-    if s.particles.is_empty() && s.packing.is_none() && s.generate.is_none() {
+    if let Some(t) = &s.triaxial {
+        if !s.particles.is_empty() || s.packing.is_some() || s.generate.is_some() || !s.walls.is_empty() {
+            return Err(invalid(
+                "triaxial",
+                "given with particles or walls",
+                "alone: the protocol creates the grains and the walls (remove [[particles]], [packing], [generate], [[walls]])",
+            ));
+        }
+        range("triaxial.diameter", t.diameter, 0.0, 10.0, true, false, "m")?;
+        range("triaxial.height", t.height, 0.0, 10.0, true, false, "m")?;
+        match (t.count, t.porosity) {
+            (Some(c), None) => {
+                if c == 0 || c > 100_000_000 {
+                    return Err(invalid("triaxial.count", c, "in [1, 100000000]"));
+                }
+            }
+            (None, Some(n)) => range("triaxial.porosity", n, 0.26, 1.0, false, true, "")?,
+            _ => {
+                return Err(invalid(
+                    "triaxial.count",
+                    format!("{:?} with porosity {:?}", t.count, t.porosity),
+                    "exactly one of count and porosity",
+                ))
+            }
+        }
+        for (f, m) in [
+            ("material", &t.material),
+            ("platen_material", &t.platen_material),
+            ("wall_material", &t.wall_material),
+        ] {
+            if !has_material(m) {
+                return Err(invalid(format!("triaxial.{f}"), m, format!("one of: {}", names())));
+            }
+        }
+        range(
+            "triaxial.diameter_min",
+            t.diameter_min,
+            0.0,
+            t.diameter,
+            true,
+            false,
+            "m",
+        )?;
+        range(
+            "triaxial.diameter_max",
+            t.diameter_max,
+            t.diameter_min,
+            t.diameter,
+            false,
+            false,
+            "m",
+        )?;
+        range("triaxial.initial_scale", t.initial_scale, 0.0, 1.0, true, false, "")?;
+        range(
+            "triaxial.growth_friction",
+            t.growth_friction,
+            0.0,
+            10.0,
+            false,
+            false,
+            "",
+        )?;
+        range("triaxial.confining", t.confining, 0.0, 1e10, true, false, "Pa")?;
+        range("triaxial.growth_stress", t.growth_stress, 0.0, 10.0, true, false, "")?;
+        if let Some(mu) = t.consolidation_friction {
+            range("triaxial.consolidation_friction", mu, 0.0, 10.0, false, false, "")?;
+        }
+        range("triaxial.servo_gain", t.servo_gain, 0.0, 1.0, true, true, "")?;
+        range(
+            "triaxial.servo_max_velocity",
+            t.servo_max_velocity,
+            0.0,
+            1e3,
+            true,
+            false,
+            "m/s",
+        )?;
+        range("triaxial.tolerance", t.tolerance, 0.0, 1.0, true, true, "")?;
+        range("triaxial.unbalanced", t.unbalanced, 0.0, 1.0, true, true, "")?;
+        range("triaxial.axial_strain", t.axial_strain, 0.0, 0.9, true, false, "")?;
+        range(
+            "triaxial.output_strain",
+            t.output_strain,
+            0.0,
+            t.axial_strain,
+            true,
+            false,
+            "",
+        )?;
+        match (t.inertial_number, t.strain_rate) {
+            (Some(i), None) => range("triaxial.inertial_number", i, 0.0, 1.0, true, false, "")?,
+            (None, Some(r)) => range("triaxial.strain_rate", r, 0.0, 1e6, true, false, "1/s")?,
+            _ => {
+                return Err(invalid(
+                    "triaxial.inertial_number",
+                    format!("{:?} with strain_rate {:?}", t.inertial_number, t.strain_rate),
+                    "exactly one of inertial_number and strain_rate",
+                ))
+            }
+        }
+    }
+    if s.particles.is_empty() && s.packing.is_none() && s.generate.is_none() && s.triaxial.is_none() {
         return Err(invalid(
             "particles",
             "[]",

@@ -159,6 +159,7 @@ pub fn scene(
         packing: None,
         generate: None,
         walls,
+        triaxial: None,
     }
 }
 

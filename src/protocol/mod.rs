@@ -1,0 +1,267 @@
+//! The triaxial protocol of the study: specimen preparation by radius expansion inside
+//! the cylinder, isotropic consolidation by servo-controlled walls, and strain-controlled
+//! shear with the cylinder held at the confining stress.
+//!
+//! Walls (indices in `World::walls`): 0 bottom platen (z = 0, normal +z), 1 top platen
+//! (normal -z), 2 the cylinder about the z axis. Platens are frictionless when their
+//! material's friction is 0 (the presets' `platen` material).
+//!
+//! Servo law (PFC): wall velocity `u = G (sigma_measured - sigma_target)`,
+//! `G = alpha A / (k Nc dt)` with A the wall area, k the stiffness of one wall
+//! contact, Nc the wall's contacts (at least 1) and alpha the gain; |u| is capped.
+//! Positive u moves the top platen up and the cylinder outwards.
+
+use crate::contact::registry::build_engine;
+use crate::engine::{Engine, EngineError, World};
+use crate::measure::{self, Reference, TriaxialState};
+use crate::scene::{
+    invalid, CylinderCfg, ParticleCfg, PlaneCfg, Scene, SceneError, StiffnessRule, TriaxialCfg, WallCfg,
+};
+use crate::world::generate;
+use crate::V3;
+use std::f64::consts::PI;
+
+/// Stage of the protocol, as written in the `stage` column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// Radius expansion and relaxation.
+    Prepare = 0,
+    /// Isotropic consolidation.
+    Consolidate = 1,
+    /// Strain-controlled shear.
+    Shear = 2,
+}
+
+/// Index of the bottom platen, top platen and cylinder in `World::walls`.
+pub const BOTTOM: usize = 0;
+/// Top platen.
+pub const TOP: usize = 1;
+/// Cylinder.
+pub const CYLINDER: usize = 2;
+
+/// Compile a triaxial scene: the specimen's grains placed at random at
+/// `initial_scale` of their size in the cylinder (masses and inertias of the full size,
+/// so the time step holds throughout the growth), platens and cylinder.
+pub fn build(scene: &Scene, t: &TriaxialCfg) -> Result<(Box<dyn Engine>, Vec<f64>), EngineError> {
+    let radius = 0.5 * t.diameter;
+    let mut g = crate::scene::GenerateCfg {
+        count: t.count.unwrap_or(0),
+        material: t.material.clone(),
+        seed: t.seed,
+        diameter_min: t.diameter_min * t.initial_scale,
+        diameter_max: t.diameter_max * t.initial_scale,
+        distribution: t.distribution,
+        diameter_std: t.diameter_std.map(|s| s * t.initial_scale),
+        speed: 0.0,
+        max_attempts: 100_000,
+        region: crate::scene::RegionCfg::Cylinder {
+            center: [0.0; 3],
+            radius,
+            z_min: 0.0,
+            z_max: t.height,
+        },
+    };
+    if let Some(n) = t.porosity {
+        g.count = count_for_porosity(&g, n, PI * radius * radius * t.height, t.initial_scale);
+    }
+    let placed = generate::place(&g, "triaxial", &[])?;
+    let mut s = scene.clone();
+    s.triaxial = None;
+    s.generate = None;
+    s.packing = None;
+    s.particles = placed
+        .iter()
+        .map(|(x, r, _)| ParticleCfg {
+            position: [x.x, x.y, x.z],
+            radius: r / t.initial_scale,
+            material: t.material.clone(),
+            velocity: [0.0; 3],
+            angular_velocity: [0.0; 3],
+            fixed: false,
+        })
+        .collect();
+    s.walls = vec![
+        WallCfg::Plane(PlaneCfg {
+            name: Some("bottom".into()),
+            point: [0.0; 3],
+            normal: [0.0, 0.0, 1.0],
+            velocity: [0.0; 3],
+            material: t.platen_material.clone(),
+        }),
+        WallCfg::Plane(PlaneCfg {
+            name: Some("top".into()),
+            point: [0.0, 0.0, t.height],
+            normal: [0.0, 0.0, -1.0],
+            velocity: [0.0; 3],
+            material: t.platen_material.clone(),
+        }),
+        WallCfg::Cylinder(CylinderCfg {
+            name: Some("cylinder".into()),
+            center: [0.0; 3],
+            axis: [0.0, 0.0, 1.0],
+            radius,
+            radial_velocity: 0.0,
+            material: t.wall_material.clone(),
+        }),
+    ];
+    let mut e = build_engine(&s, std::path::Path::new("."))?;
+    let full: Vec<f64> = e.world().particles.radius.clone();
+    for r in e.world_mut().particles.radius.iter_mut() {
+        *r *= t.initial_scale;
+    }
+    e.invalidate_neighbours();
+    Ok((e, full))
+}
+
+/// Grains needed for porosity `n` in volume `v` (m^3): diameters are drawn from the
+/// placement's own random sequence (scaled by `scale`) until the full-size solid volume
+/// reaches (1 - n) v, so the placement draws exactly these grains.
+pub fn count_for_porosity(g: &crate::scene::GenerateCfg, n: f64, v: f64, scale: f64) -> usize {
+    let mut rng = generate::Rng::new(g.seed);
+    let target = (1.0 - n) * v;
+    let (mut solid, mut count) = (0.0, 0usize);
+    while solid < target && count < 100_000_000 {
+        let d = generate::draw_diameter(g, &mut rng) / scale;
+        let next = solid + PI / 6.0 * d * d * d;
+        // Stop at whichever count is nearer the target.
+        if next - target > target - solid {
+            break;
+        }
+        solid = next;
+        count += 1;
+    }
+    count.max(1)
+}
+
+/// Stiffness of one particle-wall contact for the servo gain, N/m.
+pub fn wall_contact_stiffness(scene: &Scene, grain: &str, wall: &str) -> Result<f64, SceneError> {
+    let kn = |name: &str| {
+        scene
+            .materials
+            .iter()
+            .find(|m| m.name == name)
+            .and_then(|m| m.kn)
+            .ok_or_else(|| {
+                invalid(
+                    format!("material `{name}`.kn"),
+                    "missing",
+                    "given for the triaxial servo",
+                )
+            })
+    };
+    let (kg, kw) = (kn(grain)?, kn(wall)?);
+    Ok(match scene.contact.stiffness_rule {
+        StiffnessRule::Ball => kg * kw / (kg + kw),
+        StiffnessRule::Contact => kw,
+    })
+}
+
+/// A PFC servo for one wall.
+#[derive(Clone, Copy, Debug)]
+pub struct Servo {
+    /// Gain alpha (dimensionless, < 1).
+    pub alpha: f64,
+    /// Stiffness of one wall contact, N/m.
+    pub k_contact: f64,
+    /// Velocity cap, m/s.
+    pub max_velocity: f64,
+}
+
+impl Servo {
+    /// Wall velocity (m/s) driving `measured` (Pa) to `target` on a wall of `area` (m^2)
+    /// with `contacts` contacts.
+    pub fn velocity(&self, measured: f64, target: f64, area: f64, contacts: usize, dt: f64) -> f64 {
+        let g = self.alpha * area / (self.k_contact * contacts.max(1) as f64 * dt);
+        (g * (measured - target)).clamp(-self.max_velocity, self.max_velocity)
+    }
+}
+
+/// Current height (m), radius (m), axial and radial stress (Pa) from the walls.
+pub fn wall_stresses(w: &World) -> (f64, f64, f64, f64) {
+    let z = |k: usize| match &w.walls[k].shape {
+        crate::world::WallShape::Plane { point, .. } => point.z,
+        _ => f64::NAN,
+    };
+    let h = z(TOP) - z(BOTTOM);
+    let r = match &w.walls[CYLINDER].shape {
+        crate::world::WallShape::Cylinder { radius, .. } => *radius,
+        _ => f64::NAN,
+    };
+    let sa = 0.5 * (w.walls[TOP].force.z.abs() + w.walls[BOTTOM].force.z.abs()) / (PI * r * r);
+    let sr = w.walls[CYLINDER].radial_force / (2.0 * PI * r * h);
+    (h, r, sa, sr)
+}
+
+/// Set the friction of material `name` and make existing contacts take it.
+pub fn set_friction(e: &mut dyn Engine, name: &str, mu: f64) {
+    if let Some(m) = e.world_mut().materials.iter_mut().find(|m| m.name == name) {
+        m.friction = mu;
+    }
+    e.invalidate_neighbours();
+}
+
+/// Growth control: walls fixed while both stresses are below `cap` (Pa); above it
+/// the platen and the cylinder give way (outwards only) to hold `cap`.
+pub fn growth_control(w: &mut World, servo: &Servo, cap: f64) {
+    consolidation_control(w, servo, cap);
+    let v = w.walls[TOP].velocity.z.max(0.0);
+    w.walls[TOP].velocity = V3::new(0.0, 0.0, v);
+    w.walls[CYLINDER].radial_velocity = w.walls[CYLINDER].radial_velocity.max(0.0);
+}
+
+/// Grow radii linearly from their current values to `full` over `steps` steps, with
+/// `control` run at every step between the contact forces and the integration.
+pub fn grow(
+    e: &mut dyn Engine,
+    full: &[f64],
+    steps: u64,
+    control: &mut dyn FnMut(&mut World),
+    mut each: impl FnMut(&mut dyn Engine, u64),
+) {
+    let start: Vec<f64> = e.world().particles.radius.clone();
+    let n = steps.max(1);
+    for k in 1..=n {
+        let f = k as f64 / n as f64;
+        {
+            let p = &mut e.world_mut().particles;
+            for i in 0..p.len() {
+                p.radius[i] = start[i] + (full[i] - start[i]) * f;
+            }
+        }
+        e.step_with(control);
+        each(e, k);
+    }
+}
+
+/// Measure the triaxial state (forces must be current: call after `compute_forces`).
+pub fn state(e: &dyn Engine, reference: &Reference) -> Result<TriaxialState, measure::MeasureError> {
+    let contacts = e.contacts();
+    measure::triaxial_state(e.world(), &contacts, TOP, BOTTOM, CYLINDER, reference)
+}
+
+/// Axial strain rate (1/s) for a target inertial number `i`:
+/// `I = rate d sqrt(rho / p)`.
+pub fn strain_rate_for_inertial_number(i: f64, d_mean: f64, density: f64, p: f64) -> f64 {
+    i / (d_mean * (density / p).sqrt())
+}
+
+/// Velocities of the top platen (z) and cylinder (radial) for the consolidation servo.
+pub fn consolidation_control(w: &mut World, servo: &Servo, target: f64) {
+    let (h, r, sa, sr) = wall_stresses(w);
+    let dt = w.dt;
+    let vz = servo.velocity(sa, target, PI * r * r, w.walls[TOP].contacts, dt);
+    let vr = servo.velocity(sr, target, 2.0 * PI * r * h, w.walls[CYLINDER].contacts, dt);
+    w.walls[TOP].velocity = V3::new(0.0, 0.0, vz);
+    w.walls[CYLINDER].radial_velocity = vr;
+}
+
+/// Shear control: the top platen at `-rate * h0` (m/s), the cylinder servo on the
+/// radial stress.
+pub fn shear_control(w: &mut World, servo: &Servo, target: f64, platen_velocity: f64) {
+    let (h, r, _, sr) = wall_stresses(w);
+    let dt = w.dt;
+    let vr = servo.velocity(sr, target, 2.0 * PI * r * h, w.walls[CYLINDER].contacts, dt);
+    w.walls[TOP].velocity = V3::new(0.0, 0.0, -platen_velocity);
+    w.walls[CYLINDER].radial_velocity = vr;
+}

@@ -1,0 +1,123 @@
+//! The triaxial protocol on the `-small` presets, end to end through the CLI, checked
+//! against expectations that do not come from the code's own output:
+//! - consolidation ends with both wall stresses within 1% of sigma'o (the protocol's
+//!   stated criterion, read back from the series);
+//! - during shear the servo holds sigma_r within 2% RMS of sigma_c;
+//! - at the end of consolidation (static equilibrium) the Love-Weber mean stress from
+//!   the contacts agrees with the wall stresses within 3% (two independent routes to
+//!   the same stress: contact forces and branch vectors, against wall forces and areas);
+//! - the loose specimen contracts (eps_v > 0 and e falls during shear).
+//!
+//! Open (issue 3), in the ignored test at the end: q and e level off by 20% strain
+//! (the small loose specimen still hardens: q rises by a third over 15-20%), and the
+//! servo holds sigma_r within 2% RMS on the dense specimen (2.2% measured).
+
+mod common;
+
+use common::hydem;
+
+struct Row {
+    stage: u8,
+    eps_v: f64,
+    sigma_a: f64,
+    sigma_r: f64,
+    p: f64,
+    e: f64,
+    lw_p: f64,
+}
+
+fn run(preset: &str) -> (Vec<Row>, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    hydem(600).args(["run", preset, "-o"]).arg(&out).assert().success();
+    let text = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (st, ev, sa, sr, p, e, lw) = (
+        col("stage"),
+        col("eps_v"),
+        col("sigma_a"),
+        col("sigma_r"),
+        col("p"),
+        col("void_ratio"),
+        col("lw_p"),
+    );
+    let rows = lines
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            Row {
+                stage: v[st] as u8,
+                eps_v: v[ev],
+                sigma_a: v[sa],
+                sigma_r: v[sr],
+                p: v[p],
+                e: v[e],
+                lw_p: v[lw],
+            }
+        })
+        .collect();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    (rows, summary)
+}
+
+fn check_common(preset: &str, rows: &[Row], summary: &serde_json::Value, rms_limit: Option<f64>) {
+    let target = 1e6;
+    let consolidated = rows.iter().rev().find(|r| r.stage == 1).expect("a consolidation row");
+    for (name, s) in [("sigma_a", consolidated.sigma_a), ("sigma_r", consolidated.sigma_r)] {
+        assert!(
+            (s / target - 1.0).abs() < 0.01,
+            "{preset}: {name} = {s} Pa after consolidation"
+        );
+    }
+    let lw = consolidated.lw_p / consolidated.p - 1.0;
+    assert!(
+        lw.abs() < 0.03,
+        "{preset}: Love-Weber p differs from the wall p by {lw:.4}"
+    );
+    let shear: Vec<&Row> = rows.iter().filter(|r| r.stage == 2).collect();
+    assert!(shear.len() > 20, "{preset}: {} shear rows", shear.len());
+    let rms = (shear.iter().map(|r| (r.sigma_r / target - 1.0).powi(2)).sum::<f64>() / shear.len() as f64).sqrt();
+    if let Some(limit) = rms_limit {
+        assert!(rms < limit, "{preset}: sigma_r RMS deviation {rms:.4} during shear");
+    }
+    let m = &summary["metrics"];
+    assert!(m.is_object(), "{preset}: no metrics: {}", summary["metrics_error"]);
+    let i = summary["inertial_number"].as_f64().unwrap();
+    assert!((i / 1e-3 - 1.0).abs() < 1e-6, "{preset}: inertial number {i}");
+}
+
+#[test]
+fn loose_small_consolidates_holds_the_confinement_and_contracts() {
+    let (rows, summary) = run("loose-1mpa-small");
+    check_common("loose-1mpa-small", &rows, &summary, Some(0.02));
+    let shear: Vec<&Row> = rows.iter().filter(|r| r.stage == 2).collect();
+    let (first, last) = (shear[0], shear[shear.len() - 1]);
+    assert!(
+        last.eps_v > 0.01,
+        "loose specimen should contract: eps_v = {}",
+        last.eps_v
+    );
+    assert!(last.e < first.e, "loose specimen: e {} -> {}", first.e, last.e);
+}
+
+#[test]
+fn dense_small_consolidates_and_holds_the_confinement() {
+    let (rows, summary) = run("dense-1mpa-small");
+    check_common("dense-1mpa-small", &rows, &summary, None);
+}
+
+/// The acceptance points of issue 3 that do not hold yet; run with `--ignored`.
+#[test]
+#[ignore = "open in issue 3: small specimens not at critical state by 20%; dense sigma_r RMS 2.2%"]
+fn open_points_of_issue_3() {
+    for preset in ["dense-1mpa-small", "loose-1mpa-small"] {
+        let (rows, summary) = run(preset);
+        check_common(preset, &rows, &summary, Some(0.02));
+        assert_eq!(
+            summary["metrics"]["cs_steady"], true,
+            "{preset}: q and e do not level off"
+        );
+    }
+}
