@@ -6,7 +6,8 @@
 //! - at the end of consolidation (static equilibrium) the Love-Weber mean stress from
 //!   the contacts agrees with the wall stresses within 3% (two independent routes to
 //!   the same stress: contact forces and branch vectors, against wall forces and areas);
-//! - the loose specimen contracts (eps_v > 0 and e falls during shear).
+//! - the loose specimen contracts (eps_v > 0 and e falls during shear); the dense one
+//!   peaks early, softens (peak above 1.15 times the end-of-test q) and dilates.
 //!
 //! Open (issue 3), in the ignored test at the end: q and e level off by 20% strain
 //! (the small loose specimen still hardens: q rises by a third over 15-20%), and the
@@ -103,9 +104,18 @@ fn loose_small_consolidates_holds_the_confinement_and_contracts() {
 }
 
 #[test]
-fn dense_small_consolidates_and_holds_the_confinement() {
+fn dense_small_consolidates_peaks_softens_and_dilates() {
     let (rows, summary) = run("dense-1mpa-small");
     check_common("dense-1mpa-small", &rows, &summary, None);
+    // Dense: a peak well above the end-of-test strength (softening) and dilation.
+    let m = &summary["metrics"];
+    let (peak, q_cs) = (m["peak_q"].as_f64().unwrap(), m["q_cs"].as_f64().unwrap());
+    assert!(peak > 1.15 * q_cs, "dense specimen should soften: peak {peak}, end {q_cs}");
+    assert!(m["eps_a_at_peak"].as_f64().unwrap() < 0.1, "dense peak late: {m}");
+    let shear: Vec<&Row> = rows.iter().filter(|r| r.stage == 2).collect();
+    let last = shear[shear.len() - 1];
+    assert!(last.eps_v < -0.01, "dense specimen should dilate: eps_v = {}", last.eps_v);
+    assert!(m["max_dilatancy"].as_f64().unwrap() > 0.1, "dense: max dilatancy {m}");
 }
 
 /// The acceptance points of issue 3 that do not hold yet; run with `--ignored`.
