@@ -152,7 +152,10 @@ fn real_main() -> Result<ExitCode> {
         }
         Command::Check { scene } => {
             let loaded = resolve(&scene)?;
-            let e = hydem::contact::registry::build_engine(&loaded.scene, &loaded.base_dir)?;
+            let e = match &loaded.scene.triaxial {
+                Some(t) => hydem::protocol::build(&loaded.scene, t)?.0,
+                None => hydem::contact::registry::build_engine(&loaded.scene, &loaded.base_dir)?,
+            };
             println!(
                 "ok: {} particles, {} walls, law {}, dt {:.3e} s (critical {:.3e} s)",
                 e.world().particles.len(),
