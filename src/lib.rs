@@ -26,11 +26,13 @@
 
 pub mod analysis;
 pub mod contact;
+pub mod csl;
 pub mod detect;
 pub mod engine;
 pub mod integrate;
 pub mod io;
 pub mod measure;
+pub mod plot;
 pub mod protocol;
 pub mod run;
 pub mod scene;

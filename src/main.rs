@@ -30,12 +30,28 @@ enum Command {
         /// Worker threads (0: one per core; at most 256).
         #[arg(short = 'j', long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
         threads: u16,
+        /// No progress output on stderr.
+        #[arg(short, long)]
+        quiet: bool,
+        /// ParaView snapshots (vtk/*.vtu, *.vtp and .pvd collections): every N steps
+        /// for plain scenes, every N series rows during a triaxial shear.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        vtk_every: Option<u64>,
     },
     /// Run the elementary verification tests and print the table.
     Verify {
         /// Worker threads (0: one per core; at most 256).
         #[arg(short = 'j', long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(0..=256))]
         threads: u16,
+    },
+    /// Fit the critical-state line (p'-q and e-log p') over finished triaxial runs.
+    Csl {
+        /// Run directories (each with summary.json).
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Output directory for csl.json, csl.md and the plots.
+        #[arg(short, long, default_value = "hydem-csl")]
+        out: PathBuf,
     },
     /// Embedded scenes.
     Scene {
@@ -84,12 +100,20 @@ fn resolve(arg: &str) -> Result<LoadedScene> {
 fn real_main() -> Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scene, out, threads } => {
+        Command::Run {
+            scene,
+            out,
+            threads,
+            quiet,
+            vtk_every,
+        } => {
             let name = scene.unwrap_or_else(|| presets::DEFAULT.to_string());
             let loaded = resolve(&name)?;
             let opts = hydem::run::RunOptions {
                 out_dir: out.clone(),
                 threads: threads as usize,
+                quiet,
+                vtk_every,
             };
             if loaded.scene.triaxial.is_some() {
                 let t = hydem::run::run_triaxial(&loaded, &opts)?;
@@ -134,6 +158,21 @@ fn real_main() -> Result<ExitCode> {
                 return Ok(ExitCode::from(1));
             }
             println!("all {} checks within tolerance", rows.len());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Csl { runs, out } => {
+            let report = hydem::csl::csl(&runs, &out)?;
+            let f = &report.fit;
+            println!(
+                "CSL over {} runs: M = {:.3} (phi_cs = {:.1} deg), lambda = {:.4}, Gamma = {:.3}; {} skipped; written to {}",
+                report.points.len(),
+                f.m,
+                f.phi_cs_deg,
+                f.lambda,
+                f.gamma,
+                report.skipped.len(),
+                out.display()
+            );
             Ok(ExitCode::SUCCESS)
         }
         Command::Scene { action } => {

@@ -49,6 +49,10 @@ pub struct RunOptions {
     pub out_dir: PathBuf,
     /// Worker threads; 0 = one per core.
     pub threads: usize,
+    /// No progress output.
+    pub quiet: bool,
+    /// Write a ParaView snapshot (particles and contact network) every N steps.
+    pub vtk_every: Option<u64>,
 }
 
 /// What `summary.json` holds.
@@ -197,10 +201,22 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
     let steps = (scene.simulation.duration / dt).round().max(1.0) as u64;
     let every = scene.simulation.output_interval;
     let t0 = Instant::now();
+    let mut vtk = match opts.vtk_every {
+        Some(_) => Some(crate::io::vtk::VtkWriter::new(&opts.out_dir).map_err(io_err(&opts.out_dir))?),
+        None => None,
+    };
+    let vtk_every = opts.vtk_every.unwrap_or(u64::MAX).max(1);
     for s in 0..steps {
-        if s % every == 0 {
+        let output = s % every == 0;
+        let snapshot = vtk.is_some() && s % vtk_every == 0;
+        if output || snapshot {
             e.compute_forces();
-            series.row(&series_row(e.as_ref())).map_err(io_err(&series_path))?;
+            if output {
+                series.row(&series_row(e.as_ref())).map_err(io_err(&series_path))?;
+            }
+            if let (true, Some(w)) = (snapshot, vtk.as_mut()) {
+                w.snapshot(e.as_ref()).map_err(io_err(&opts.out_dir))?;
+            }
             e.advance();
         } else {
             e.step();
@@ -238,6 +254,81 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
     Ok(summary)
 }
 
+/// Progress on stderr: a line rewritten in place on a terminal, plain log lines at
+/// every tenth of a stage otherwise (CI logs, pipes).
+pub struct Progress {
+    tty: bool,
+    quiet: bool,
+    start: Instant,
+    stage_start: Instant,
+    last: Instant,
+    last_tenth: i64,
+}
+
+impl Progress {
+    /// A reporter; `quiet` prints nothing.
+    pub fn new(quiet: bool) -> Self {
+        use std::io::IsTerminal;
+        let now = Instant::now();
+        Progress {
+            tty: std::io::stderr().is_terminal(),
+            quiet,
+            start: now,
+            stage_start: now,
+            last: now,
+            last_tenth: -1,
+        }
+    }
+
+    /// Report `stage` at `fraction` (0 to 1) of it, with a short `detail`.
+    pub fn update(&mut self, stage: &str, fraction: f64, detail: &str) {
+        if self.quiet {
+            return;
+        }
+        let now = Instant::now();
+        let f = fraction.clamp(0.0, 1.0);
+        let elapsed = now.duration_since(self.start).as_secs_f64();
+        let in_stage = now.duration_since(self.stage_start).as_secs_f64();
+        let eta = if f > 0.0 && f < 1.0 {
+            format!("ETA {:.0} s", in_stage * (1.0 - f) / f)
+        } else {
+            String::new()
+        };
+        if self.tty {
+            if now.duration_since(self.last).as_secs_f64() < 0.2 && f < 1.0 {
+                return;
+            }
+            self.last = now;
+            let width = 30;
+            let filled = (f * width as f64).round() as usize;
+            eprint!(
+                "\r{stage:<12} [{}{}] {:>5.1}% {detail}  elapsed {elapsed:.0} s {eta}   ",
+                "#".repeat(filled),
+                "-".repeat(width - filled),
+                100.0 * f
+            );
+            if f >= 1.0 {
+                eprintln!();
+            }
+        } else {
+            let tenth = (f * 10.0).floor() as i64;
+            if tenth > self.last_tenth {
+                self.last_tenth = tenth;
+                eprintln!(
+                    "hydem: {stage} {:.0}% {detail} (elapsed {elapsed:.1} s {eta})",
+                    100.0 * f
+                );
+            }
+        }
+    }
+
+    /// Start a new stage (plain mode: its tenths count from zero again).
+    pub fn stage_done(&mut self) {
+        self.last_tenth = -1;
+        self.stage_start = Instant::now();
+    }
+}
+
 /// Columns of a triaxial `series.csv`.
 pub const TRIAXIAL_COLUMNS: &[&str] = &[
     "stage",
@@ -264,7 +355,8 @@ pub const TRIAXIAL_COLUMNS: &[&str] = &[
 /// What a triaxial run adds to `summary.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct TriaxialSummary {
-    /// The run's general figures.
+    /// The run's general figures (the same keys as a plain run's summary).
+    #[serde(flatten)]
     pub run: Summary,
     /// Porosity at the end of preparation (whole specimen).
     pub porosity_prepared: f64,
@@ -369,7 +461,17 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
     let mut rows: Vec<Vec<f64>> = Vec::new();
     let cap = t.growth_stress * t.confining;
     let mut control = |w: &mut crate::engine::World| pr::growth_control(w, &servo, cap);
+    let mut progress = Progress::new(opts.quiet);
+    let mut vtk = match opts.vtk_every {
+        Some(_) => Some(crate::io::vtk::VtkWriter::new(&opts.out_dir).map_err(io_err(&opts.out_dir))?),
+        None => None,
+    };
+    let vtk_every = opts.vtk_every.unwrap_or(u64::MAX).max(1);
+    let growth_steps = t.growth_steps;
     pr::grow(e.as_mut(), &full, t.growth_steps, &mut control, |e, k| {
+        if k % 500 == 0 || k == growth_steps {
+            progress.update("prepare", k as f64 / growth_steps as f64, "radius expansion");
+        }
         if k % every == 0 {
             e.compute_forces();
             rows.push(triaxial_row(Stage::Prepare, e, &reference));
@@ -405,6 +507,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
         .unwrap_or(f64::NAN);
     e.advance();
 
+    progress.stage_done();
     // 2. Isotropic consolidation (with the consolidation friction, if given).
     pr::set_friction(e.as_mut(), &t.material, t.consolidation_friction.unwrap_or(friction));
     let target = t.confining;
@@ -415,6 +518,12 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
         }
         e.compute_forces();
         let (_, _, sa, sr) = pr::wall_stresses(e.world());
+        let worst = ((sa / target - 1.0).abs()).max((sr / target - 1.0).abs());
+        progress.update(
+            "consolidate",
+            (1.0 - worst).max(0.0),
+            &format!("sigma_a {:.3} MPa, sigma_r {:.3} MPa", sa / 1e6, sr / 1e6),
+        );
         let ok = (sa / target - 1.0).abs() < t.tolerance
             && (sr / target - 1.0).abs() < t.tolerance
             && e.unbalanced_force_ratio() < t.unbalanced;
@@ -440,6 +549,8 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
     }
     e.advance();
 
+    progress.update("consolidate", 1.0, "done");
+    progress.stage_done();
     // 3. Shear at constant axial strain rate with the material's friction, the
     // cylinder held at the confining stress.
     if t.consolidation_friction.is_some() {
@@ -467,6 +578,12 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
         e.compute_forces();
         e.world_mut().walls[pr::TOP].velocity = V3::new(0.0, 0.0, -v_platen);
         let row = triaxial_row(Stage::Shear, e.as_ref(), &reference);
+        if let Some(w) = vtk.as_mut() {
+            // Snapshots at series rows: every `vtk_every` rows of the shear.
+            if (e.world().step - shear_start) % (steps_per_output * vtk_every) < steps_per_output / 10 + 1 {
+                w.snapshot(e.as_ref()).map_err(io_err(&opts.out_dir))?;
+            }
+        }
         series.row(&row).map_err(io_err(&series_path))?;
         curve.eps_a.push(row[3]);
         curve.eps_v.push(row[4]);
@@ -474,10 +591,27 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
         curve.q.push(row[8]);
         curve.e.push(row[10]);
         e.advance();
+        let f = row[3] / t.axial_strain;
+        progress.update(
+            "shear",
+            f,
+            &format!(
+                "eps_a {:.1}%, q {:.3} MPa, I {inertial_number:.1e}",
+                100.0 * row[3],
+                row[8] / 1e6
+            ),
+        );
         if row[3] >= t.axial_strain || e.world().step - shear_start >= max_steps {
             break;
         }
-        for _ in 1..steps_per_output {
+        // Ten times finer rows over the first 1% of strain, where E50 is read: the
+        // secant at q_max/2 would otherwise be set by the spacing of the rows.
+        let steps = if row[3] < 0.01 {
+            (steps_per_output / 10).max(1)
+        } else {
+            steps_per_output
+        };
+        for _ in 1..steps {
             e.step_with(&mut |w| pr::shear_control(w, &servo, target, v_platen));
         }
     }
@@ -525,5 +659,10 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
     let path = opts.out_dir.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
     std::fs::write(&path, text + "\n").map_err(io_err(&path))?;
+    // Plots of the shear (q, e, eps_v against eps_a); a plotting failure does not lose
+    // the run, it is reported.
+    if let Err(err) = crate::plot::triaxial_plots(&opts.out_dir) {
+        eprintln!("hydem: warning: plots not written: {err}");
+    }
     Ok(summary)
 }

@@ -48,11 +48,13 @@ fn run_without_a_scene_runs_the_default_preset() {
         .args(["run", "-o", out.to_str().unwrap()])
         .assert()
         .success()
-        .stdout(predicate::str::contains("settle-small"));
+        .stdout(predicate::str::contains("dense-1mpa-small"));
     println!("default run: {:.1} s", t0.elapsed().as_secs_f64());
     let s = read_summary(&out.join("summary.json"));
-    assert_eq!(s["scene"], "settle-small");
-    assert_eq!(s["particles"], 500);
+    // The main job is a triaxial test on the small dense specimen.
+    assert_eq!(s["scene"], "dense-1mpa-small");
+    assert!(s["particles"].as_u64().unwrap() > 200);
+    assert!(s["metrics"]["peak_q"].as_f64().unwrap() > 0.0);
     assert!(s["steps"].as_u64().unwrap() > 0);
     let (header, rows) = read_series(&out.join("series.csv"));
     assert!(header.len() > 10 && rows.len() >= 2, "{header:?}");

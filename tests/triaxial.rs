@@ -110,11 +110,18 @@ fn dense_small_consolidates_peaks_softens_and_dilates() {
     // Dense: a peak well above the end-of-test strength (softening) and dilation.
     let m = &summary["metrics"];
     let (peak, q_cs) = (m["peak_q"].as_f64().unwrap(), m["q_cs"].as_f64().unwrap());
-    assert!(peak > 1.15 * q_cs, "dense specimen should soften: peak {peak}, end {q_cs}");
+    assert!(
+        peak > 1.15 * q_cs,
+        "dense specimen should soften: peak {peak}, end {q_cs}"
+    );
     assert!(m["eps_a_at_peak"].as_f64().unwrap() < 0.1, "dense peak late: {m}");
     let shear: Vec<&Row> = rows.iter().filter(|r| r.stage == 2).collect();
     let last = shear[shear.len() - 1];
-    assert!(last.eps_v < -0.01, "dense specimen should dilate: eps_v = {}", last.eps_v);
+    assert!(
+        last.eps_v < -0.01,
+        "dense specimen should dilate: eps_v = {}",
+        last.eps_v
+    );
     assert!(m["max_dilatancy"].as_f64().unwrap() > 0.1, "dense: max dilatancy {m}");
 }
 

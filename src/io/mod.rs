@@ -2,3 +2,4 @@
 
 pub mod packing;
 pub mod series;
+pub mod vtk;
