@@ -78,7 +78,7 @@ pub enum CslError {
 pub struct CslPoint {
     /// The run directory, as given.
     pub run_dir: PathBuf,
-    /// The run's scene name (`run.scene` of the summary), if present.
+    /// The run's scene name (`scene` of the summary), if present.
     pub scene: Option<String>,
     /// Mean effective stress at critical state, Pa.
     pub p: f64,
@@ -151,7 +151,7 @@ fn read_run(dir: &Path) -> Result<Result<CslPoint, String>, CslError> {
     };
     Ok(Ok(CslPoint {
         run_dir: dir.to_path_buf(),
-        scene: v.pointer("/run/scene").and_then(|s| s.as_str()).map(|s| s.to_string()),
+        scene: v.get("scene").and_then(|s| s.as_str()).map(|s| s.to_string()),
         p: num("p_cs")?,
         q: num("q_cs")?,
         e: num("e_cs")?,

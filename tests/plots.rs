@@ -113,7 +113,9 @@ fn write_summary(dir: &Path, scene: &str, cs: Option<(f64, f64, f64)>) {
         None => "2 sample(s) at eps_a >= cs_from = 0.15 (curve ends at eps_a = 0.151)".into(),
     };
     let v = serde_json::json!({
-        "run": { "scene": scene, "steps": 1000 },
+        // As `TriaxialSummary` writes it: the run's keys flattened into the top level.
+        "scene": scene,
+        "steps": 1000,
         "porosity_prepared": 0.45,
         "metrics": metrics,
         "metrics_error": error,
