@@ -96,6 +96,36 @@ pub struct Summary {
     pub energies: crate::engine::Energies,
 }
 
+impl Summary {
+    /// The figures of a finished run of `steps` steps that took `wall` seconds; call
+    /// after `compute_forces` so the contact counts are current.
+    pub fn of(e: &dyn Engine, loaded: &LoadedScene, steps: u64, wall: f64) -> Summary {
+        let n = e.world().particles.len();
+        let (pp, pw) = e.contact_count();
+        let mem = e.memory_bytes();
+        Summary {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            scene: loaded.scene.name.clone().unwrap_or_else(|| "unnamed".into()),
+            scene_hash: scene_hash(loaded),
+            law: e.law_name().to_string(),
+            steps,
+            dt: e.world().dt,
+            dt_critical: e.critical_dt(),
+            time: e.world().time,
+            particles: n,
+            contacts: pp,
+            wall_contacts: pw,
+            neighbour_rebuilds: e.rebuilds(),
+            threads: rayon::current_num_threads(),
+            wall_time_s: wall,
+            particle_steps_per_s: (n as f64 * steps as f64) / wall.max(1e-9),
+            memory_bytes: mem,
+            bytes_per_particle: mem as f64 / n.max(1) as f64,
+            energies: e.energies(),
+        }
+    }
+}
+
 /// Hash of a scene: canonical TOML plus the packing file's bytes.
 pub fn scene_hash(loaded: &LoadedScene) -> String {
     let mut h = Sha256::new();
@@ -225,29 +255,7 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
     let wall = t0.elapsed().as_secs_f64();
     e.compute_forces();
     series.row(&series_row(e.as_ref())).map_err(io_err(&series_path))?;
-    let n = e.world().particles.len();
-    let (pp, pw) = e.contact_count();
-    let mem = e.memory_bytes();
-    let summary = Summary {
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        scene: scene.name.clone().unwrap_or_else(|| "unnamed".into()),
-        scene_hash: scene_hash(loaded),
-        law: e.law_name().to_string(),
-        steps,
-        dt,
-        dt_critical: e.critical_dt(),
-        time: e.world().time,
-        particles: n,
-        contacts: pp,
-        wall_contacts: pw,
-        neighbour_rebuilds: e.rebuilds(),
-        threads: rayon::current_num_threads(),
-        wall_time_s: wall,
-        particle_steps_per_s: (n as f64 * steps as f64) / wall.max(1e-9),
-        memory_bytes: mem,
-        bytes_per_particle: mem as f64 / n.max(1) as f64,
-        energies: e.energies(),
-    };
+    let summary = Summary::of(e.as_ref(), loaded, steps, wall);
     let path = opts.out_dir.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
     std::fs::write(&path, text + "\n").map_err(io_err(&path))?;
@@ -622,31 +630,9 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
         Err(err) => (None, Some(err.to_string())),
     };
     e.compute_forces();
-    let n = e.world().particles.len();
-    let (pp, pw) = e.contact_count();
-    let mem = e.memory_bytes();
     let steps = e.world().step;
     let summary = TriaxialSummary {
-        run: Summary {
-            version: env!("CARGO_PKG_VERSION").to_string(),
-            scene: scene.name.clone().unwrap_or_else(|| "unnamed".into()),
-            scene_hash: scene_hash(loaded),
-            law: e.law_name().to_string(),
-            steps,
-            dt,
-            dt_critical: e.critical_dt(),
-            time: e.world().time,
-            particles: n,
-            contacts: pp,
-            wall_contacts: pw,
-            neighbour_rebuilds: e.rebuilds(),
-            threads: rayon::current_num_threads(),
-            wall_time_s: wall,
-            particle_steps_per_s: (n as f64 * steps as f64) / wall.max(1e-9),
-            memory_bytes: mem,
-            bytes_per_particle: mem as f64 / n.max(1) as f64,
-            energies: e.energies(),
-        },
+        run: Summary::of(e.as_ref(), loaded, steps, wall),
         porosity_prepared,
         porosity_consolidated,
         consolidated_stresses: consolidated,

@@ -50,18 +50,6 @@ pub struct Spec {
     pub impact_duration: fn(f64, f64, f64) -> f64,
 }
 
-fn resolve(m: &MaterialCfg) -> Material {
-    Material {
-        name: m.name.clone(),
-        density: m.density,
-        kn: m.kn.unwrap_or(f64::NAN),
-        ks: m.ks.or(m.kn).unwrap_or(f64::NAN),
-        friction: m.friction,
-        young: m.young.unwrap_or(f64::NAN),
-        poisson: m.poisson.unwrap_or(f64::NAN),
-    }
-}
-
 fn law_with<L: ContactLaw>(damping: DampingCfg) -> L {
     L::new(&LawConfig {
         contact: ContactCfg::default(),
@@ -112,7 +100,7 @@ fn rel(a: V3, b: V3) -> f64 {
 /// Run the whole suite for law `L`.
 pub fn check<L: ContactLaw>(spec: &Spec) -> Report {
     let mut report = Report::default();
-    let mat = resolve(&spec.material);
+    let mat = Material::from_cfg(&spec.material);
     let law: L = law_with(DampingCfg::default());
     report.push(
         "material accepted",

@@ -36,6 +36,22 @@ pub struct Material {
     pub poisson: f64,
 }
 
+impl Material {
+    /// Resolve a scene material: absent properties become NaN (the law checks what it
+    /// needs), `ks` defaults to `kn`.
+    pub fn from_cfg(m: &crate::scene::MaterialCfg) -> Material {
+        Material {
+            name: m.name.clone(),
+            density: m.density,
+            kn: m.kn.unwrap_or(f64::NAN),
+            ks: m.ks.or(m.kn).unwrap_or(f64::NAN),
+            friction: m.friction,
+            young: m.young.unwrap_or(f64::NAN),
+            poisson: m.poisson.unwrap_or(f64::NAN),
+        }
+    }
+}
+
 /// One side of a contact as the law sees it when computing parameters.
 /// A wall has infinite radius and mass; a fixed particle has its own mass (a dashpot
 /// then acts as if it were free).

@@ -211,19 +211,7 @@ impl<L: ContactLaw> Simulation<L> {
             contact: scene.contact.clone(),
             damping: scene.damping.clone(),
         });
-        let materials: Vec<Material> = scene
-            .materials
-            .iter()
-            .map(|m| Material {
-                name: m.name.clone(),
-                density: m.density,
-                kn: m.kn.unwrap_or(f64::NAN),
-                ks: m.ks.or(m.kn).unwrap_or(f64::NAN),
-                friction: m.friction,
-                young: m.young.unwrap_or(f64::NAN),
-                poisson: m.poisson.unwrap_or(f64::NAN),
-            })
-            .collect();
+        let materials: Vec<Material> = scene.materials.iter().map(Material::from_cfg).collect();
         let mat_index = |name: &str| materials.iter().position(|m| m.name == name).unwrap_or(0) as u16;
 
         let mut particles = Particles::default();
