@@ -1053,7 +1053,6 @@ impl<L: ContactLaw> Engine for Simulation<L> {
 mod tests {
     use super::*;
     use crate::contact::linear::Linear;
-    use crate::scene::{GenerateCfg, RegionCfg, SizeDistribution};
     use crate::verify::{material, plane, scene};
 
     /// A box of 6 walls holding `count` grains with gravity, friction and damping.
@@ -1078,21 +1077,7 @@ mod tests {
         s.simulation.gravity = [0.0, 0.0, -9.81];
         s.damping.local = 0.2;
         s.damping.normal_ratio = Some(0.1);
-        s.generate = Some(GenerateCfg {
-            count,
-            material: "grain".into(),
-            seed: 3,
-            diameter_min: 0.62e-3,
-            diameter_max: 0.82e-3,
-            distribution: SizeDistribution::Gaussian,
-            diameter_std: None,
-            speed: 2.0,
-            max_attempts: 100_000,
-            region: RegionCfg::Box {
-                lo: [0.0; 3],
-                hi: [side; 3],
-            },
-        });
+        s.generate = Some(crate::verify::grains_in_box(count, 3, side, 2.0));
         s
     }
 

@@ -133,6 +133,26 @@ pub fn plane(point: [f64; 3], normal: [f64; 3], vel: [f64; 3], mat: &str) -> Wal
     })
 }
 
+/// `count` sand grains of material `grain` (d 0.62-0.82 mm, Gaussian) placed at random
+/// in the cube [0, side]^3 (m) with speeds up to `speed` (m/s).
+pub fn grains_in_box(count: usize, seed: u64, side: f64, speed: f64) -> GenerateCfg {
+    GenerateCfg {
+        count,
+        material: "grain".into(),
+        seed,
+        diameter_min: 0.62e-3,
+        diameter_max: 0.82e-3,
+        distribution: SizeDistribution::Gaussian,
+        diameter_std: None,
+        speed,
+        max_attempts: 100_000,
+        region: RegionCfg::Box {
+            lo: [0.0; 3],
+            hi: [side; 3],
+        },
+    }
+}
+
 /// A scene with the given parts and explicit dt (s) and duration (s).
 pub fn scene(
     materials: Vec<MaterialCfg>,
@@ -457,21 +477,7 @@ pub fn gas_energy_drift(count: usize, steps: u64) -> Row {
     );
     s.simulation.dt = None;
     s.simulation.dt_factor = 0.1;
-    s.generate = Some(GenerateCfg {
-        count,
-        material: "grain".into(),
-        seed: 7,
-        diameter_min: 0.62e-3,
-        diameter_max: 0.82e-3,
-        distribution: SizeDistribution::Gaussian,
-        diameter_std: None,
-        speed: 2.0,
-        max_attempts: 100_000,
-        region: RegionCfg::Box {
-            lo: [0.0; 3],
-            hi: [side; 3],
-        },
-    });
+    s.generate = Some(grains_in_box(count, 7, side, 2.0));
     s.particles.clear();
     s.contact.shear_rotation = ShearRotation::Rotate;
     let mut e = build(&s);
