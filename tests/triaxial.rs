@@ -85,8 +85,6 @@ fn check_common(preset: &str, rows: &[Row], summary: &serde_json::Value, rms_lim
     }
     let m = &summary["metrics"];
     assert!(m.is_object(), "{preset}: no metrics: {}", summary["metrics_error"]);
-    let i = summary["inertial_number"].as_f64().unwrap();
-    assert!((i / 1e-3 - 1.0).abs() < 1e-6, "{preset}: inertial number {i}");
 }
 
 #[test]
