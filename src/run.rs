@@ -368,6 +368,11 @@ pub struct TriaxialSummary {
     pub run: Summary,
     /// Porosity at the end of preparation (whole specimen).
     pub porosity_prepared: f64,
+    /// Steps the growth paused for the grains to rearrange (wall stress above half
+    /// the cap); equal to `growth_steps` when the packing jammed.
+    pub growth_held_steps: u64,
+    /// Height and radius of the prepared specimen (the walls of `prepared.csv`), m.
+    pub prepared_walls: [f64; 2],
     /// Porosity after consolidation (whole specimen).
     pub porosity_consolidated: f64,
     /// Axial and radial stress at the end of consolidation, Pa.
@@ -439,10 +444,12 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
         ));
     };
     let (mut e, full) = pr::build(scene, &t)?;
-    let servo = pr::Servo {
+    let mut servo = pr::Servo {
         alpha: t.servo_gain,
         k_contact: pr::wall_contact_stiffness(scene, &t.material, &t.wall_material).map_err(EngineError::from)?,
         max_velocity: t.servo_max_velocity,
+        integral: t.servo_integral,
+        sums: [0.0; 2],
     };
     std::fs::create_dir_all(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
     let series_path = opts.out_dir.join("series.csv");
@@ -466,7 +473,6 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
     // 1. Radius expansion with the growth friction, then relaxation.
     pr::set_friction(e.as_mut(), &t.material, t.growth_friction);
     let every = (t.growth_steps / 20).max(1);
-    let mut rows: Vec<Vec<f64>> = Vec::new();
     let cap = t.growth_stress * t.confining;
     let mut control = |w: &mut crate::engine::World| pr::growth_control(w, &servo, cap);
     let mut progress = Progress::new(opts.quiet);
@@ -476,24 +482,42 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
     };
     let vtk_every = opts.vtk_every.unwrap_or(u64::MAX).max(1);
     let growth_steps = t.growth_steps;
-    pr::grow(e.as_mut(), &full, t.growth_steps, &mut control, |e, k| {
+    let mut write_error = None;
+    // Growth pauses while a wall stress is above half the cap, so the stresses of
+    // growth relax instead of pushing the walls out.
+    let hold = |w: &crate::engine::World| {
+        let (_, _, sa, sr) = pr::wall_stresses(w);
+        sa.max(sr) > 0.5 * cap
+    };
+    let mut last = 0;
+    let growth_held = pr::grow(e.as_mut(), &full, t.growth_steps, &mut control, hold, |e, k| {
+        if k == last {
+            return;
+        }
+        last = k;
         if k % 500 == 0 || k == growth_steps {
             progress.update("prepare", k as f64 / growth_steps as f64, "radius expansion");
         }
-        if k % every == 0 {
+        if k % every == 0 && write_error.is_none() {
             e.compute_forces();
-            rows.push(triaxial_row(Stage::Prepare, e, &reference));
+            write_error = series.row(&triaxial_row(Stage::Prepare, e, &reference)).err();
             e.advance();
         }
     });
-    for r in rows {
-        series.row(&r).map_err(io_err(&series_path))?;
+    if let Some(err) = write_error {
+        return Err(io_err(&series_path)(err));
     }
+    // Relax with the walls fixed (below the cap) until the unbalanced force ratio is
+    // below the threshold, or the specimen is stress-free (both wall stresses under 1%
+    // of sigma'o: grains not yet at rest but nothing left to relax; the consolidation
+    // servo settles them), or the step limit.
     let relax_limit = e.world().step + max_steps / 10;
-    loop {
+    for block in 0u64.. {
         e.compute_forces();
-        let done = e.unbalanced_force_ratio() < t.unbalanced || e.world().step >= relax_limit;
-        if done || e.world().step % 5000 == 0 {
+        let (_, _, sa, sr) = pr::wall_stresses(e.world());
+        let stress_free = sa.max(sr) < 0.01 * t.confining;
+        let done = e.unbalanced_force_ratio() < t.unbalanced || stress_free || e.world().step >= relax_limit;
+        if done || block % 25 == 0 {
             series
                 .row(&triaxial_row(Stage::Prepare, e.as_ref(), &reference))
                 .map_err(io_err(&series_path))?;
@@ -514,6 +538,11 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
         .map(|s| s.porosity)
         .unwrap_or(f64::NAN);
     e.advance();
+    // The prepared specimen, for this run's record and for the other codes' decks.
+    let prepared = opts.out_dir.join("prepared.csv");
+    crate::io::packing::write(&prepared, &crate::io::packing::rows_of(&e.world().particles))
+        .map_err(io_err(&prepared))?;
+    let (prepared_height, prepared_radius, _, _) = pr::wall_stresses(e.world());
 
     progress.stage_done();
     // 2. Isotropic consolidation (with the consolidation friction, if given).
@@ -522,7 +551,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
     let limit = e.world().step + max_steps;
     let consolidated = loop {
         for _ in 0..200 {
-            e.step_with(&mut |w| pr::consolidation_control(w, &servo, target));
+            e.step_with(&mut |w| pr::consolidation_control(w, &mut servo, target));
         }
         e.compute_forces();
         let (_, _, sa, sr) = pr::wall_stresses(e.world());
@@ -620,7 +649,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
             steps_per_output
         };
         for _ in 1..steps {
-            e.step_with(&mut |w| pr::shear_control(w, &servo, target, v_platen));
+            e.step_with(&mut |w| pr::shear_control(w, &mut servo, target, v_platen));
         }
     }
     stage_steps[2] = e.world().step - shear_start;
@@ -634,6 +663,8 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
     let summary = TriaxialSummary {
         run: Summary::of(e.as_ref(), loaded, steps, wall),
         porosity_prepared,
+        growth_held_steps: growth_held,
+        prepared_walls: [prepared_height, prepared_radius],
         porosity_consolidated,
         consolidated_stresses: consolidated,
         stage_steps,

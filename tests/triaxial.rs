@@ -6,12 +6,15 @@
 //! - at the end of consolidation (static equilibrium) the Love-Weber mean stress from
 //!   the contacts agrees with the wall stresses within 3% (two independent routes to
 //!   the same stress: contact forces and branch vectors, against wall forces and areas);
+//! - the loose specimen is prepared at its target porosity within 0.005;
 //! - the loose specimen contracts (eps_v > 0 and e falls during shear); the dense one
 //!   peaks early, softens (peak above 1.15 times the end-of-test q) and dilates.
 //!
-//! Open (issue 3), in the ignored test at the end: q and e level off by 20% strain
-//! (the small loose specimen still hardens: q rises by a third over 15-20%), and the
-//! servo holds sigma_r within 2% RMS on the dense specimen (2.2% measured).
+//! Open (issue 3), in the ignored test at the end: q and e level off by 20% strain by
+//! the criterion of `analysis::metrics` (change along the least-squares line over
+//! eps_a >= 0.15 below 5% of q and 0.01 of e). On these few-hundred-grain specimens q
+//! fluctuates by 10-20% from row to row, so the trend test fails on noise (measured:
+//! dense q change 0.22, loose e change 0.011); the full-size runs level off.
 
 mod common;
 
@@ -91,6 +94,10 @@ fn check_common(preset: &str, rows: &[Row], summary: &serde_json::Value, rms_lim
 fn loose_small_consolidates_holds_the_confinement_and_contracts() {
     let (rows, summary) = run("loose-1mpa-small");
     check_common("loose-1mpa-small", &rows, &summary, Some(0.02));
+    // The radius expansion reaches the target porosity (0.532, reachable in this
+    // cylinder; the dense 0.402 is not, see docs/triaxial.md) within 0.005.
+    let n = summary["porosity_prepared"].as_f64().unwrap();
+    assert!((n - 0.532).abs() < 0.005, "loose: prepared porosity {n}");
     let shear: Vec<&Row> = rows.iter().filter(|r| r.stage == 2).collect();
     let (first, last) = (shear[0], shear[shear.len() - 1]);
     assert!(
@@ -104,7 +111,7 @@ fn loose_small_consolidates_holds_the_confinement_and_contracts() {
 #[test]
 fn dense_small_consolidates_peaks_softens_and_dilates() {
     let (rows, summary) = run("dense-1mpa-small");
-    check_common("dense-1mpa-small", &rows, &summary, None);
+    check_common("dense-1mpa-small", &rows, &summary, Some(0.02));
     // Dense: a peak well above the end-of-test strength (softening) and dilation.
     let m = &summary["metrics"];
     let (peak, q_cs) = (m["peak_q"].as_f64().unwrap(), m["q_cs"].as_f64().unwrap());
@@ -123,16 +130,16 @@ fn dense_small_consolidates_peaks_softens_and_dilates() {
     assert!(m["max_dilatancy"].as_f64().unwrap() > 0.1, "dense: max dilatancy {m}");
 }
 
-/// The acceptance points of issue 3 that do not hold yet; run with `--ignored`.
+/// The acceptance point of issue 3 that does not hold yet; run with `--ignored`.
 #[test]
-#[ignore = "open in issue 3: small specimens not at critical state by 20%; dense sigma_r RMS 2.2%"]
+#[ignore = "open in issue 3: q of the few-hundred-grain specimens too noisy for the steadiness test"]
 fn open_points_of_issue_3() {
     for preset in ["dense-1mpa-small", "loose-1mpa-small"] {
-        let (rows, summary) = run(preset);
-        check_common(preset, &rows, &summary, Some(0.02));
+        let (_, summary) = run(preset);
         assert_eq!(
             summary["metrics"]["cs_steady"], true,
-            "{preset}: q and e do not level off"
+            "{preset}: q and e do not level off: {}",
+            summary["metrics"]
         );
     }
 }

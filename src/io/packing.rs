@@ -133,6 +133,22 @@ pub fn write(path: &Path, rows: &[PackingRow]) -> std::io::Result<()> {
     f.flush()
 }
 
+/// The particles as packing rows, in id order (the order they were created in), so the
+/// file does not depend on the solver's internal cell ordering.
+pub fn rows_of(p: &crate::world::Particles) -> Vec<PackingRow> {
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_by_key(|&i| p.id[i]);
+    order
+        .into_iter()
+        .map(|i| PackingRow {
+            pos: p.pos[i],
+            r: p.radius[i],
+            material: None,
+            line: 0,
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

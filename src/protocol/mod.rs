@@ -6,9 +6,10 @@
 //! (normal -z), 2 the cylinder about the z axis. Platens are frictionless when their
 //! material's friction is 0 (the presets' `platen` material).
 //!
-//! Servo law (PFC): wall velocity `u = G (sigma_measured - sigma_target)`,
-//! `G = alpha A / (k Nc dt)` with A the wall area, k the stiffness of one wall
-//! contact, Nc the wall's contacts (at least 1) and alpha the gain; |u| is capped.
+//! Servo law (PFC, with an optional integral term, see [`Servo`]): wall velocity
+//! `u = G (sigma_measured - sigma_target)`, `G = alpha A / (k Nc dt)` with A the wall
+//! area, k the stiffness of one wall contact, Nc the wall's contacts (at least 1) and
+//! alpha the gain; |u| is capped.
 //! Positive u moves the top platen up and the cylinder outwards.
 
 use crate::contact::registry::build_engine;
@@ -157,7 +158,13 @@ pub fn wall_contact_stiffness(scene: &Scene, grain: &str, wall: &str) -> Result<
     })
 }
 
-/// A PFC servo for one wall.
+/// The servo of the top platen and the cylinder: PFC's proportional law with an
+/// optional integral term,
+/// `u_k = G (e_k + kappa S_k)`, `e_k = sigma_measured - sigma_target`, `S_k = S_(k-1) + e_k`,
+/// one sum per wall, frozen while |u| is at the cap (no wind-up). With `integral`
+/// (kappa) 0 this is PFC's servo, which needs a steady error to move a wall at a steady
+/// speed (sigma_r lags during a dilating shear); kappa removes that lag over about
+/// 1 / (alpha kappa) steps.
 #[derive(Clone, Copy, Debug)]
 pub struct Servo {
     /// Gain alpha (dimensionless, < 1).
@@ -166,14 +173,29 @@ pub struct Servo {
     pub k_contact: f64,
     /// Velocity cap, m/s.
     pub max_velocity: f64,
+    /// Integral gain kappa, per step (0: proportional only).
+    pub integral: f64,
+    /// Error sums of the top platen and the cylinder, Pa.
+    pub sums: [f64; 2],
 }
 
 impl Servo {
-    /// Wall velocity (m/s) driving `measured` (Pa) to `target` on a wall of `area` (m^2)
-    /// with `contacts` contacts.
-    pub fn velocity(&self, measured: f64, target: f64, area: f64, contacts: usize, dt: f64) -> f64 {
+    /// Wall velocity (m/s) driving `measured` (Pa) to `target` on wall `which`
+    /// (0 top platen, 1 cylinder) of `area` (m^2) with `contacts` contacts.
+    pub fn velocity(&mut self, which: usize, measured: f64, target: f64, area: f64, contacts: usize, dt: f64) -> f64 {
         let g = self.alpha * area / (self.k_contact * contacts.max(1) as f64 * dt);
-        (g * (measured - target)).clamp(-self.max_velocity, self.max_velocity)
+        let err = measured - target;
+        let sum = self.sums[which] + err;
+        let u = g * (err + self.integral * sum);
+        if u.abs() < self.max_velocity {
+            self.sums[which] = sum;
+        }
+        u.clamp(-self.max_velocity, self.max_velocity)
+    }
+
+    /// Forget the error sums (at a change of stage or target).
+    pub fn reset(&mut self) {
+        self.sums = [0.0; 2];
     }
 }
 
@@ -202,28 +224,44 @@ pub fn set_friction(e: &mut dyn Engine, name: &str, mu: f64) {
 }
 
 /// Growth control: walls fixed while both stresses are below `cap` (Pa); above it
-/// the platen and the cylinder give way (outwards only) to hold `cap`.
+/// the platen and the cylinder give way (outwards only) to hold `cap`, with the
+/// proportional servo.
 pub fn growth_control(w: &mut World, servo: &Servo, cap: f64) {
-    consolidation_control(w, servo, cap);
+    // Proportional only: the walls are meant to rest below the cap, where an error sum
+    // would only wind up.
+    let mut p = Servo {
+        integral: 0.0,
+        ..*servo
+    };
+    consolidation_control(w, &mut p, cap);
     let v = w.walls[TOP].velocity.z.max(0.0);
     w.walls[TOP].velocity = V3::new(0.0, 0.0, v);
     w.walls[CYLINDER].radial_velocity = w.walls[CYLINDER].radial_velocity.max(0.0);
 }
 
-/// Grow radii linearly from their current values to `full` over `steps` steps, with
-/// `control` run at every step between the contact forces and the integration.
+/// Grow radii linearly from their current values to `full` over `steps` growth steps,
+/// with `control` run at every step between the contact forces and the integration.
+/// While `hold` is true (the walls feel the grains pushed at the growth speed) the radii
+/// stay put and the grains rearrange; at most `steps` such extra steps in all, after
+/// which the growth goes on regardless (a packing that truly jams). `each` gets the
+/// growth fraction reached, in (0, 1]. Returns the steps spent holding.
 pub fn grow(
     e: &mut dyn Engine,
     full: &[f64],
     steps: u64,
     control: &mut dyn FnMut(&mut World),
+    hold: impl Fn(&World) -> bool,
     mut each: impl FnMut(&mut dyn Engine, u64),
-) {
+) -> u64 {
     let start: Vec<f64> = e.world().particles.radius.clone();
     let n = steps.max(1);
-    for k in 1..=n {
-        let f = k as f64 / n as f64;
-        {
+    let (mut k, mut held) = (0u64, 0u64);
+    while k < n {
+        if held < n && hold(e.world()) {
+            held += 1;
+        } else {
+            k += 1;
+            let f = k as f64 / n as f64;
             let p = &mut e.world_mut().particles;
             for i in 0..p.len() {
                 p.radius[i] = start[i] + (full[i] - start[i]) * f;
@@ -232,6 +270,7 @@ pub fn grow(
         e.step_with(control);
         each(e, k);
     }
+    held
 }
 
 /// Measure the triaxial state (forces must be current: call after `compute_forces`).
@@ -247,21 +286,65 @@ pub fn strain_rate_for_inertial_number(i: f64, d_mean: f64, density: f64, p: f64
 }
 
 /// Velocities of the top platen (z) and cylinder (radial) for the consolidation servo.
-pub fn consolidation_control(w: &mut World, servo: &Servo, target: f64) {
+pub fn consolidation_control(w: &mut World, servo: &mut Servo, target: f64) {
     let (h, r, sa, sr) = wall_stresses(w);
     let dt = w.dt;
-    let vz = servo.velocity(sa, target, PI * r * r, w.walls[TOP].contacts, dt);
-    let vr = servo.velocity(sr, target, 2.0 * PI * r * h, w.walls[CYLINDER].contacts, dt);
+    let vz = servo.velocity(0, sa, target, PI * r * r, w.walls[TOP].contacts, dt);
+    let vr = servo.velocity(1, sr, target, 2.0 * PI * r * h, w.walls[CYLINDER].contacts, dt);
     w.walls[TOP].velocity = V3::new(0.0, 0.0, vz);
     w.walls[CYLINDER].radial_velocity = vr;
 }
 
 /// Shear control: the top platen at `-rate * h0` (m/s), the cylinder servo on the
 /// radial stress.
-pub fn shear_control(w: &mut World, servo: &Servo, target: f64, platen_velocity: f64) {
+pub fn shear_control(w: &mut World, servo: &mut Servo, target: f64, platen_velocity: f64) {
     let (h, r, _, sr) = wall_stresses(w);
     let dt = w.dt;
-    let vr = servo.velocity(sr, target, 2.0 * PI * r * h, w.walls[CYLINDER].contacts, dt);
+    let vr = servo.velocity(1, sr, target, 2.0 * PI * r * h, w.walls[CYLINDER].contacts, dt);
     w.walls[TOP].velocity = V3::new(0.0, 0.0, -platen_velocity);
     w.walls[CYLINDER].radial_velocity = vr;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn servo(integral: f64, cap: f64) -> Servo {
+        Servo {
+            alpha: 0.5,
+            k_contact: 1e6,
+            max_velocity: cap,
+            integral,
+            sums: [0.0; 2],
+        }
+    }
+
+    #[test]
+    fn proportional_servo_is_pfcs_law() {
+        let mut s = servo(0.0, 10.0);
+        // G = alpha A / (k Nc dt) = 0.5 * 1e-4 / (1e6 * 4 * 1e-8) = 1.25e-3 m/s/Pa.
+        let u = s.velocity(1, 1.001e6, 1e6, 1e-4, 4, 1e-8);
+        assert!((u - 1.25e-3 * 1e3).abs() < 1e-12, "{u}");
+        assert_eq!(s.velocity(1, 1.001e6, 1e6, 1e-4, 4, 1e-8), u, "no memory without kappa");
+    }
+
+    #[test]
+    fn integral_term_accumulates_and_does_not_wind_up_at_the_cap() {
+        let mut s = servo(0.01, 10.0);
+        let g = 1.25e-3;
+        for k in 1..=5 {
+            let u = s.velocity(0, 1.001e6, 1e6, 1e-4, 4, 1e-8);
+            let expected = g * (1e3 + 0.01 * k as f64 * 1e3);
+            assert!((u - expected).abs() < 1e-9 * expected, "step {k}: {u} vs {expected}");
+        }
+        assert_eq!(s.sums, [5e3, 0.0], "one sum per wall");
+        // At the cap the sum is frozen.
+        let mut c = servo(0.01, 1e-3);
+        for _ in 0..100 {
+            assert_eq!(c.velocity(1, 2e6, 1e6, 1e-4, 4, 1e-8), 1e-3);
+        }
+        assert_eq!(c.sums, [0.0, 0.0]);
+        c.reset();
+        assert_eq!(c.sums, [0.0; 2]);
+    }
 }

@@ -147,9 +147,12 @@ pub struct TriaxialCfg {
     /// Grain friction during growth (lower gives denser packings).
     #[serde(default)]
     pub growth_friction: f64,
-    /// Largest wall stress during growth, as a fraction of `confining`: when the
-    /// growing grains jam before the target porosity, the walls give way to hold this
-    /// stress (the porosity reached is then reported, above the target).
+    /// Largest wall stress during growth and relaxation, as a multiple of `confining`.
+    /// The walls stay fixed below it, so the specimen ends at the target porosity; the
+    /// stresses of growth are mostly dynamic (grains pushed at the growth speed) and
+    /// relax away. Only when the target is denser than the grains can pack (narrow
+    /// specimens jam early) does a wall stress reach this cap; the walls then give
+    /// way to hold it and the porosity reached is reported, above the target.
     #[serde(default = "default_growth_stress")]
     pub growth_stress: f64,
     /// Grain friction during consolidation (default: the material's). Lower gives a
@@ -161,6 +164,10 @@ pub struct TriaxialCfg {
     /// Servo gain alpha, (0, 1).
     #[serde(default = "half")]
     pub servo_gain: f64,
+    /// Integral gain kappa of the servo, per step, [0, 0.1]: 0 is PFC's proportional
+    /// servo; kappa > 0 removes its steady lag (see `protocol::Servo`).
+    #[serde(default)]
+    pub servo_integral: f64,
     /// Servo velocity cap, m/s.
     #[serde(default = "default_servo_cap")]
     pub servo_max_velocity: f64,
@@ -188,7 +195,7 @@ fn half() -> f64 {
     0.5
 }
 fn default_growth_stress() -> f64 {
-    0.1
+    20.0
 }
 fn default_growth_steps() -> u64 {
     20_000
@@ -798,7 +805,8 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
             "",
         )?;
         range("triaxial.confining", t.confining, 0.0, 1e10, true, false, "Pa")?;
-        range("triaxial.growth_stress", t.growth_stress, 0.0, 10.0, true, false, "")?;
+        range("triaxial.servo_integral", t.servo_integral, 0.0, 0.1, false, false, "")?;
+        range("triaxial.growth_stress", t.growth_stress, 0.0, 1000.0, true, false, "")?;
         if let Some(mu) = t.consolidation_friction {
             range("triaxial.consolidation_friction", mu, 0.0, 10.0, false, false, "")?;
         }
