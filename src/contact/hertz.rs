@@ -4,7 +4,8 @@
 //!   `Sn = 2 E* sqrt(R* d)` (LIGGGHTS `hertz`, Tsuji-type damping).
 //! - Tangential: incremental, `dFs = -kt vt dt`, `kt = 8 G* sqrt(R* d)`, rotated with the
 //!   contact plane like the linear law, Coulomb limit `mu * Fn_elastic`; a dashpot
-//!   `ct = 2 sqrt(5/6) beta_s sqrt(kt m*)` acts while the contact sticks.
+//!   `ct = 2 sqrt(5/6) beta_s sqrt(kt m*)` acts while the contact sticks; `damping.normal_gamma`
+//!   and `shear_gamma` add `gamma m*` to `cn` and `ct`.
 //! - `1/E* = (1 - nu_a^2)/E_a + (1 - nu_b^2)/E_b`,
 //!   `1/G* = 2 (2 - nu_a)(1 + nu_a)/E_a + 2 (2 - nu_b)(1 + nu_b)/E_b`,
 //!   `R*` and `m*` the effective radius and mass (a wall counts as infinite).
@@ -22,6 +23,8 @@ pub struct HertzMindlin {
     rotation: ShearRotation,
     beta_n: f64,
     beta_s: f64,
+    gamma_n: f64,
+    gamma_s: f64,
     no_tension: bool,
 }
 
@@ -59,6 +62,8 @@ impl ContactLaw for HertzMindlin {
             rotation: cfg.contact.shear_rotation,
             beta_n: cfg.damping.normal_ratio(),
             beta_s: cfg.damping.shear_ratio.unwrap_or(0.0),
+            gamma_n: cfg.damping.normal_gamma.unwrap_or(0.0),
+            gamma_s: cfg.damping.shear_gamma.unwrap_or(0.0),
             no_tension: cfg.damping.no_tension,
         }
     }
@@ -98,7 +103,7 @@ impl ContactLaw for HertzMindlin {
         let sn = 2.0 * p.e_star * a;
         let kt = 8.0 * p.g_star * a;
         let f_el = 2.0 / 3.0 * sn * d;
-        let cn = 2.0 * SQRT_5_6 * self.beta_n * (sn * p.m_star).sqrt();
+        let cn = 2.0 * SQRT_5_6 * self.beta_n * (sn * p.m_star).sqrt() + self.gamma_n * p.m_star;
         let mut fn_tot = f_el + cn * vn;
         if self.no_tension && fn_tot < 0.0 {
             fn_tot = 0.0;
@@ -115,8 +120,8 @@ impl ContactLaw for HertzMindlin {
                 dissipated += limit * (mag - limit) / kt;
             }
             ft = fs;
-        } else if self.beta_s > 0.0 {
-            let ct = 2.0 * SQRT_5_6 * self.beta_s * (kt * p.m_star).sqrt();
+        } else if self.beta_s > 0.0 || self.gamma_s > 0.0 {
+            let ct = 2.0 * SQRT_5_6 * self.beta_s * (kt * p.m_star).sqrt() + self.gamma_s * p.m_star;
             ft -= vt * ct;
             dissipated += ct * vt.norm_squared() * dt;
         }

@@ -11,7 +11,8 @@
 //!   `contact` uses the value as given (LIGGGHTS hooke/stiffness): with two different
 //!   materials the smaller of the two, and a wall's own value against a particle.
 //! - Friction of a pair: the smaller of the two coefficients.
-//! - Dashpots: `c = 2 beta sqrt(m* k)`, beta the damping ratio of the scene.
+//! - Dashpots: `c = 2 beta sqrt(m* k)`, beta the damping ratio of the scene, or
+//!   `c = gamma m*` (damping per unit effective mass, as LIGGGHTS and YADE ViscElMat).
 
 use super::{
     rotate_tangential, Body, ContactForce, ContactGeom, ContactLaw, LawConfig, Material, ShearRotation, Stiffness,
@@ -26,6 +27,8 @@ pub struct Linear {
     rotation: ShearRotation,
     beta_n: f64,
     beta_s: f64,
+    gamma_n: f64,
+    gamma_s: f64,
     no_tension: bool,
 }
 
@@ -84,6 +87,8 @@ impl ContactLaw for Linear {
             rotation: cfg.contact.shear_rotation,
             beta_n: cfg.damping.normal_ratio(),
             beta_s: cfg.damping.shear_ratio.unwrap_or(0.0),
+            gamma_n: cfg.damping.normal_gamma.unwrap_or(0.0),
+            gamma_s: cfg.damping.shear_gamma.unwrap_or(0.0),
             no_tension: cfg.damping.no_tension,
         }
     }
@@ -108,8 +113,8 @@ impl ContactLaw for Linear {
             kn,
             ks,
             mu: a.material.friction.min(b.material.friction),
-            cn: 2.0 * self.beta_n * (m * kn).sqrt(),
-            cs: 2.0 * self.beta_s * (m * ks).sqrt(),
+            cn: 2.0 * self.beta_n * (m * kn).sqrt() + self.gamma_n * m,
+            cs: 2.0 * self.beta_s * (m * ks).sqrt() + self.gamma_s * m,
         }
     }
 
@@ -178,5 +183,42 @@ mod tests {
             impact_duration: |m_star, _r_star, _v| std::f64::consts::PI * (m_star / 5e6).sqrt(),
         })
         .assert_all();
+    }
+
+    #[test]
+    fn mass_proportional_dashpots_are_gamma_times_the_effective_mass() {
+        let mut cfg = LawConfig {
+            contact: Default::default(),
+            damping: Default::default(),
+        };
+        cfg.damping.normal_gamma = Some(2000.0);
+        cfg.damping.shear_gamma = Some(500.0);
+        let law = Linear::new(&cfg);
+        let m = Material::from_cfg(&crate::verify::material("grain", 1e7, 1e7, 0.5));
+        let (a, b) = (
+            Body {
+                material: &m,
+                radius: 1e-3,
+                mass: 2e-6,
+            },
+            Body {
+                material: &m,
+                radius: 1e-3,
+                mass: 6e-6,
+            },
+        );
+        let p = law.params(&a, &b);
+        let m_star = 2e-6 * 6e-6 / 8e-6;
+        assert!((p.cn - 2000.0 * m_star).abs() < 1e-15, "cn {}", p.cn);
+        assert!((p.cs - 500.0 * m_star).abs() < 1e-15, "cs {}", p.cs);
+        let wall = Body {
+            material: &m,
+            radius: f64::INFINITY,
+            mass: f64::INFINITY,
+        };
+        assert!(
+            (law.params(&a, &wall).cn - 2000.0 * 2e-6).abs() < 1e-15,
+            "against a wall m* = m"
+        );
     }
 }

@@ -366,7 +366,7 @@ impl<L: ContactLaw> Simulation<L> {
             dissipated: 0.0,
             external_work: 0.0,
         };
-        sim.dt_crit = sim.estimate_critical_dt(scene.damping.normal_ratio());
+        sim.dt_crit = sim.estimate_critical_dt(scene.damping.normal_ratio(), scene.damping.normal_gamma.unwrap_or(0.0));
         if !sim.dt_crit.is_finite() && scene.simulation.dt.is_none() {
             return Err(invalid(
                 "simulation.dt",
@@ -400,7 +400,7 @@ impl<L: ContactLaw> Simulation<L> {
     /// translation and `sqrt(I / (ks r^2))` for rotation, k the stiffest single contact
     /// the particle can make (with any material in the scene, walls included), times
     /// `sqrt(1 + beta^2) - beta` for a viscous damping ratio beta.
-    fn estimate_critical_dt(&self, beta: f64) -> f64 {
+    fn estimate_critical_dt(&self, beta: f64, gamma: f64) -> f64 {
         let p = &self.world.particles;
         let mats = &self.world.materials;
         // Partner bodies: the smallest and the largest particle of each material (the
@@ -440,14 +440,22 @@ impl<L: ContactLaw> Simulation<L> {
                 k.tangential = k.tangential.max(s.tangential);
             }
             let kt = k.normal.max(k.tangential);
+            // Damping ratio of this particle's stiffest contact: the scene's ratio plus
+            // that of a mass-proportional dashpot gamma m (against a wall, m* = m).
+            let b = if kt > 0.0 {
+                beta + 0.5 * gamma * (p.mass[i] / kt).sqrt()
+            } else {
+                beta
+            };
+            let reduce = (1.0 + b * b).sqrt() - b;
             if kt > 0.0 {
-                dt = dt.min((p.mass[i] / kt).sqrt());
+                dt = dt.min((p.mass[i] / kt).sqrt() * reduce);
             }
             if k.tangential > 0.0 {
-                dt = dt.min((p.inertia[i] / (k.tangential * p.radius[i] * p.radius[i])).sqrt());
+                dt = dt.min((p.inertia[i] / (k.tangential * p.radius[i] * p.radius[i])).sqrt() * reduce);
             }
         }
-        dt * ((1.0 + beta * beta).sqrt() - beta)
+        dt
     }
 
     fn rebuild(&mut self) {

@@ -361,6 +361,13 @@ pub struct DampingCfg {
     /// Normal coefficient of restitution, (0, 1]; sets `normal_ratio`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub restitution: Option<f64>,
+    /// Normal dashpot per unit effective mass, 1/s: `cn = gamma_n m*` (LIGGGHTS's
+    /// `gamman`, YADE ViscElMat with `cn = gamma m` per sphere); [0, 1e9].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_gamma: Option<f64>,
+    /// Shear dashpot per unit effective mass, 1/s: `cs = gamma_s m*`; [0, 1e9].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shear_gamma: Option<f64>,
     /// Clip the normal force at zero (no tension from the dashpot).
     #[serde(default = "yes")]
     pub no_tension: bool,
@@ -377,6 +384,8 @@ impl Default for DampingCfg {
             normal_ratio: None,
             shear_ratio: None,
             restitution: None,
+            normal_gamma: None,
+            shear_gamma: None,
             no_tension: true,
         }
     }
@@ -624,6 +633,21 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
     }
     if let Some(b) = d.shear_ratio {
         range("damping.shear_ratio", b, 0.0, 1.0, false, true, "")?;
+    }
+    for (field, g, other) in [
+        ("damping.normal_gamma", d.normal_gamma, d.normal_ratio.or(d.restitution)),
+        ("damping.shear_gamma", d.shear_gamma, d.shear_ratio),
+    ] {
+        if let Some(g) = g {
+            range(field, g, 0.0, 1e9, false, false, "1/s")?;
+            if other.is_some() {
+                return Err(invalid(
+                    field,
+                    g,
+                    "absent when the damping ratio (or restitution) of the same direction is given",
+                ));
+            }
+        }
     }
     if let Some(e) = d.restitution {
         range("damping.restitution", e, 0.0, 1.0, true, false, "")?;
