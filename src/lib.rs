@@ -27,6 +27,7 @@
 pub mod analysis;
 pub mod contact;
 pub mod csl;
+pub mod deck;
 pub mod detect;
 pub mod engine;
 pub mod integrate;

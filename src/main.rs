@@ -43,6 +43,13 @@ enum Command {
         /// Worker threads (0: one per core; at most 256).
         #[arg(short = 'j', long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(0..=256))]
         threads: u16,
+        /// Codes to run the two-body checks in, comma-separated (rust, yade, liggghts);
+        /// with a reference code, one table of all of them.
+        #[arg(long, value_delimiter = ',', default_value = "rust")]
+        codes: Vec<String>,
+        /// Folder for the reference codes' decks, outputs and logs.
+        #[arg(short, long, default_value = "hydem-verify")]
+        out: PathBuf,
     },
     /// Fit the critical-state line (p'-q and e-log p') over finished triaxial runs.
     Csl {
@@ -58,10 +65,71 @@ enum Command {
         #[command(subcommand)]
         action: SceneAction,
     },
+    /// Write the YADE or LIGGGHTS deck of a triaxial scene (after a Rust preparation,
+    /// or from a finished one) with its packing file.
+    Deck {
+        /// yade or liggghts.
+        code: CodeArg,
+        /// Preset name or path to a scene file.
+        scene: String,
+        /// Output directory.
+        #[arg(short, long, default_value = "hydem-deck")]
+        out: PathBuf,
+        /// Start from the specimen of this run directory (prepared.json, prepared.csv).
+        #[arg(long, value_name = "RUN_DIR")]
+        prepared: Option<PathBuf>,
+        /// Worker threads of the Rust preparation (0: one per core).
+        #[arg(short = 'j', long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
+        threads: u16,
+    },
+    /// Run a reference code on a scene.
+    Reference {
+        #[command(subcommand)]
+        action: ReferenceAction,
+    },
     /// Check a scene file without running it.
     Check {
         /// Preset name or path to a scene file.
         scene: String,
+    },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum CodeArg {
+    Yade,
+    Liggghts,
+}
+
+impl From<CodeArg> for hydem::deck::Code {
+    fn from(c: CodeArg) -> Self {
+        match c {
+            CodeArg::Yade => hydem::deck::Code::Yade,
+            CodeArg::Liggghts => hydem::deck::Code::Liggghts,
+        }
+    }
+}
+
+#[derive(Subcommand)]
+enum ReferenceAction {
+    /// Write the deck, run the code with a timeout, and convert its output into
+    /// series.csv and summary.json (the columns of a Rust run).
+    Run {
+        /// yade or liggghts.
+        code: CodeArg,
+        /// Preset name or path to a scene file.
+        scene: String,
+        /// Output directory.
+        #[arg(short, long, default_value = "hydem-reference")]
+        out: PathBuf,
+        /// Start from the specimen of this run directory (prepared.json, prepared.csv).
+        #[arg(long, value_name = "RUN_DIR")]
+        prepared: Option<PathBuf>,
+        /// Threads (the Rust preparation; YADE -jN; LIGGGHTS runs serial).
+        #[arg(short = 'j', long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
+        threads: u16,
+        /// Kill the code after this many seconds.
+        #[arg(long, default_value_t = 3600.0)]
+        timeout: f64,
     },
 }
 
@@ -149,7 +217,33 @@ fn real_main() -> Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Verify { threads } => {
+        Command::Verify { threads, codes, out } => {
+            let mut refs = Vec::new();
+            for c in &codes {
+                match (c.as_str(), hydem::deck::Code::parse(c)) {
+                    ("rust", _) => {}
+                    (_, Some(code)) => refs.push(code),
+                    _ => bail!("--codes: unknown code `{c}` (allowed: rust, yade, liggghts)"),
+                }
+            }
+            if !refs.is_empty() {
+                let rows =
+                    hydem::run::with_threads(threads as usize, || hydem::verify::cross::run(&refs, &out, 600.0))??;
+                print!("{}", hydem::verify::cross::table(&rows));
+                let json = out.join("verify.json");
+                std::fs::write(&json, serde_json::to_string_pretty(&rows)? + "\n")?;
+                let failed = rows.iter().filter(|r| !r.pass()).count();
+                if failed > 0 {
+                    eprintln!("{failed} of {} rows outside tolerance in some code", rows.len());
+                    return Ok(ExitCode::from(1));
+                }
+                println!(
+                    "all {} rows within tolerance in every code; decks and logs in {}",
+                    rows.len(),
+                    out.display()
+                );
+                return Ok(ExitCode::SUCCESS);
+            }
             let rows = hydem::run::with_threads(threads as usize, hydem::verify::run_all)?;
             print!("{}", hydem::verify::table(&rows));
             let failed = rows.iter().filter(|r| !r.pass()).count();
@@ -187,6 +281,65 @@ fn real_main() -> Result<ExitCode> {
                     None => bail!("no preset `{name}` (see `hydem scene list`)"),
                 },
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Deck {
+            code,
+            scene,
+            out,
+            prepared,
+            threads,
+        } => {
+            let loaded = resolve(&scene)?;
+            let (deck, p, _) =
+                hydem::deck::reference::write_deck(code.into(), &loaded, &out, prepared.as_deref(), threads as usize)?;
+            println!(
+                "{} deck of {} ({} grains, porosity {:.4}) written to {}: {}",
+                deck.code,
+                p.scene,
+                p.count,
+                p.porosity,
+                out.display(),
+                deck.files.iter().map(|f| f.0.as_str()).collect::<Vec<_>>().join(", ")
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Reference {
+            action:
+                ReferenceAction::Run {
+                    code,
+                    scene,
+                    out,
+                    prepared,
+                    threads,
+                    timeout,
+                },
+        } => {
+            if !(timeout.is_finite() && timeout > 0.0) {
+                bail!("--timeout = {timeout}: must be a number of seconds > 0");
+            }
+            let loaded = resolve(&scene)?;
+            let s = hydem::deck::reference::run(
+                code.into(),
+                &loaded,
+                &out,
+                prepared.as_deref(),
+                threads as usize,
+                timeout,
+            )?;
+            let m = s.metrics.as_ref();
+            println!(
+                "{}: {} ({} grains), porosity {:.4} consolidated; peak q {:.3} MPa at eps_a {:.3}; {} steps in {:.1} s wall; output in {}",
+                s.code,
+                s.scene,
+                s.particles,
+                s.porosity_consolidated,
+                m.map_or(f64::NAN, |m| m.peak_q / 1e6),
+                m.map_or(f64::NAN, |m| m.eps_a_at_peak),
+                s.steps,
+                s.wall_time_s,
+                out.display()
+            );
             Ok(ExitCode::SUCCESS)
         }
         Command::Check { scene } => {

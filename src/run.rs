@@ -432,10 +432,49 @@ fn triaxial_row(stage: crate::protocol::Stage, e: &dyn Engine, reference: &crate
 /// Run the triaxial protocol of a scene: prepare, consolidate, shear; `series.csv`
 /// grows as the run goes.
 pub fn run_triaxial(loaded: &LoadedScene, opts: &RunOptions) -> Result<TriaxialSummary, RunError> {
-    with_threads(opts.threads, || run_triaxial_inner(loaded, opts))?
+    match with_threads(opts.threads, || run_triaxial_inner(loaded, opts, false))?? {
+        Outcome::Done(s) => Ok(*s),
+        Outcome::Prepared(_) => unreachable!("the whole protocol was asked for"),
+    }
 }
 
-fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<TriaxialSummary, RunError> {
+/// Only the preparation stage of a triaxial scene: writes `series.csv` (stage 0),
+/// `prepared.csv` and `prepared.json` in `opts.out_dir`. The decks of the other codes
+/// start from this specimen.
+pub fn prepare_triaxial(loaded: &LoadedScene, opts: &RunOptions) -> Result<Prepared, RunError> {
+    match with_threads(opts.threads, || run_triaxial_inner(loaded, opts, true))?? {
+        Outcome::Prepared(p) => Ok(p),
+        Outcome::Done(_) => unreachable!("only the preparation was asked for"),
+    }
+}
+
+/// The prepared specimen of a triaxial scene (`prepared.json`, beside `prepared.csv`).
+#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
+pub struct Prepared {
+    /// Scene name and hash (as in `summary.json`).
+    pub scene: String,
+    /// SHA-256 of the scene.
+    pub scene_hash: String,
+    /// Grains.
+    pub count: usize,
+    /// Height (top platen; the bottom one is at z = 0) and cylinder radius, m.
+    pub height: f64,
+    /// Cylinder radius, m.
+    pub radius: f64,
+    /// Time step of the run, s.
+    pub dt: f64,
+    /// Porosity reached.
+    pub porosity: f64,
+    /// Steps the growth paused (see `TriaxialSummary::growth_held_steps`).
+    pub growth_held_steps: u64,
+}
+
+enum Outcome {
+    Prepared(Prepared),
+    Done(Box<TriaxialSummary>),
+}
+
+fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: bool) -> Result<Outcome, RunError> {
     use crate::protocol::{self as pr, Stage};
     let scene = &loaded.scene;
     let Some(t) = scene.triaxial.clone() else {
@@ -449,6 +488,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
         k_contact: pr::wall_contact_stiffness(scene, &t.material, &t.wall_material).map_err(EngineError::from)?,
         max_velocity: t.servo_max_velocity,
         integral: t.servo_integral,
+        interval: t.servo_interval,
         sums: [0.0; 2],
     };
     std::fs::create_dir_all(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
@@ -543,6 +583,22 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
     crate::io::packing::write(&prepared, &crate::io::packing::rows_of(&e.world().particles))
         .map_err(io_err(&prepared))?;
     let (prepared_height, prepared_radius, _, _) = pr::wall_stresses(e.world());
+    let prepared_info = Prepared {
+        scene: scene.name.clone().unwrap_or_default(),
+        scene_hash: scene_hash(loaded),
+        count: e.world().particles.len(),
+        height: prepared_height,
+        radius: prepared_radius,
+        dt: e.world().dt,
+        porosity: porosity_prepared,
+        growth_held_steps: growth_held,
+    };
+    let info_path = opts.out_dir.join("prepared.json");
+    let json = serde_json::to_string_pretty(&prepared_info).expect("plain data serialises");
+    std::fs::write(&info_path, json + "\n").map_err(io_err(&info_path))?;
+    if prepare_only {
+        return Ok(Outcome::Prepared(prepared_info));
+    }
 
     progress.stage_done();
     // 2. Isotropic consolidation (with the consolidation friction, if given).
@@ -593,20 +649,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
     if t.consolidation_friction.is_some() {
         pr::set_friction(e.as_mut(), &t.material, friction);
     }
-    let p = &e.world().particles;
-    let d_mean = 2.0 * p.radius.iter().sum::<f64>() / p.len().max(1) as f64;
-    let density = scene
-        .materials
-        .iter()
-        .find(|m| m.name == t.material)
-        .map(|m| m.density)
-        .unwrap_or(2650.0);
-    let rate = match (t.strain_rate, t.inertial_number) {
-        (Some(r), _) => r,
-        (None, Some(i)) => pr::strain_rate_for_inertial_number(i, d_mean, density, target),
-        (None, None) => 1.0,
-    };
-    let inertial_number = rate * d_mean * (density / target).sqrt();
+    let (rate, inertial_number) = pr::shear_rate(scene, &t, &e.world().particles.radius);
     let v_platen = rate * reference.height0;
     let steps_per_output = ((t.output_strain / rate) / dt).round().max(1.0) as u64;
     let shear_start = e.world().step;
@@ -681,5 +724,5 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions) -> Result<Triaxia
     if let Err(err) = crate::plot::triaxial_plots(&opts.out_dir) {
         eprintln!("hydem: warning: plots not written: {err}");
     }
-    Ok(summary)
+    Ok(Outcome::Done(Box::new(summary)))
 }

@@ -132,7 +132,8 @@ pub enum ShearRotation {
     /// Objective under rigid rotation.
     #[default]
     Rotate,
-    /// LIGGGHTS-style: project onto the new plane and rescale to the old magnitude;
+    /// LIGGGHTS 3.8 (`SurfaceModel<SURFACE_DEFAULT>::surfacesIntersect` in
+    /// `surface_model_default.h`): project onto the new plane, magnitude not restored,
     /// no twist about the normal.
     Project,
 }
@@ -182,9 +183,9 @@ pub trait ContactLaw: Send + Sync + Sized + 'static {
 
 /// Rotate a stored tangential vector into the plane of the new `normal`.
 ///
-/// Projects onto the plane and restores the magnitude (the tilt part of PFC's
-/// rotation); with [`ShearRotation::Rotate`] also turns it about the normal by the
-/// mean spin of the two bodies over `dt`.
+/// [`ShearRotation::Rotate`]: projects onto the plane and restores the magnitude (the
+/// tilt part of PFC's rotation), then turns it about the normal by the mean spin of the
+/// two bodies over `dt`. [`ShearRotation::Project`]: the projection alone.
 #[inline(always)]
 pub fn rotate_tangential(v: V3, g: &ContactGeom, mode: ShearRotation, dt: f64) -> V3 {
     let n = g.normal;
@@ -194,6 +195,9 @@ pub fn rotate_tangential(v: V3, g: &ContactGeom, mode: ShearRotation, dt: f64) -
     }
     let out_of_plane = n.dot(&v);
     let mut t = v - n * out_of_plane;
+    if mode == ShearRotation::Project {
+        return t;
+    }
     // The twist below keeps |t|; restoring |v| after the projection means scaling by
     // 1 / sqrt(1 - eps), eps = (n.v)^2 / |v|^2. Per step the plane tilts by ~1e-6 rad,
     // so eps ~ 1e-12: a two-term series is exact to rounding and avoids a division and
@@ -208,7 +212,7 @@ pub fn rotate_tangential(v: V3, g: &ContactGeom, mode: ShearRotation, dt: f64) -
     } else {
         (mag2 / (mag2 - p2).max(f64::MIN_POSITIVE)).sqrt()
     };
-    if mode == ShearRotation::Rotate {
+    {
         let angle = 0.5 * (g.omega_a + g.omega_b).dot(&n) * dt;
         if angle != 0.0 {
             // Per-step angles are tiny (omega dt ~ 1e-6): Taylor series exact to

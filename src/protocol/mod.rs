@@ -173,8 +173,11 @@ pub struct Servo {
     pub k_contact: f64,
     /// Velocity cap, m/s.
     pub max_velocity: f64,
-    /// Integral gain kappa, per step (0: proportional only).
+    /// Integral gain kappa, per update (0: proportional only).
     pub integral: f64,
+    /// Steps between two updates (1: every step). The velocity is held in between, and
+    /// G uses the update period `interval dt`, so one update makes one PFC correction.
+    pub interval: u64,
     /// Error sums of the top platen and the cylinder, Pa.
     pub sums: [f64; 2],
 }
@@ -183,7 +186,7 @@ impl Servo {
     /// Wall velocity (m/s) driving `measured` (Pa) to `target` on wall `which`
     /// (0 top platen, 1 cylinder) of `area` (m^2) with `contacts` contacts.
     pub fn velocity(&mut self, which: usize, measured: f64, target: f64, area: f64, contacts: usize, dt: f64) -> f64 {
-        let g = self.alpha * area / (self.k_contact * contacts.max(1) as f64 * dt);
+        let g = self.alpha * area / (self.k_contact * contacts.max(1) as f64 * dt * self.interval.max(1) as f64);
         let err = measured - target;
         let sum = self.sums[which] + err;
         let u = g * (err + self.integral * sum);
@@ -191,6 +194,11 @@ impl Servo {
             self.sums[which] = sum;
         }
         u.clamp(-self.max_velocity, self.max_velocity)
+    }
+
+    /// Whether the servo updates at `step`.
+    pub fn due(&self, step: u64) -> bool {
+        step % self.interval.max(1) == 0
     }
 
     /// Forget the error sums (at a change of stage or target).
@@ -285,8 +293,30 @@ pub fn strain_rate_for_inertial_number(i: f64, d_mean: f64, density: f64, p: f64
     i / (d_mean * (density / p).sqrt())
 }
 
+/// Axial strain rate of the shear (1/s) and its inertial number, for grains of `radii`
+/// (m): `strain_rate` if given, else from `inertial_number` with the mean diameter and
+/// the grain density.
+pub fn shear_rate(scene: &Scene, t: &TriaxialCfg, radii: &[f64]) -> (f64, f64) {
+    let d_mean = 2.0 * radii.iter().sum::<f64>() / radii.len().max(1) as f64;
+    let density = scene
+        .materials
+        .iter()
+        .find(|m| m.name == t.material)
+        .map(|m| m.density)
+        .unwrap_or(2650.0);
+    let rate = match (t.strain_rate, t.inertial_number) {
+        (Some(r), _) => r,
+        (None, Some(i)) => strain_rate_for_inertial_number(i, d_mean, density, t.confining),
+        (None, None) => 1.0,
+    };
+    (rate, rate * d_mean * (density / t.confining).sqrt())
+}
+
 /// Velocities of the top platen (z) and cylinder (radial) for the consolidation servo.
 pub fn consolidation_control(w: &mut World, servo: &mut Servo, target: f64) {
+    if !servo.due(w.step) {
+        return;
+    }
     let (h, r, sa, sr) = wall_stresses(w);
     let dt = w.dt;
     let vz = servo.velocity(0, sa, target, PI * r * r, w.walls[TOP].contacts, dt);
@@ -298,11 +328,13 @@ pub fn consolidation_control(w: &mut World, servo: &mut Servo, target: f64) {
 /// Shear control: the top platen at `-rate * h0` (m/s), the cylinder servo on the
 /// radial stress.
 pub fn shear_control(w: &mut World, servo: &mut Servo, target: f64, platen_velocity: f64) {
+    w.walls[TOP].velocity = V3::new(0.0, 0.0, -platen_velocity);
+    if !servo.due(w.step) {
+        return;
+    }
     let (h, r, _, sr) = wall_stresses(w);
     let dt = w.dt;
-    let vr = servo.velocity(1, sr, target, 2.0 * PI * r * h, w.walls[CYLINDER].contacts, dt);
-    w.walls[TOP].velocity = V3::new(0.0, 0.0, -platen_velocity);
-    w.walls[CYLINDER].radial_velocity = vr;
+    w.walls[CYLINDER].radial_velocity = servo.velocity(1, sr, target, 2.0 * PI * r * h, w.walls[CYLINDER].contacts, dt);
 }
 
 #[cfg(test)]
@@ -315,6 +347,7 @@ mod tests {
             k_contact: 1e6,
             max_velocity: cap,
             integral,
+            interval: 1,
             sums: [0.0; 2],
         }
     }

@@ -168,6 +168,10 @@ pub struct TriaxialCfg {
     /// servo; kappa > 0 removes its steady lag (see `protocol::Servo`).
     #[serde(default)]
     pub servo_integral: f64,
+    /// Steps between two servo updates, [1, 10000] (1: every step, PFC). The velocity is
+    /// held in between; the gain uses the update period (see `protocol::Servo`).
+    #[serde(default = "one")]
+    pub servo_interval: u64,
     /// Servo velocity cap, m/s.
     #[serde(default = "default_servo_cap")]
     pub servo_max_velocity: f64,
@@ -191,6 +195,9 @@ pub struct TriaxialCfg {
     pub output_strain: f64,
 }
 
+fn one() -> u64 {
+    1
+}
 fn half() -> f64 {
     0.5
 }
@@ -829,6 +836,15 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
             "",
         )?;
         range("triaxial.confining", t.confining, 0.0, 1e10, true, false, "Pa")?;
+        range(
+            "triaxial.servo_interval",
+            t.servo_interval as f64,
+            1.0,
+            1e4,
+            false,
+            false,
+            "steps",
+        )?;
         range("triaxial.servo_integral", t.servo_integral, 0.0, 0.1, false, false, "")?;
         range("triaxial.growth_stress", t.growth_stress, 0.0, 1000.0, true, false, "")?;
         if let Some(mu) = t.consolidation_friction {

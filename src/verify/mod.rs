@@ -8,6 +8,8 @@
 //! - energy drift of the undamped gas: 1e-4 of the initial energy (the bound),
 //!   at 0.1 of the critical step.
 
+pub mod cross;
+
 use crate::contact::registry::{build_engine, LawName};
 use crate::contact::ShearRotation;
 use crate::engine::Engine;
@@ -258,10 +260,11 @@ pub fn gamma(x: f64) -> f64 {
 
 // ---------------------------------------------------------------- the checks
 
-/// (a) Two equal spheres, head on. Linear: duration pi sqrt(m*/k), k = kn/2 (series
-/// rule), restitution 1. Hertz: duration 2 I d_max / v with
+/// The scene of check (a), its name and the expected contact duration (s); the spheres
+/// approach at +-0.01 m/s. Linear: duration pi sqrt(m*/k), k = kn/2 (series rule),
+/// restitution 1. Hertz: duration 2 I d_max / v with
 /// d_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), I = sqrt(pi) G(7/5) / G(9/10).
-pub fn normal_impact_spheres(law: LawName) -> Vec<Row> {
+pub fn normal_impact_spheres_case(law: LawName) -> (Scene, &'static str, f64) {
     let r = 0.36e-3;
     let v = 0.01;
     let m_star = mass(r) / 2.0;
@@ -288,6 +291,13 @@ pub fn normal_impact_spheres(law: LawName) -> Vec<Row> {
         1.0,
     );
     s.contact.law = law;
+    (s, name, t_expected)
+}
+
+/// (a) Two equal spheres, head on (see [`normal_impact_spheres_case`]).
+pub fn normal_impact_spheres(law: LawName) -> Vec<Row> {
+    let (s, name, t_expected) = normal_impact_spheres_case(law);
+    let v = 0.01;
     let mut e = build(&s);
     let gap = |e: &dyn Engine| {
         let p = &e.world().particles;
@@ -304,8 +314,9 @@ pub fn normal_impact_spheres(law: LawName) -> Vec<Row> {
     ]
 }
 
-/// (b) A sphere dropped on a plane: duration pi sqrt(m/k), k = kn_p kn_w/(kn_p + kn_w).
-pub fn normal_impact_plane() -> Vec<Row> {
+/// The scene of check (b) and the expected contact duration (s): a sphere dropped on a
+/// plane at 0.01 m/s; duration pi sqrt(m/k), k = kn_p kn_w/(kn_p + kn_w).
+pub fn normal_impact_plane_case() -> (Scene, f64) {
     let r = 0.36e-3;
     let v = 0.01;
     let k = 1e7 * 2e7 / 3e7;
@@ -317,6 +328,13 @@ pub fn normal_impact_plane() -> Vec<Row> {
         t_expected / 4000.0,
         1.0,
     );
+    (s, t_expected)
+}
+
+/// (b) A sphere dropped on a plane (see [`normal_impact_plane_case`]).
+pub fn normal_impact_plane() -> Vec<Row> {
+    let v = 0.01;
+    let (s, t_expected) = normal_impact_plane_case();
     let mut e = build(&s);
     let gap = |e: &dyn Engine| e.world().particles.pos[0].z - e.world().particles.radius[0];
     let imp = observe_impact(e.as_mut(), gap, 100_000);
@@ -370,21 +388,10 @@ pub fn oblique_impact() -> Vec<Row> {
     let r = 0.36e-3;
     let vn = 0.001;
     let mu = 0.5;
-    let kn = 1e7;
-    let t = PI * (mass(r) / (kn / 2.0)).sqrt();
     let mut rows = Vec::new();
     for (regime, tan_a) in [("sticking", 1.0), ("sliding", 5.0)] {
+        let s = oblique_impact_case(tan_a);
         let vt = vn * tan_a;
-        let s = scene(
-            vec![
-                material("grain", kn, kn * 2.0 / 7.0, mu),
-                material("wall", kn, kn * 2.0 / 7.0, mu),
-            ],
-            vec![sphere([0.0, 0.0, r + 0.1 * vn * t], r, [vt, 0.0, -vn], "grain")],
-            vec![plane([0.0; 3], [0.0, 0.0, 1.0], [0.0; 3], "wall")],
-            t / 4000.0,
-            1.0,
-        );
         let mut e = build(&s);
         let gap = |e: &dyn Engine| e.world().particles.pos[0].z - e.world().particles.radius[0];
         let imp = observe_impact(e.as_mut(), gap, 100_000);
@@ -405,6 +412,27 @@ pub fn oblique_impact() -> Vec<Row> {
         ));
     }
     rows
+}
+
+/// The scene of check (d) for tan a = vt / vn (vn = 0.001 m/s, r = 0.36 mm, mu 0.5,
+/// ks/kn = 2/7).
+pub fn oblique_impact_case(tan_a: f64) -> Scene {
+    let r = 0.36e-3;
+    let vn = 0.001;
+    let mu = 0.5;
+    let kn = 1e7;
+    let t = PI * (mass(r) / (kn / 2.0)).sqrt();
+    let vt = vn * tan_a;
+    scene(
+        vec![
+            material("grain", kn, kn * 2.0 / 7.0, mu),
+            material("wall", kn, kn * 2.0 / 7.0, mu),
+        ],
+        vec![sphere([0.0, 0.0, r + 0.1 * vn * t], r, [vt, 0.0, -vn], "grain")],
+        vec![plane([0.0; 3], [0.0, 0.0, 1.0], [0.0; 3], "wall")],
+        t / 4000.0,
+        1.0,
+    )
 }
 
 /// (e) A fixed sphere pressed into a plane by a constant overlap (normal load
@@ -455,6 +483,32 @@ pub fn sliding_under_load() -> Vec<Row> {
         ),
         row("sliding under load", "saturated Ft = mu Fn (N)", fmax, f_end, 5e-3),
     ]
+}
+
+/// Check (e) as the reference decks run it: the same relative motion with the plane at
+/// rest and the fixed sphere moving at -v (the decks' planes cannot move). Returns the
+/// scene, the step of t_sat/2 and the expected normal force, Ft at t_sat/2 and
+/// saturated Ft (N).
+pub fn sliding_under_load_moving_sphere_case() -> (Scene, u64, [f64; 3]) {
+    let r = 0.36e-3;
+    let (kn, ks, mu) = (1e7, 1e7, 0.5);
+    let k = kn / 2.0;
+    let d0 = 1e-6;
+    let v = 1e-3;
+    let fmax = mu * k * d0;
+    let t_sat = fmax / (ks / 2.0 * v);
+    let dt = t_sat / 4000.0;
+    let mut p = sphere([0.0, 0.0, r - d0], r, [-v, 0.0, 0.0], "grain");
+    p.fixed = true;
+    let s = scene(
+        vec![material("grain", kn, ks, mu)],
+        vec![p],
+        vec![plane([0.0; 3], [0.0, 0.0, 1.0], [0.0; 3], "grain")],
+        dt,
+        1.0,
+    );
+    let half = (0.5 * t_sat / dt).round() as u64;
+    (s, half, [k * d0, ks / 2.0 * v * half as f64 * dt, fmax])
 }
 
 /// (f) An undamped, frictionless gas of spheres in a box: the total energy drifts by

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Install the reference DEM codes the cross-code verification runs: Debian's `yade`
+# (YADE 2023.02a) and `liggghts` (LIGGGHTS-PUBLIC 3.8.0, with Open MPI's `mpirun`).
+# Idempotent and non-interactive: does nothing when both executables are on PATH.
+# Exit status non-zero when they cannot be installed; callers decide whether that is
+# fatal (under CI it is: the cross-code tests then fail, they are never skipped).
+set -euo pipefail
+
+missing=()
+command -v yade >/dev/null 2>&1 || missing+=(yade)
+command -v liggghts >/dev/null 2>&1 || missing+=(liggghts)
+if [ ${#missing[@]} -eq 0 ]; then
+    echo "install-references: yade and liggghts present, nothing to do"
+    exit 0
+fi
+if ! command -v apt-get >/dev/null 2>&1; then
+    echo "install-references: ${missing[*]} missing and no apt-get on this machine" >&2
+    exit 1
+fi
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+    if command -v sudo >/dev/null 2>&1; then SUDO="sudo -n"; else
+        echo "install-references: ${missing[*]} missing and not root (no sudo)" >&2
+        exit 1
+    fi
+fi
+echo "install-references: installing ${missing[*]} from Debian (about two minutes)"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q "${missing[@]}"
+command -v yade >/dev/null && command -v liggghts >/dev/null || {
+    echo "install-references: installed, but yade or liggghts is still not on PATH" >&2
+    exit 1
+}
+echo "install-references: done ($(command -v yade), $(command -v liggghts))"
