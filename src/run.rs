@@ -489,6 +489,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
         max_velocity: t.servo_max_velocity,
         integral: t.servo_integral,
         interval: t.servo_interval,
+        origin: 0,
         sums: [0.0; 2],
     };
     std::fs::create_dir_all(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
@@ -513,7 +514,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
     // 1. Radius expansion with the growth friction, then relaxation.
     pr::set_friction(e.as_mut(), &t.material, t.growth_friction);
     let every = (t.growth_steps / 20).max(1);
-    let cap = t.growth_stress * t.confining;
+    let cap = t.growth_stress;
     let mut control = |w: &mut crate::engine::World| pr::growth_control(w, &servo, cap);
     let mut progress = Progress::new(opts.quiet);
     let mut vtk = match opts.vtk_every {
@@ -605,8 +606,10 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
     pr::set_friction(e.as_mut(), &t.material, t.consolidation_friction.unwrap_or(friction));
     let target = t.confining;
     let limit = e.world().step + max_steps;
+    // Servo updates count from here, as in the decks of the other codes.
+    servo.origin = e.world().step;
     let consolidated = loop {
-        for _ in 0..200 {
+        for _ in 1..crate::deck::CHECK_EVERY {
             e.step_with(&mut |w| pr::consolidation_control(w, &mut servo, target));
         }
         e.compute_forces();
@@ -625,6 +628,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
                 .row(&triaxial_row(Stage::Consolidate, e.as_ref(), &reference))
                 .map_err(io_err(&series_path))?;
         }
+        pr::consolidation_control(e.world_mut(), &mut servo, target);
         e.advance();
         if ok || e.world().step >= limit {
             break [sa, sr];
@@ -670,6 +674,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
         curve.p.push(row[7]);
         curve.q.push(row[8]);
         curve.e.push(row[10]);
+        pr::shear_control(e.world_mut(), &mut servo, target, v_platen);
         e.advance();
         let f = row[3] / t.axial_strain;
         progress.update(

@@ -178,6 +178,8 @@ pub struct Servo {
     /// Steps between two updates (1: every step). The velocity is held in between, and
     /// G uses the update period `interval dt`, so one update makes one PFC correction.
     pub interval: u64,
+    /// Step the update count starts from (the start of consolidation).
+    pub origin: u64,
     /// Error sums of the top platen and the cylinder, Pa.
     pub sums: [f64; 2],
 }
@@ -198,7 +200,7 @@ impl Servo {
 
     /// Whether the servo updates at `step`.
     pub fn due(&self, step: u64) -> bool {
-        step % self.interval.max(1) == 0
+        step.saturating_sub(self.origin) % self.interval.max(1) == 0
     }
 
     /// Forget the error sums (at a change of stage or target).
@@ -348,6 +350,7 @@ mod tests {
             max_velocity: cap,
             integral,
             interval: 1,
+            origin: 0,
             sums: [0.0; 2],
         }
     }

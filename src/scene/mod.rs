@@ -147,12 +147,14 @@ pub struct TriaxialCfg {
     /// Grain friction during growth (lower gives denser packings).
     #[serde(default)]
     pub growth_friction: f64,
-    /// Largest wall stress during growth and relaxation, as a multiple of `confining`.
-    /// The walls stay fixed below it, so the specimen ends at the target porosity; the
-    /// stresses of growth are mostly dynamic (grains pushed at the growth speed) and
-    /// relax away. Only when the target is denser than the grains can pack (narrow
-    /// specimens jam early) does a wall stress reach this cap; the walls then give
-    /// way to hold it and the porosity reached is reported, above the target.
+    /// Largest wall stress during growth and relaxation, Pa (independent of
+    /// `confining`, so one specimen serves every consolidation stress). The walls stay
+    /// fixed below it, so the specimen ends at the target porosity; the stresses of
+    /// growth are mostly dynamic (grains pushed at the growth speed) and relax while the
+    /// growth pauses above half of it. Only when the target is denser than the grains
+    /// can pack (narrow specimens jam early) does a wall stress reach this cap; the
+    /// walls then give way to hold it and the porosity reached is reported, above the
+    /// target.
     #[serde(default = "default_growth_stress")]
     pub growth_stress: f64,
     /// Grain friction during consolidation (default: the material's). Lower gives a
@@ -202,7 +204,7 @@ fn half() -> f64 {
     0.5
 }
 fn default_growth_stress() -> f64 {
-    20.0
+    2.0e7
 }
 fn default_growth_steps() -> u64 {
     20_000
@@ -846,7 +848,7 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
             "steps",
         )?;
         range("triaxial.servo_integral", t.servo_integral, 0.0, 0.1, false, false, "")?;
-        range("triaxial.growth_stress", t.growth_stress, 0.0, 1000.0, true, false, "")?;
+        range("triaxial.growth_stress", t.growth_stress, 0.0, 1e10, true, false, "Pa")?;
         if let Some(mu) = t.consolidation_friction {
             range("triaxial.consolidation_friction", mu, 0.0, 10.0, false, false, "")?;
         }

@@ -77,6 +77,18 @@ pub const PRESETS: &[Preset] = &[
         about: "triaxial test, loose (n = 0.532 before consolidation), D 4 x H 8 mm (a few hundred grains), 1 MPa",
         toml: include_str!("../../scenes/loose-1mpa-small.toml"),
     },
+    Preset {
+        name: "dense-1mpa-small-xc",
+        about:
+            "dense-1mpa-small with viscous damping per unit mass and servo every 2 steps: runs in YADE and LIGGGHTS too",
+        toml: include_str!("../../scenes/dense-1mpa-small-xc.toml"),
+    },
+    Preset {
+        name: "loose-1mpa-small-xc",
+        about:
+            "loose-1mpa-small with viscous damping per unit mass and servo every 2 steps: runs in YADE and LIGGGHTS too",
+        toml: include_str!("../../scenes/loose-1mpa-small-xc.toml"),
+    },
 ];
 
 /// The scene `hydem run` uses without an argument.
