@@ -87,6 +87,21 @@ enum Command {
         #[command(subcommand)]
         action: ReferenceAction,
     },
+    /// Write the shear stage of several runs side by side (q, eps_v, e, sigma_r at
+    /// common axial strains), e.g. a Rust run and the YADE and LIGGGHTS runs of the
+    /// same scene.
+    SideBySide {
+        /// Run directories (with series.csv), each as LABEL=DIR or DIR (label: the
+        /// directory's name).
+        #[arg(required = true)]
+        runs: Vec<String>,
+        /// Axial strain between two rows.
+        #[arg(long, default_value_t = 0.002)]
+        step: f64,
+        /// Output CSV file.
+        #[arg(short, long, default_value = "side-by-side.csv")]
+        out: PathBuf,
+    },
     /// Check a scene file without running it.
     Check {
         /// Preset name or path to a scene file.
@@ -340,6 +355,25 @@ fn real_main() -> Result<ExitCode> {
                 s.wall_time_s,
                 out.display()
             );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::SideBySide { runs, step, out } => {
+            if !(step.is_finite() && step > 0.0 && step <= 1.0) {
+                bail!("--step = {step}: must be in (0, 1]");
+            }
+            let runs: Vec<(String, PathBuf)> = runs
+                .iter()
+                .map(|r| match r.split_once('=') {
+                    Some((l, d)) => (l.to_string(), PathBuf::from(d)),
+                    None => {
+                        let d = PathBuf::from(r);
+                        let l = d.file_name().map_or(r.clone(), |f| f.to_string_lossy().to_string());
+                        (l, d)
+                    }
+                })
+                .collect();
+            let n = hydem::deck::convert::side_by_side(&runs, step, &out)?;
+            println!("{n} rows of {} runs written to {}", runs.len(), out.display());
             Ok(ExitCode::SUCCESS)
         }
         Command::Check { scene } => {

@@ -287,3 +287,100 @@ pub fn triaxial(
     })?;
     Ok(summary)
 }
+
+/// The shear stage of several runs side by side (`hydem side-by-side`): for each run
+/// (a Rust or a converted reference run directory with `series.csv`), q, eps_v, e and
+/// sigma_r interpolated linearly at eps_a = 0, step, 2 step, ... up to the shortest run's
+/// end; columns `eps_a,<label>_q,<label>_eps_v,<label>_e,<label>_sigma_r,...`.
+pub fn side_by_side(runs: &[(String, std::path::PathBuf)], step: f64, out: &Path) -> Result<usize, ConvertError> {
+    let mut curves = Vec::new();
+    for (label, dir) in runs {
+        let path = dir.join("series.csv");
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(&path).map_err(|e| ConvertError::Read {
+            path: p.clone(),
+            msg: e.to_string(),
+        })?;
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+        let col = |name: &str| {
+            header
+                .iter()
+                .position(|h| *h == name)
+                .ok_or_else(|| ConvertError::Parse {
+                    path: p.clone(),
+                    line: 1,
+                    msg: format!("no column `{name}`"),
+                })
+        };
+        let cols = [
+            col("stage")?,
+            col("eps_a")?,
+            col("q")?,
+            col("eps_v")?,
+            col("void_ratio")?,
+            col("sigma_r")?,
+        ];
+        let mut rows: Vec<[f64; 5]> = Vec::new();
+        for (k, l) in lines.enumerate() {
+            let v: Vec<&str> = l.split(',').collect();
+            let get = |c: usize| v.get(c).and_then(|s| s.parse::<f64>().ok()).unwrap_or(f64::NAN);
+            if get(cols[0]) != 2.0 {
+                continue;
+            }
+            let r = [get(cols[1]), get(cols[2]), get(cols[3]), get(cols[4]), get(cols[5])];
+            if r[0].is_nan() {
+                return Err(ConvertError::Parse {
+                    path: p.clone(),
+                    line: k + 2,
+                    msg: "eps_a is not a number".into(),
+                });
+            }
+            if rows.last().map_or(true, |last| r[0] > last[0]) {
+                rows.push(r);
+            }
+        }
+        if rows.len() < 2 {
+            return Err(ConvertError::Parse {
+                path: p,
+                line: 1,
+                msg: "fewer than two shear rows".into(),
+            });
+        }
+        curves.push((label.clone(), rows));
+    }
+    let end = curves
+        .iter()
+        .map(|(_, r)| r[r.len() - 1][0])
+        .fold(f64::INFINITY, f64::min);
+    let mut header = vec!["eps_a".to_string()];
+    for (label, _) in &curves {
+        for q in ["q", "eps_v", "e", "sigma_r"] {
+            header.push(format!("{label}_{q}"));
+        }
+    }
+    let werr = |e: std::io::Error| ConvertError::Write {
+        path: out.display().to_string(),
+        msg: e.to_string(),
+    };
+    let mut w = SeriesWriter::create(out, &header).map_err(werr)?;
+    let n = (end / step).floor() as usize;
+    for i in 0..=n {
+        let x = i as f64 * step;
+        let mut row = vec![x];
+        for (_, r) in &curves {
+            let k = r.partition_point(|p| p[0] <= x).clamp(1, r.len() - 1);
+            let (a, b) = (r[k - 1], r[k]);
+            let f = if b[0] > a[0] {
+                ((x - a[0]) / (b[0] - a[0])).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            for c in 1..5 {
+                row.push(a[c] + f * (b[c] - a[c]));
+            }
+        }
+        w.row(&row).map_err(werr)?;
+    }
+    Ok(n + 1)
+}
