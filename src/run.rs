@@ -499,12 +499,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
     let dt = e.world().dt;
     let max_steps = (scene.simulation.duration / dt).ceil() as u64;
     let t0 = Instant::now();
-    let friction = scene
-        .materials
-        .iter()
-        .find(|m| m.name == t.material)
-        .map(|m| m.friction)
-        .unwrap_or(0.0);
+    let friction = scene.material(&t.material).map_or(0.0, |m| m.friction);
     let mut reference = crate::measure::Reference {
         height0: t.height,
         radius0: 0.5 * t.diameter,

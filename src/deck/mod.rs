@@ -183,11 +183,7 @@ fn check_common(code: Code, scene: &Scene) -> Result<(), DeckError> {
 }
 
 fn material<'a>(scene: &'a Scene, name: &str) -> &'a MaterialCfg {
-    scene
-        .materials
-        .iter()
-        .find(|m| m.name == name)
-        .expect("validated scene: materials exist")
+    scene.material(name).expect("validated scene: materials exist")
 }
 
 fn kn(m: &MaterialCfg) -> f64 {
@@ -445,6 +441,7 @@ pub struct TriaxialCtx {
     pub strain_rate: f64,
     axial_strain: f64,
     output_every: u64,
+    output_every_early: u64,
     cylinder_segments: u32,
     skin: f64,
 }
@@ -570,6 +567,8 @@ fn triaxial_context(
         strain_rate: rate,
         axial_strain: t.axial_strain,
         output_every: ((t.output_strain / rate) / dt).round().max(1.0) as u64,
+        // As the Rust run: rows ten times finer while eps_a < 1%, where E50 is read.
+        output_every_early: (((t.output_strain / rate) / dt).round().max(1.0) as u64 / 10).max(1),
         cylinder_segments: 360,
         skin: scene.simulation.skin.unwrap_or(crate::engine::DEFAULT_SKIN * r_mean),
     })

@@ -138,18 +138,13 @@ pub fn count_for_porosity(g: &crate::scene::GenerateCfg, n: f64, v: f64, scale: 
 /// Stiffness of one particle-wall contact for the servo gain, N/m.
 pub fn wall_contact_stiffness(scene: &Scene, grain: &str, wall: &str) -> Result<f64, SceneError> {
     let kn = |name: &str| {
-        scene
-            .materials
-            .iter()
-            .find(|m| m.name == name)
-            .and_then(|m| m.kn)
-            .ok_or_else(|| {
-                invalid(
-                    format!("material `{name}`.kn"),
-                    "missing",
-                    "given for the triaxial servo",
-                )
-            })
+        scene.material(name).and_then(|m| m.kn).ok_or_else(|| {
+            invalid(
+                format!("material `{name}`.kn"),
+                "missing",
+                "given for the triaxial servo",
+            )
+        })
     };
     let (kg, kw) = (kn(grain)?, kn(wall)?);
     Ok(match scene.contact.stiffness_rule {
@@ -300,12 +295,7 @@ pub fn strain_rate_for_inertial_number(i: f64, d_mean: f64, density: f64, p: f64
 /// the grain density.
 pub fn shear_rate(scene: &Scene, t: &TriaxialCfg, radii: &[f64]) -> (f64, f64) {
     let d_mean = 2.0 * radii.iter().sum::<f64>() / radii.len().max(1) as f64;
-    let density = scene
-        .materials
-        .iter()
-        .find(|m| m.name == t.material)
-        .map(|m| m.density)
-        .unwrap_or(2650.0);
+    let density = scene.material(&t.material).map_or(2650.0, |m| m.density);
     let rate = match (t.strain_rate, t.inertial_number) {
         (Some(r), _) => r,
         (None, Some(i)) => strain_rate_for_inertial_number(i, d_mean, density, t.confining),

@@ -938,6 +938,11 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
 }
 
 impl Scene {
+    /// The `[[materials]]` entry of this name.
+    pub fn material(&self, name: &str) -> Option<&MaterialCfg> {
+        self.materials.iter().find(|m| m.name == name)
+    }
+
     /// Canonical TOML of the scene (used for hashing and `scene show`).
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).unwrap_or_default()

@@ -111,7 +111,7 @@ fn cases() -> Vec<Case> {
             observe: Observe::Oblique { r: 0.36e-3 },
         });
     }
-    let (s, half, _) = super::sliding_under_load_moving_sphere_case();
+    let (s, half, _) = super::sliding_under_load_case(true);
     v.push(Case {
         test: "sliding under load".into(),
         scene: s,

@@ -435,10 +435,12 @@ pub fn oblique_impact_case(tan_a: f64) -> Scene {
     )
 }
 
-/// (e) A fixed sphere pressed into a plane by a constant overlap (normal load
-/// kn d0) while the plane slides at constant speed: the tangential force grows as
-/// ks v t, then saturates at mu kn d0.
-pub fn sliding_under_load() -> Vec<Row> {
+/// The scene of check (e): a fixed sphere pressed into a plane by a constant overlap
+/// (normal load kn d0) with a relative sliding speed v, either the plane moving at +v
+/// (`sphere_moves` false, the Rust check) or the sphere at -v over a plane at rest (the
+/// reference decks, whose planes cannot move). Returns the scene, the step of t_sat/2
+/// and the expected normal force, Ft at t_sat/2 and saturated Ft (N).
+pub fn sliding_under_load_case(sphere_moves: bool) -> (Scene, u64, [f64; 3]) {
     let r = 0.36e-3;
     let (kn, ks, mu) = (1e7, 1e7, 0.5);
     let k = kn / 2.0;
@@ -447,20 +449,28 @@ pub fn sliding_under_load() -> Vec<Row> {
     let fmax = mu * k * d0;
     let t_sat = fmax / (ks / 2.0 * v);
     let dt = t_sat / 4000.0;
-    let mut p = sphere([0.0, 0.0, r - d0], r, [0.0; 3], "grain");
+    let (v_sphere, v_plane) = if sphere_moves { (-v, 0.0) } else { (0.0, v) };
+    let mut p = sphere([0.0, 0.0, r - d0], r, [v_sphere, 0.0, 0.0], "grain");
     p.fixed = true;
     let s = scene(
         vec![material("grain", kn, ks, mu)],
         vec![p],
-        vec![plane([0.0; 3], [0.0, 0.0, 1.0], [v, 0.0, 0.0], "grain")],
+        vec![plane([0.0; 3], [0.0, 0.0, 1.0], [v_plane, 0.0, 0.0], "grain")],
         dt,
         1.0,
     );
-    let mut e = build(&s);
     let half = (0.5 * t_sat / dt).round() as u64;
+    (s, half, [k * d0, ks / 2.0 * v * half as f64 * dt, fmax])
+}
+
+/// (e) Sliding under load (see [`sliding_under_load_case`]): the tangential force grows
+/// as ks v t, then saturates at mu kn d0.
+pub fn sliding_under_load() -> Vec<Row> {
+    let (s, half, [normal_exp, half_exp, fmax]) = sliding_under_load_case(false);
+    let mut e = build(&s);
     let mut f_half = 0.0;
     let mut normal = 0.0;
-    for step in 0..(3.0 * t_sat / dt) as u64 {
+    for step in 0..6 * half {
         e.compute_forces();
         if step == half {
             // The particle drags the wall back: the force on the wall is along -x.
@@ -471,44 +481,11 @@ pub fn sliding_under_load() -> Vec<Row> {
     }
     e.compute_forces();
     let f_end = -e.world().walls[0].force.x;
-    let t_half = half as f64 * dt;
     vec![
-        row("sliding under load", "normal force (N)", k * d0, normal, 5e-3),
-        row(
-            "sliding under load",
-            "Ft at t_sat/2 (N)",
-            ks / 2.0 * v * t_half,
-            f_half,
-            5e-3,
-        ),
+        row("sliding under load", "normal force (N)", normal_exp, normal, 5e-3),
+        row("sliding under load", "Ft at t_sat/2 (N)", half_exp, f_half, 5e-3),
         row("sliding under load", "saturated Ft = mu Fn (N)", fmax, f_end, 5e-3),
     ]
-}
-
-/// Check (e) as the reference decks run it: the same relative motion with the plane at
-/// rest and the fixed sphere moving at -v (the decks' planes cannot move). Returns the
-/// scene, the step of t_sat/2 and the expected normal force, Ft at t_sat/2 and
-/// saturated Ft (N).
-pub fn sliding_under_load_moving_sphere_case() -> (Scene, u64, [f64; 3]) {
-    let r = 0.36e-3;
-    let (kn, ks, mu) = (1e7, 1e7, 0.5);
-    let k = kn / 2.0;
-    let d0 = 1e-6;
-    let v = 1e-3;
-    let fmax = mu * k * d0;
-    let t_sat = fmax / (ks / 2.0 * v);
-    let dt = t_sat / 4000.0;
-    let mut p = sphere([0.0, 0.0, r - d0], r, [-v, 0.0, 0.0], "grain");
-    p.fixed = true;
-    let s = scene(
-        vec![material("grain", kn, ks, mu)],
-        vec![p],
-        vec![plane([0.0; 3], [0.0, 0.0, 1.0], [0.0; 3], "grain")],
-        dt,
-        1.0,
-    );
-    let half = (0.5 * t_sat / dt).round() as u64;
-    (s, half, [k * d0, ks / 2.0 * v * half as f64 * dt, fmax])
 }
 
 /// (f) An undamped, frictionless gas of spheres in a box: the total energy drifts by

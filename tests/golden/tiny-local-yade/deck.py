@@ -14,7 +14,10 @@
 # until the next update. The sums carry over from consolidation into shear.
 # Writes reference-series.csv (stage,step,time,top_z,bottom_z,radius,f_top,f_bottom,
 # f_radial,contacts,kinetic); step and time count from the start of the consolidation, and
-# the first shear row is the state at the end of the consolidation (same step).
+# the first shear row is the state at the end of the consolidation (same step). Stage 1:
+# a row at every check. Stage 2: after each row the next comes 296 steps later
+# while that row's eps_a = 1 - H/H0 is below 0.01, else 2960 steps later, and a row
+# at the last step.
 # Geometry: the platens are infinite walls; YADE has no inner cylinder for spheres, so the
 # cylinder is a ring of NSEG thin fixed boxes whose inner faces form a regular polygon with
 # the circle's area, moved radially through their velocity (Newton integrates them).
@@ -31,6 +34,7 @@ INTERVAL = 2  # steps between servo updates
 TOLERANCE, UNBALANCED, CHECK_EVERY = 0.01, 0.01, 200
 MAX_CONSOLIDATION_STEPS = 4051698
 STRAIN_RATE, AXIAL_STRAIN, OUTPUT_EVERY = 27.37664445904632, 0.2, 2960
+OUTPUT_EVERY_EARLY = 296  # steps between shear rows while eps_a < 0.01
 NSEG = 360  # cylinder segments
 # Verlet skin: the collider lists pairs whose enlarged bounds overlap and reruns when a body
 # has moved more than its enlargement. Bounds enlarged by skin/2 list the pairs with a gap
@@ -190,7 +194,7 @@ def write_row(stage, ft, fb, fr, r):
 
 
 # ---------------------------------------------------------------- control
-state = dict(stage=1, h0=None, shear_start=None)
+state = dict(stage=1, h0=None, shear_start=None, next_row=None, last_n=None)
 
 
 def measure():
@@ -218,7 +222,7 @@ def control():
     if stage == 2:
         h = O.bodies[top].state.pos[2] - O.bodies[bottom].state.pos[2]
         done = 1.0 - h / state["h0"] >= AXIAL_STRAIN
-        row = (it - state["shear_start"]) % OUTPUT_EVERY == 0 or done
+        row = it >= state["next_row"] or done
     else:
         done = row = False
     if not (due or check or row):
@@ -260,8 +264,11 @@ def control():
     if row:
         write_row(2, m["ft"], m["fb"], m["fr"], m["r"])
         eps = 1.0 - m["h"] / state["h0"]
+        # the next row: OUTPUT_EVERY_EARLY steps on while this row's eps_a < 0.01
+        state["next_row"] = it + (OUTPUT_EVERY_EARLY if eps < 0.01 else OUTPUT_EVERY)
         n = it - state["shear_start"]
-        if n % (10 * OUTPUT_EVERY) == 0 or done:
+        last_n, state["last_n"] = state["last_n"], n
+        if last_n is None or n // (10 * OUTPUT_EVERY) != last_n // (10 * OUTPUT_EVERY) or done:
             print("shear step %d: eps_a %.4f, q %.6g Pa, sigma_r %.6g Pa, cylinder: %d grains, %d contacts"
                   % (n, eps, m["sa"] - m["sr"], m["sr"], m["n_cyl"], m["n_cc"]))
     if done:
