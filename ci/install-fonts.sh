@@ -18,22 +18,8 @@ if have_fonts; then
     echo "install-fonts: fonts present, nothing to do"
     exit 0
 fi
-if ! command -v apt-get >/dev/null 2>&1; then
-    echo "install-fonts: no font and no apt-get; PNG plots will have no text" >&2
-    exit 0
-fi
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then
-    if command -v sudo >/dev/null 2>&1; then SUDO="sudo -n"; else
-        echo "install-fonts: no font and not root; PNG plots will have no text" >&2
-        exit 0
-    fi
-fi
 echo "install-fonts: no font found, installing fonts-dejavu-core"
-export DEBIAN_FRONTEND=noninteractive
-if ! $SUDO apt-get install -y -q --no-install-recommends fonts-dejavu-core; then
-    $SUDO apt-get update -q && $SUDO apt-get install -y -q --no-install-recommends fonts-dejavu-core || {
-        echo "install-fonts: could not install fonts-dejavu-core; PNG plots will have no text" >&2
-        exit 0
-    }
-fi
+bash "$(dirname "$0")/apt-install.sh" --no-install-recommends fonts-dejavu-core || {
+    echo "install-fonts: could not install fonts-dejavu-core; PNG plots will have no text" >&2
+    exit 0
+}

@@ -13,21 +13,11 @@ if [ ${#missing[@]} -eq 0 ]; then
     echo "install-references: yade and liggghts present, nothing to do"
     exit 0
 fi
-if ! command -v apt-get >/dev/null 2>&1; then
-    echo "install-references: ${missing[*]} missing and no apt-get on this machine" >&2
-    exit 1
-fi
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then
-    if command -v sudo >/dev/null 2>&1; then SUDO="sudo -n"; else
-        echo "install-references: ${missing[*]} missing and not root (no sudo)" >&2
-        exit 1
-    fi
-fi
 echo "install-references: installing ${missing[*]} from Debian (about two minutes)"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -q
-$SUDO apt-get install -y -q "${missing[@]}"
+bash "$(dirname "$0")/apt-install.sh" "${missing[@]}" || {
+    echo "install-references: ${missing[*]} missing and could not be installed" >&2
+    exit 1
+}
 command -v yade >/dev/null && command -v liggghts >/dev/null || {
     echo "install-references: installed, but yade or liggghts is still not on PATH" >&2
     exit 1

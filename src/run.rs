@@ -525,12 +525,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
         let (_, _, sa, sr) = pr::wall_stresses(w);
         sa.max(sr) > 0.5 * cap
     };
-    let mut last = 0;
     let growth_held = pr::grow(e.as_mut(), &full, t.growth_steps, &mut control, hold, |e, k| {
-        if k == last {
-            return;
-        }
-        last = k;
         if k % 500 == 0 || k == growth_steps {
             progress.update("prepare", k as f64 / growth_steps as f64, "radius expansion");
         }

@@ -87,22 +87,6 @@ pub fn executable(code: Code) -> (String, &'static str) {
     (std::env::var(var).unwrap_or_else(|_| code.name().to_string()), var)
 }
 
-/// Whether the executable of `code` can be started.
-pub fn available(code: Code) -> bool {
-    let (exe, _) = executable(code);
-    let probe = match code {
-        Code::Yade => vec!["--version"],
-        Code::Liggghts => vec!["-help"],
-    };
-    Command::new(exe)
-        .args(probe)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok()
-}
-
 /// Run the deck `dir/<code.deck_file()>` with `threads` threads (YADE `-jN`; LIGGGHTS
 /// runs serial) and a timeout in seconds.
 pub fn run(code: Code, dir: &Path, threads: usize, timeout_s: f64) -> Result<Finished, RunnerError> {

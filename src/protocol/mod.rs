@@ -197,11 +197,6 @@ impl Servo {
     pub fn due(&self, step: u64) -> bool {
         step.saturating_sub(self.origin) % self.interval.max(1) == 0
     }
-
-    /// Forget the error sums (at a change of stage or target).
-    pub fn reset(&mut self) {
-        self.sums = [0.0; 2];
-    }
 }
 
 /// Current height (m), radius (m), axial and radial stress (Pa) from the walls.
@@ -248,8 +243,8 @@ pub fn growth_control(w: &mut World, servo: &Servo, cap: f64) {
 /// with `control` run at every step between the contact forces and the integration.
 /// While `hold` is true (the walls feel the grains pushed at the growth speed) the radii
 /// stay put and the grains rearrange; at most `steps` such extra steps in all, after
-/// which the growth goes on regardless (a packing that truly jams). `each` gets the
-/// growth fraction reached, in (0, 1]. Returns the steps spent holding.
+/// which the growth goes on regardless (a packing that truly jams). `each` runs after
+/// each growth step with its number k in 1..=steps. Returns the steps spent holding.
 pub fn grow(
     e: &mut dyn Engine,
     full: &[f64],
@@ -262,18 +257,21 @@ pub fn grow(
     let n = steps.max(1);
     let (mut k, mut held) = (0u64, 0u64);
     while k < n {
-        if held < n && hold(e.world()) {
-            held += 1;
-        } else {
+        let grows = held >= n || !hold(e.world());
+        if grows {
             k += 1;
             let f = k as f64 / n as f64;
             let p = &mut e.world_mut().particles;
             for i in 0..p.len() {
                 p.radius[i] = start[i] + (full[i] - start[i]) * f;
             }
+        } else {
+            held += 1;
         }
         e.step_with(control);
-        each(e, k);
+        if grows {
+            each(e, k);
+        }
     }
     held
 }
@@ -370,7 +368,5 @@ mod tests {
             assert_eq!(c.velocity(1, 2e6, 1e6, 1e-4, 4, 1e-8), 1e-3);
         }
         assert_eq!(c.sums, [0.0, 0.0]);
-        c.reset();
-        assert_eq!(c.sums, [0.0; 2]);
     }
 }

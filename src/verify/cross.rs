@@ -239,13 +239,10 @@ fn observables(case: &Case, traj: &BTreeMap<u64, Vec<State>>) -> Result<Vec<(&'s
     })
 }
 
-/// Why the cross-code table could not be made.
-pub type CrossError = ReferenceError;
-
 /// Run the checks in Rust and in each reference code of `codes` (decks and logs under
 /// `out/<code>/<case>/`), and put the values side by side. A code that fails gives an
 /// error naming it, the cause and its log.
-pub fn run(codes: &[Code], out: &Path, timeout_s: f64) -> Result<Vec<CrossRow>, CrossError> {
+pub fn run(codes: &[Code], out: &Path, timeout_s: f64) -> Result<Vec<CrossRow>, ReferenceError> {
     let mut rust: Vec<Row> = Vec::new();
     rust.extend(super::normal_impact_spheres(LawName::Linear));
     rust.extend(super::normal_impact_plane());

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Install Debian packages non-interactively, as root or through `sudo -n`:
+#     bash ci/apt-install.sh PACKAGE... [apt-get install options]
+# Tries the install first and updates the package lists only if that fails. Exits
+# non-zero, with a one-line reason on stderr, when there is no apt-get, no root and no
+# sudo, or the install fails; the calling script decides whether that is fatal.
+set -euo pipefail
+
+if ! command -v apt-get >/dev/null 2>&1; then
+    echo "apt-install: no apt-get on this machine" >&2
+    exit 1
+fi
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+    if command -v sudo >/dev/null 2>&1; then SUDO="sudo -n"; else
+        echo "apt-install: not root and no sudo" >&2
+        exit 1
+    fi
+fi
+export DEBIAN_FRONTEND=noninteractive
+if ! $SUDO apt-get install -y -q "$@"; then
+    $SUDO apt-get update -q && $SUDO apt-get install -y -q "$@" || {
+        echo "apt-install: apt-get install $* failed" >&2
+        exit 1
+    }
+fi
