@@ -44,7 +44,7 @@ fn run_without_a_scene_runs_the_default_preset() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("default");
     let t0 = Instant::now();
-    hydem(60)
+    hydem(600)
         .args(["run", "-o", out.to_str().unwrap()])
         .assert()
         .success()

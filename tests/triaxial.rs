@@ -6,15 +6,19 @@
 //! - at the end of consolidation (static equilibrium) the Love-Weber mean stress from
 //!   the contacts agrees with the wall stresses within 3% (two independent routes to
 //!   the same stress: contact forces and branch vectors, against wall forces and areas);
-//! - the loose specimen is prepared at its target porosity within 0.005;
+//! - both specimens are prepared at their target porosity within 0.005;
 //! - the loose specimen contracts (eps_v > 0 and e falls during shear); the dense one
-//!   peaks early, softens (peak above 1.15 times the end-of-test q) and dilates.
+//!   peaks early, softens (peak above 1.15 times the end-of-test q) and dilates;
+//! - critical state is unique: the dense and the loose specimen, whose void ratios
+//!   differ by more than 0.1 after consolidation, end within 0.03 of each other at
+//!   about the same p' (measured: 0.004 apart, from 0.69 and 0.89).
 //!
 //! Open (issue 3), in the ignored test at the end: q and e level off by 20% strain by
 //! the criterion of `analysis::metrics` (change along the least-squares line over
-//! eps_a >= 0.15 below 5% of q and 0.01 of e). On these few-hundred-grain specimens q
-//! fluctuates by 10-20% from row to row, so the trend test fails on noise (measured:
-//! dense q change 0.22, loose e change 0.011); the full-size runs level off.
+//! eps_a >= 0.15 below 5% of q and 0.01 of e). Measured on three seeds of each
+//! (docs/triaxial.md): the dense specimen levels off on the mean of the seeds (q change
+//! -0.014, e change 0.007) but single runs fail on the 10-20% scatter of q; the loose one
+//! still hardens at 20% (q change +0.138 +- 0.046 over the seeds, e flat).
 
 mod common;
 
@@ -30,7 +34,22 @@ struct Row {
     lw_p: f64,
 }
 
-fn run(preset: &str) -> (Vec<Row>, serde_json::Value) {
+type Run = (Vec<Row>, serde_json::Value);
+
+/// One run of each preset, shared by the tests of this file (they run in threads; a
+/// second caller waits for the first run to finish).
+fn run(preset: &str) -> &'static Run {
+    use std::sync::OnceLock;
+    static DENSE: OnceLock<Run> = OnceLock::new();
+    static LOOSE: OnceLock<Run> = OnceLock::new();
+    match preset {
+        "dense-1mpa-small" => DENSE.get_or_init(|| run_once(preset)),
+        "loose-1mpa-small" => LOOSE.get_or_init(|| run_once(preset)),
+        _ => panic!("no cache for {preset}"),
+    }
+}
+
+fn run_once(preset: &str) -> Run {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     hydem(600).args(["run", preset, "-o"]).arg(&out).assert().success();
@@ -93,9 +112,8 @@ fn check_common(preset: &str, rows: &[Row], summary: &serde_json::Value, rms_lim
 #[test]
 fn loose_small_consolidates_holds_the_confinement_and_contracts() {
     let (rows, summary) = run("loose-1mpa-small");
-    check_common("loose-1mpa-small", &rows, &summary, Some(0.02));
-    // The radius expansion reaches the target porosity (0.532, reachable in this
-    // cylinder; the dense 0.402 is not, see docs/triaxial.md) within 0.005.
+    check_common("loose-1mpa-small", rows, summary, Some(0.02));
+    // The radius expansion reaches the target porosity within 0.005.
     let n = summary["porosity_prepared"].as_f64().unwrap();
     assert!((n - 0.532).abs() < 0.005, "loose: prepared porosity {n}");
     let shear: Vec<&Row> = rows.iter().filter(|r| r.stage == 2).collect();
@@ -111,7 +129,9 @@ fn loose_small_consolidates_holds_the_confinement_and_contracts() {
 #[test]
 fn dense_small_consolidates_peaks_softens_and_dilates() {
     let (rows, summary) = run("dense-1mpa-small");
-    check_common("dense-1mpa-small", &rows, &summary, Some(0.02));
+    check_common("dense-1mpa-small", rows, summary, Some(0.02));
+    let n = summary["porosity_prepared"].as_f64().unwrap();
+    assert!((n - 0.402).abs() < 0.005, "dense: prepared porosity {n}");
     // Dense: a peak well above the end-of-test strength (softening) and dilation.
     let m = &summary["metrics"];
     let (peak, q_cs) = (m["peak_q"].as_f64().unwrap(), m["q_cs"].as_f64().unwrap());
@@ -130,9 +150,34 @@ fn dense_small_consolidates_peaks_softens_and_dilates() {
     assert!(m["max_dilatancy"].as_f64().unwrap() > 0.1, "dense: max dilatancy {m}");
 }
 
+#[test]
+fn dense_and_loose_reach_the_same_critical_void_ratio() {
+    let void_ratios = |preset: &str| {
+        let (rows, summary) = run(preset);
+        let consolidated = rows.iter().rev().find(|r| r.stage == 1).unwrap().e;
+        let m = &summary["metrics"];
+        (consolidated, m["e_cs"].as_f64().unwrap(), m["p_cs"].as_f64().unwrap())
+    };
+    let (dense0, dense_cs, dense_p) = void_ratios("dense-1mpa-small");
+    let (loose0, loose_cs, loose_p) = void_ratios("loose-1mpa-small");
+    assert!(
+        loose0 - dense0 > 0.1,
+        "not a dense and a loose specimen: e {dense0}, {loose0}"
+    );
+    // Same p' within 10% (so the CSL's slope in e-log p' cannot account for 0.03).
+    assert!(
+        (dense_p / loose_p - 1.0).abs() < 0.1,
+        "p' at the end: {dense_p}, {loose_p}"
+    );
+    assert!(
+        (dense_cs - loose_cs).abs() < 0.03,
+        "critical void ratios differ: dense {dense0} -> {dense_cs}, loose {loose0} -> {loose_cs}"
+    );
+}
+
 /// The acceptance point of issue 3 that does not hold yet; run with `--ignored`.
 #[test]
-#[ignore = "open in issue 3: q of the few-hundred-grain specimens too noisy for the steadiness test"]
+#[ignore = "open in issue 3: the loose specimen still hardens at 20%; single runs fail on the scatter of q"]
 fn open_points_of_issue_3() {
     for preset in ["dense-1mpa-small", "loose-1mpa-small"] {
         let (_, summary) = run(preset);
