@@ -26,6 +26,7 @@
 
 pub mod analysis;
 pub mod contact;
+pub mod compare;
 pub mod csl;
 pub mod deck;
 pub mod detect;

@@ -37,6 +37,10 @@ enum Command {
         /// for plain scenes, every N series rows during a triaxial shear.
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
         vtk_every: Option<u64>,
+        /// Triaxial scenes: start from the specimen of this run directory (prepared.json,
+        /// prepared.csv) instead of preparing one, as the reference decks do.
+        #[arg(long, value_name = "RUN_DIR")]
+        prepared: Option<PathBuf>,
     },
     /// Run the elementary verification tests and print the table.
     Verify {
@@ -100,6 +104,42 @@ enum Command {
         step: f64,
         /// Output CSV file.
         #[arg(short, long, default_value = "side-by-side.csv")]
+        out: PathBuf,
+    },
+    /// Run triaxial scenes in several codes from the same specimens (with replicas),
+    /// judge every metric across codes against tolerances and the replicas' spread, and
+    /// write the report (report.md, report.html, report.json, plots). Exit 0 when all
+    /// checks hold, 1 when one fails, 2 when something could not run.
+    Compare {
+        /// Presets or scene files (triaxial); may be empty with --runs.
+        scenes: Vec<String>,
+        /// Codes, comma-separated: rust, yade, liggghts.
+        #[arg(long, value_delimiter = ',', default_value = "rust,yade,liggghts")]
+        codes: Vec<String>,
+        /// Finished run directories to include (Rust or reference runs), or directories
+        /// of an earlier compare (their runs/ are read).
+        #[arg(long, num_args = 1.., value_name = "DIR")]
+        runs: Vec<PathBuf>,
+        /// Tolerance file (TOML; default: the shipped one, see `hydem compare --print-tolerances`).
+        #[arg(long, value_name = "FILE")]
+        tolerances: Option<PathBuf>,
+        /// Print the default tolerance file and exit.
+        #[arg(long)]
+        print_tolerances: bool,
+        /// Replicas per code and scene (replica 0 as prepared, others perturbed).
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u16).range(1..=100))]
+        replicas: u16,
+        /// Largest move of a grain centre per coordinate in a replica, m (0, 1e-6].
+        #[arg(long, default_value_t = 1e-12)]
+        perturbation: f64,
+        /// Runs at once, each on one thread.
+        #[arg(short = 'j', long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
+        jobs: u16,
+        /// Timeout of one reference run, s.
+        #[arg(long, default_value_t = 7200.0)]
+        timeout: f64,
+        /// Report directory (runs go under its runs/; finished ones are reused).
+        #[arg(short, long, default_value = "hydem-compare")]
         out: PathBuf,
     },
     /// Check a scene file without running it.
@@ -189,14 +229,19 @@ fn real_main() -> Result<ExitCode> {
             threads,
             quiet,
             vtk_every,
+            prepared,
         } => {
             let name = scene.unwrap_or_else(|| presets::DEFAULT.to_string());
             let loaded = resolve(&name)?;
+            if prepared.is_some() && loaded.scene.triaxial.is_none() {
+                anyhow::bail!("--prepared: the scene {name} has no [triaxial] section to start from a prepared specimen");
+            }
             let opts = hydem::run::RunOptions {
                 out_dir: out.clone(),
                 threads: threads as usize,
                 quiet,
                 vtk_every,
+                prepared,
             };
             if loaded.scene.triaxial.is_some() {
                 let t = hydem::run::run_triaxial(&loaded, &opts)?;
@@ -375,6 +420,102 @@ fn real_main() -> Result<ExitCode> {
             let n = hydem::deck::convert::side_by_side(&runs, step, &out)?;
             println!("{n} rows of {} runs written to {}", runs.len(), out.display());
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Compare {
+            scenes,
+            codes,
+            runs,
+            tolerances,
+            print_tolerances,
+            replicas,
+            perturbation,
+            jobs,
+            timeout,
+            out,
+        } => {
+            use hydem::compare::{self, Solver};
+            if print_tolerances {
+                print!("{}", compare::tolerances::DEFAULT_TEXT);
+                return Ok(ExitCode::SUCCESS);
+            }
+            if scenes.is_empty() && runs.is_empty() {
+                bail!("nothing to compare: give scenes to run, or --runs DIR...");
+            }
+            if !(perturbation.is_finite() && perturbation > 0.0 && perturbation <= 1e-6) {
+                bail!("--perturbation = {perturbation}: must be in (0, 1e-6] m");
+            }
+            if !(timeout.is_finite() && timeout > 0.0) {
+                bail!("--timeout = {timeout}: must be a positive number of seconds");
+            }
+            let mut solvers = Vec::new();
+            for c in &codes {
+                let s = Solver::parse(c).ok_or_else(|| anyhow::anyhow!("--codes: unknown code {c:?} (allowed: rust, yade, liggghts)"))?;
+                if !solvers.contains(&s) {
+                    solvers.push(s);
+                }
+            }
+            if !scenes.is_empty() && solvers.len() > 1 && !solvers.contains(&Solver::Rust) {
+                bail!("--codes: running scenes needs rust in the list (the other codes start from its specimens)");
+            }
+            let tol = match &tolerances {
+                Some(p) => compare::Tolerances::read(p)?,
+                None => compare::Tolerances::default(),
+            };
+            let mut loaded = Vec::new();
+            for name in &scenes {
+                let l = resolve(name)?;
+                if l.scene.triaxial.is_none() {
+                    bail!("{name}: not a triaxial scene (no [triaxial] section): compare needs the triaxial protocol");
+                }
+                loaded.push(l);
+            }
+            let log = |m: &str| eprintln!("hydem compare: {m}");
+            let plan = compare::Plan {
+                scenes: loaded,
+                solvers,
+                replicas: replicas as usize,
+                perturbation,
+                jobs: jobs as usize,
+                timeout_s: timeout,
+                out: out.clone(),
+            };
+            let (mut dirs, mut problems) = if plan.scenes.is_empty() {
+                (Vec::new(), Vec::new())
+            } else {
+                compare::execute(&plan, &log)
+            };
+            for d in &runs {
+                dirs.extend(compare::run_dirs_in(d));
+            }
+            dirs.sort();
+            dirs.dedup();
+            let (records, load_problems) = compare::load_runs(&dirs, &tol);
+            problems.extend(load_problems);
+            let cmp = compare::judge_runs(records, tol, problems);
+            let meta = compare::report::Meta {
+                hydem: env!("CARGO_PKG_VERSION").into(),
+                command: std::env::args().collect::<Vec<_>>().join(" "),
+                date: String::new(),
+                replicas: (!plan.scenes.is_empty()).then_some((plan.replicas, perturbation)),
+            };
+            let files = compare::report::write(&cmp, &meta, &out)?;
+            for f in compare::report::failures(&cmp) {
+                eprintln!("hydem compare: FAIL {f}");
+            }
+            for p in &cmp.problems {
+                eprintln!("hydem compare: could not run or compute {}: {}", p.what, p.why);
+            }
+            println!(
+                "{} checks, {} failed, {} problems; report: {}",
+                cmp.checks.len(),
+                cmp.checks.iter().filter(|c| !c.pass).count(),
+                cmp.problems.len(),
+                files
+                    .iter()
+                    .find(|f| f.extension().is_some_and(|e| e == "md"))
+                    .map_or(out.display().to_string(), |f| f.display().to_string())
+            );
+            Ok(ExitCode::from(cmp.exit_code() as u8))
         }
         Command::Check { scene } => {
             let loaded = resolve(&scene)?;

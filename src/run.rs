@@ -25,6 +25,14 @@ pub enum RunError {
         /// OS error.
         err: std::io::Error,
     },
+    /// A prepared specimen (`prepared.json` and `prepared.csv`) could not be read.
+    #[error("prepared specimen in {dir}: {msg}")]
+    Prepared {
+        /// Directory.
+        dir: String,
+        /// Cause.
+        msg: String,
+    },
     /// The thread pool could not be built.
     #[error("cannot start {threads} threads: {msg}")]
     Threads {
@@ -53,6 +61,12 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Write a ParaView snapshot (particles and contact network) every N steps.
     pub vtk_every: Option<u64>,
+    /// Start a triaxial run from this prepared specimen (a directory with `prepared.json`
+    /// and `prepared.csv`, as a preparation writes them) instead of preparing one: the
+    /// grains at rest, the walls where the preparation left them, as the other codes'
+    /// decks start. The scene may differ from the one it was prepared with (another time
+    /// step, rate or damping); the grain count and the specimen's material must fit.
+    pub prepared: Option<PathBuf>,
 }
 
 /// What `summary.json` holds.
@@ -469,6 +483,100 @@ pub struct Prepared {
     pub growth_held_steps: u64,
 }
 
+/// Stage 1 of the protocol: radius expansion to the full radii `full` with the growth
+/// friction, then relaxation with the walls fixed; rows go to `series`. Returns the
+/// steps the growth paused.
+#[allow(clippy::too_many_arguments)]
+fn prepare(
+    e: &mut dyn Engine,
+    full: &[f64],
+    t: &crate::scene::TriaxialCfg,
+    servo: &mut crate::protocol::Servo,
+    series: &mut SeriesWriter,
+    series_path: &Path,
+    reference: &crate::measure::Reference,
+    progress: &mut Progress,
+    max_steps: u64,
+) -> Result<u64, RunError> {
+    use crate::protocol::{self as pr, Stage};
+    let servo = &*servo;
+    pr::set_friction(e, &t.material, t.growth_friction);
+    let every = (t.growth_steps / 20).max(1);
+    let cap = t.growth_stress;
+    let mut control = |w: &mut crate::engine::World| pr::growth_control(w, &servo, cap);
+    let growth_steps = t.growth_steps;
+    let mut write_error = None;
+    // Growth pauses while a wall stress is above half the cap, so the stresses of
+    // growth relax instead of pushing the walls out.
+    let hold = |w: &crate::engine::World| {
+        let (_, _, sa, sr) = pr::wall_stresses(w);
+        sa.max(sr) > 0.5 * cap
+    };
+    let growth_held = pr::grow(e, full, t.growth_steps, &mut control, hold, |e, k| {
+        if k % 500 == 0 || k == growth_steps {
+            progress.update("prepare", k as f64 / growth_steps as f64, "radius expansion");
+        }
+        if k % every == 0 && write_error.is_none() {
+            e.compute_forces();
+            write_error = series.row(&triaxial_row(Stage::Prepare, e, reference)).err();
+            e.advance();
+        }
+    });
+    if let Some(err) = write_error {
+        return Err(io_err(series_path)(err));
+    }
+    // Relax with the walls fixed (below the cap) until the unbalanced force ratio is
+    // below the threshold, or the specimen is stress-free (both wall stresses under 1%
+    // of sigma'o: grains not yet at rest but nothing left to relax; the consolidation
+    // servo settles them), or the step limit.
+    let relax_limit = e.world().step + max_steps / 10;
+    for block in 0u64.. {
+        e.compute_forces();
+        let (_, _, sa, sr) = pr::wall_stresses(e.world());
+        let stress_free = sa.max(sr) < 0.01 * t.confining;
+        let done = e.unbalanced_force_ratio() < t.unbalanced || stress_free || e.world().step >= relax_limit;
+        if done || block % 25 == 0 {
+            series
+                .row(&triaxial_row(Stage::Prepare, &*e, reference))
+                .map_err(io_err(series_path))?;
+        }
+        e.advance();
+        if done {
+            break;
+        }
+        for _ in 0..199 {
+            e.step_with(&mut control);
+        }
+    }
+    Ok(growth_held)
+}
+
+/// Read `prepared.json` and `prepared.csv` of a finished preparation in `dir`.
+pub fn read_prepared(dir: &Path) -> Result<(Prepared, Vec<crate::io::packing::PackingRow>), RunError> {
+    let err = |msg: String| RunError::Prepared {
+        dir: dir.display().to_string(),
+        msg,
+    };
+    let info = dir.join("prepared.json");
+    let text = std::fs::read_to_string(&info).map_err(|e| err(format!("cannot read {}: {e}", info.display())))?;
+    let p: Prepared = serde_json::from_str(&text).map_err(|e| err(format!("{}: {e}", info.display())))?;
+    let rows = crate::io::packing::read(&dir.join("prepared.csv")).map_err(|e| err(e.to_string()))?;
+    if rows.len() != p.count {
+        return Err(err(format!(
+            "prepared.csv has {} grains, prepared.json says {}",
+            rows.len(),
+            p.count
+        )));
+    }
+    if !(p.height > 0.0 && p.radius > 0.0 && p.height.is_finite() && p.radius.is_finite()) {
+        return Err(err(format!(
+            "height {} m and radius {} m must be positive and finite",
+            p.height, p.radius
+        )));
+    }
+    Ok((p, rows))
+}
+
 enum Outcome {
     Prepared(Prepared),
     Done(Box<TriaxialSummary>),
@@ -482,7 +590,14 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
             crate::scene::invalid("triaxial", "absent", "a [triaxial] section").into(),
         ));
     };
-    let (mut e, full) = pr::build(scene, &t)?;
+    let from_file = match &opts.prepared {
+        Some(dir) => Some(read_prepared(dir)?),
+        None => None,
+    };
+    let (mut e, full) = match &from_file {
+        Some((p, rows)) => (pr::build_prepared(scene, &t, rows, p.height, p.radius)?, Vec::new()),
+        None => pr::build(scene, &t)?,
+    };
     let mut servo = pr::Servo {
         alpha: t.servo_gain,
         k_contact: pr::wall_contact_stiffness(scene, &t.material, &t.wall_material).map_err(EngineError::from)?,
@@ -506,61 +621,18 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
     };
     let mut stage_steps = [0u64; 3];
 
-    // 1. Radius expansion with the growth friction, then relaxation.
-    pr::set_friction(e.as_mut(), &t.material, t.growth_friction);
-    let every = (t.growth_steps / 20).max(1);
-    let cap = t.growth_stress;
-    let mut control = |w: &mut crate::engine::World| pr::growth_control(w, &servo, cap);
+    // 1. Radius expansion with the growth friction, then relaxation (or the prepared
+    // specimen as read).
     let mut progress = Progress::new(opts.quiet);
     let mut vtk = match opts.vtk_every {
         Some(_) => Some(crate::io::vtk::VtkWriter::new(&opts.out_dir).map_err(io_err(&opts.out_dir))?),
         None => None,
     };
     let vtk_every = opts.vtk_every.unwrap_or(u64::MAX).max(1);
-    let growth_steps = t.growth_steps;
-    let mut write_error = None;
-    // Growth pauses while a wall stress is above half the cap, so the stresses of
-    // growth relax instead of pushing the walls out.
-    let hold = |w: &crate::engine::World| {
-        let (_, _, sa, sr) = pr::wall_stresses(w);
-        sa.max(sr) > 0.5 * cap
+    let growth_held = match &from_file {
+        Some(_) => 0,
+        None => prepare(e.as_mut(), &full, &t, &mut servo, &mut series, &series_path, &reference, &mut progress, max_steps)?,
     };
-    let growth_held = pr::grow(e.as_mut(), &full, t.growth_steps, &mut control, hold, |e, k| {
-        if k % 500 == 0 || k == growth_steps {
-            progress.update("prepare", k as f64 / growth_steps as f64, "radius expansion");
-        }
-        if k % every == 0 && write_error.is_none() {
-            e.compute_forces();
-            write_error = series.row(&triaxial_row(Stage::Prepare, e, &reference)).err();
-            e.advance();
-        }
-    });
-    if let Some(err) = write_error {
-        return Err(io_err(&series_path)(err));
-    }
-    // Relax with the walls fixed (below the cap) until the unbalanced force ratio is
-    // below the threshold, or the specimen is stress-free (both wall stresses under 1%
-    // of sigma'o: grains not yet at rest but nothing left to relax; the consolidation
-    // servo settles them), or the step limit.
-    let relax_limit = e.world().step + max_steps / 10;
-    for block in 0u64.. {
-        e.compute_forces();
-        let (_, _, sa, sr) = pr::wall_stresses(e.world());
-        let stress_free = sa.max(sr) < 0.01 * t.confining;
-        let done = e.unbalanced_force_ratio() < t.unbalanced || stress_free || e.world().step >= relax_limit;
-        if done || block % 25 == 0 {
-            series
-                .row(&triaxial_row(Stage::Prepare, e.as_ref(), &reference))
-                .map_err(io_err(&series_path))?;
-        }
-        e.advance();
-        if done {
-            break;
-        }
-        for _ in 0..199 {
-            e.step_with(&mut control);
-        }
-    }
     e.world_mut().walls[pr::TOP].velocity = V3::zeros();
     e.world_mut().walls[pr::CYLINDER].radial_velocity = 0.0;
     stage_steps[0] = e.world().step;

@@ -326,6 +326,29 @@ pub struct CslFit {
     pub n: usize,
 }
 
+/// The part of [`CslFit`] that [`fit_csl_slopes`] returns (fields as there).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CslSlopes {
+    /// M of q = M p through the origin.
+    pub m: f64,
+    /// Standard error of M.
+    pub m_err: f64,
+    /// phi_cs, degrees.
+    pub phi_cs_deg: f64,
+    /// Standard error of phi_cs, degrees.
+    pub phi_cs_err_deg: f64,
+    /// lambda of e = Gamma - lambda log10(p / 1 kPa).
+    pub lambda: f64,
+    /// Standard error of lambda; `None` with fewer than 3 points.
+    pub lambda_err: Option<f64>,
+    /// Gamma, e of the CSL at 1 kPa.
+    pub gamma: f64,
+    /// Standard error of Gamma; `None` with fewer than 3 points.
+    pub gamma_err: Option<f64>,
+    /// Number of points.
+    pub n: usize,
+}
+
 /// Peak, stiffness, critical state and dilatancy of one drained triaxial compression test.
 ///
 /// - peak q: the maximum of the smoothed q, and the axial strain there;
@@ -486,6 +509,54 @@ fn dphi_dm(m: f64) -> f64 {
 /// Errors: fewer than 2 points; a non-finite field or p <= 0; all points at the same p;
 /// a fitted M or M' outside [0, 3) (no friction angle).
 pub fn fit_csl(points: &[CsPoint]) -> Result<CslFit, AnalysisError> {
+    let s = fit_csl_slopes(points)?;
+    let n = points.len();
+    let p: Vec<f64> = points.iter().map(|pt| pt.p).collect();
+    let q: Vec<f64> = points.iter().map(|pt| pt.q).collect();
+    let degenerate = AnalysisError::DegenerateCsPoints { n, p: p[0] };
+    // Coulomb line.
+    let cl = Ols::fit(&p, &q).ok_or(degenerate.clone())?;
+    let mc = cl.slope;
+    let q0 = cl.intercept;
+    let coulomb_phi_deg = friction_angle_deg(mc, "Coulomb M'")?;
+    let dmc = (6.0 - 2.0 * mc) * (6.0 + 4.0 * mc); // > 0 for 0 <= M' < 3
+    let g = 3.0 / dmc.sqrt(); // c = g(M') q0
+    let dg = (24.0 * mc - 18.0) / dmc.powf(1.5);
+    let coulomb_c = g * q0;
+    let cov = cl.covariance();
+    let coulomb_phi_err_deg = cov.map(|v| (dphi_dm(mc) * v.slope.sqrt()).to_degrees());
+    let coulomb_c_err = cov.map(|v| {
+        // c = g(M') q0: gradient (q0 g', g).
+        let (a, b) = (q0 * dg, g);
+        (a * a * v.slope + b * b * v.intercept + 2.0 * a * b * v.cross)
+            .max(0.0)
+            .sqrt()
+    });
+
+    Ok(CslFit {
+        m: s.m,
+        m_err: s.m_err,
+        phi_cs_deg: s.phi_cs_deg,
+        phi_cs_err_deg: s.phi_cs_err_deg,
+        coulomb_c,
+        coulomb_c_err,
+        coulomb_phi_deg,
+        coulomb_phi_err_deg,
+        lambda: s.lambda,
+        lambda_err: s.lambda_err,
+        gamma: s.gamma,
+        gamma_err: s.gamma_err,
+        n,
+    })
+}
+
+/// The critical-state line without the Coulomb line ([`fit_csl`]'s M, phi_cs, lambda,
+/// Gamma and their errors, by the same formulas): what a comparison of codes needs,
+/// defined also where two points put the Coulomb line's slope outside [0, 3).
+///
+/// Errors: fewer than 2 points; a non-finite field or p <= 0; all points at the same p;
+/// a fitted M outside [0, 3).
+pub fn fit_csl_slopes(points: &[CsPoint]) -> Result<CslSlopes, AnalysisError> {
     let n = points.len();
     if n < 2 {
         return Err(AnalysisError::TooFewCsPoints { n, min: 2 });
@@ -524,39 +595,16 @@ pub fn fit_csl(points: &[CsPoint]) -> Result<CslFit, AnalysisError> {
     let phi_cs_deg = friction_angle_deg(m, "M")?;
     let phi_cs_err_deg = (dphi_dm(m) * m_err).to_degrees();
 
-    // Coulomb line.
-    let cl = Ols::fit(&p, &q).ok_or(degenerate.clone())?;
-    let mc = cl.slope;
-    let q0 = cl.intercept;
-    let coulomb_phi_deg = friction_angle_deg(mc, "Coulomb M'")?;
-    let dmc = (6.0 - 2.0 * mc) * (6.0 + 4.0 * mc); // > 0 for 0 <= M' < 3
-    let g = 3.0 / dmc.sqrt(); // c = g(M') q0
-    let dg = (24.0 * mc - 18.0) / dmc.powf(1.5);
-    let coulomb_c = g * q0;
-    let cov = cl.covariance();
-    let coulomb_phi_err_deg = cov.map(|v| (dphi_dm(mc) * v.slope.sqrt()).to_degrees());
-    let coulomb_c_err = cov.map(|v| {
-        // c = g(M') q0: gradient (q0 g', g).
-        let (a, b) = (q0 * dg, g);
-        (a * a * v.slope + b * b * v.intercept + 2.0 * a * b * v.cross)
-            .max(0.0)
-            .sqrt()
-    });
-
     // e-log p'.
     let x: Vec<f64> = p.iter().map(|v| (v / P_REF).log10()).collect();
     let el = Ols::fit(&x, &e).ok_or(degenerate)?;
     let ecov = el.covariance();
 
-    Ok(CslFit {
+    Ok(CslSlopes {
         m,
         m_err,
         phi_cs_deg,
         phi_cs_err_deg,
-        coulomb_c,
-        coulomb_c_err,
-        coulomb_phi_deg,
-        coulomb_phi_err_deg,
         lambda: -el.slope,
         lambda_err: ecov.map(|v| v.slope.sqrt()),
         gamma: el.intercept,

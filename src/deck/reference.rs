@@ -5,7 +5,7 @@
 use super::convert::{self, ConvertError, ReferenceSummary};
 use super::runner::{self, RunnerError};
 use super::{Code, Deck, DeckError};
-use crate::io::packing::{self, PackingRow};
+use crate::io::packing::PackingRow;
 use crate::run::{Prepared, RunError, RunOptions};
 use crate::scene::{LoadedScene, SceneError};
 use std::f64::consts::PI;
@@ -48,22 +48,7 @@ pub enum ReferenceError {
 
 /// Read `prepared.json` and `prepared.csv` of a finished Rust run (or preparation).
 pub fn read_prepared(dir: &Path) -> Result<(Prepared, Vec<PackingRow>), ReferenceError> {
-    let err = |msg: String| ReferenceError::Prepared {
-        dir: dir.display().to_string(),
-        msg,
-    };
-    let info = dir.join("prepared.json");
-    let text = std::fs::read_to_string(&info).map_err(|e| err(format!("cannot read {}: {e}", info.display())))?;
-    let p: Prepared = serde_json::from_str(&text).map_err(|e| err(format!("{}: {e}", info.display())))?;
-    let rows = packing::read(&dir.join("prepared.csv"))?;
-    if rows.len() != p.count {
-        return Err(err(format!(
-            "prepared.csv has {} grains, prepared.json says {}",
-            rows.len(),
-            p.count
-        )));
-    }
-    Ok((p, rows))
+    Ok(crate::run::read_prepared(dir)?)
 }
 
 /// Write the triaxial deck of `code` for `loaded` into `out`: from the preparation in
@@ -97,6 +82,7 @@ pub fn write_deck(
                 threads,
                 quiet: true,
                 vtk_every: None,
+                prepared: None,
             };
             crate::run::prepare_triaxial(loaded, &opts)?;
             read_prepared(&dir)?

@@ -67,15 +67,52 @@ pub fn build(scene: &Scene, t: &TriaxialCfg) -> Result<(Box<dyn Engine>, Vec<f64
         g.count = count_for_porosity(&g, n, PI * radius * radius * t.height, t.initial_scale);
     }
     let placed = generate::place(&g, "triaxial", &[])?;
+    let particles = placed
+        .iter()
+        .map(|(x, r, _)| (*x, r / t.initial_scale))
+        .collect::<Vec<_>>();
+    let mut e = assemble(scene, t, &particles, t.height, radius)?;
+    let full: Vec<f64> = e.world().particles.radius.clone();
+    for r in e.world_mut().particles.radius.iter_mut() {
+        *r *= t.initial_scale;
+    }
+    e.invalidate_neighbours();
+    Ok((e, full))
+}
+
+/// Start a triaxial specimen from a prepared packing (`prepared.csv` rows: full-size
+/// grains at rest) between platens `height` apart (m) in a cylinder of `radius` (m):
+/// the point where the other codes' decks start too.
+pub fn build_prepared(
+    scene: &Scene,
+    t: &TriaxialCfg,
+    rows: &[crate::io::packing::PackingRow],
+    height: f64,
+    radius: f64,
+) -> Result<Box<dyn Engine>, EngineError> {
+    let particles: Vec<(V3, f64)> = rows.iter().map(|r| (r.pos, r.r)).collect();
+    assemble(scene, t, &particles, height, radius)
+}
+
+/// The engine of a triaxial specimen: grains (centre, full radius; all of the
+/// specimen's material, at rest), the bottom platen at z = 0, the top one at `height`,
+/// the cylinder of `radius` about the z axis.
+fn assemble(
+    scene: &Scene,
+    t: &TriaxialCfg,
+    particles: &[(V3, f64)],
+    height: f64,
+    radius: f64,
+) -> Result<Box<dyn Engine>, EngineError> {
     let mut s = scene.clone();
     s.triaxial = None;
     s.generate = None;
     s.packing = None;
-    s.particles = placed
+    s.particles = particles
         .iter()
-        .map(|(x, r, _)| ParticleCfg {
+        .map(|(x, r)| ParticleCfg {
             position: [x.x, x.y, x.z],
-            radius: r / t.initial_scale,
+            radius: *r,
             material: t.material.clone(),
             velocity: [0.0; 3],
             angular_velocity: [0.0; 3],
@@ -92,7 +129,7 @@ pub fn build(scene: &Scene, t: &TriaxialCfg) -> Result<(Box<dyn Engine>, Vec<f64
         }),
         WallCfg::Plane(PlaneCfg {
             name: Some("top".into()),
-            point: [0.0, 0.0, t.height],
+            point: [0.0, 0.0, height],
             normal: [0.0, 0.0, -1.0],
             velocity: [0.0; 3],
             material: t.platen_material.clone(),
@@ -106,13 +143,7 @@ pub fn build(scene: &Scene, t: &TriaxialCfg) -> Result<(Box<dyn Engine>, Vec<f64
             material: t.wall_material.clone(),
         }),
     ];
-    let mut e = build_engine(&s, std::path::Path::new("."))?;
-    let full: Vec<f64> = e.world().particles.radius.clone();
-    for r in e.world_mut().particles.radius.iter_mut() {
-        *r *= t.initial_scale;
-    }
-    e.invalidate_neighbours();
-    Ok((e, full))
+    build_engine(&s, std::path::Path::new("."))
 }
 
 /// Grains needed for porosity `n` in volume `v` (m^3): diameters are drawn from the
