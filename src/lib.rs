@@ -25,8 +25,8 @@
 //! - [`verify`]: elementary tests against analytical answers.
 
 pub mod analysis;
-pub mod contact;
 pub mod compare;
+pub mod contact;
 pub mod csl;
 pub mod deck;
 pub mod detect;

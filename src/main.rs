@@ -142,6 +142,26 @@ enum Command {
         #[arg(short, long, default_value = "hydem-compare")]
         out: PathBuf,
     },
+    /// Error against run time: run a triaxial scene at settings that trade accuracy for
+    /// cost (time-step factor, inertial number, damping) in each code from the same
+    /// specimen; write sweep.md, sweep.json and the plot of error against wall time.
+    Sweep {
+        /// Preset or scene file (triaxial).
+        scene: String,
+        /// Codes, comma-separated: rust, yade, liggghts (rust is always run: it is the
+        /// reference and the others start from its runs).
+        #[arg(long, value_delimiter = ',', default_value = "rust,yade,liggghts")]
+        codes: Vec<String>,
+        /// Runs at once, each on one thread.
+        #[arg(short = 'j', long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
+        jobs: u16,
+        /// Timeout of one reference run, s.
+        #[arg(long, default_value_t = 7200.0)]
+        timeout: f64,
+        /// Output directory (finished runs in it are reused).
+        #[arg(short, long, default_value = "hydem-sweep")]
+        out: PathBuf,
+    },
     /// Check a scene file without running it.
     Check {
         /// Preset name or path to a scene file.
@@ -234,7 +254,9 @@ fn real_main() -> Result<ExitCode> {
             let name = scene.unwrap_or_else(|| presets::DEFAULT.to_string());
             let loaded = resolve(&name)?;
             if prepared.is_some() && loaded.scene.triaxial.is_none() {
-                anyhow::bail!("--prepared: the scene {name} has no [triaxial] section to start from a prepared specimen");
+                anyhow::bail!(
+                    "--prepared: the scene {name} has no [triaxial] section to start from a prepared specimen"
+                );
             }
             let opts = hydem::run::RunOptions {
                 out_dir: out.clone(),
@@ -449,7 +471,8 @@ fn real_main() -> Result<ExitCode> {
             }
             let mut solvers = Vec::new();
             for c in &codes {
-                let s = Solver::parse(c).ok_or_else(|| anyhow::anyhow!("--codes: unknown code {c:?} (allowed: rust, yade, liggghts)"))?;
+                let s = Solver::parse(c)
+                    .ok_or_else(|| anyhow::anyhow!("--codes: unknown code {c:?} (allowed: rust, yade, liggghts)"))?;
                 if !solvers.contains(&s) {
                     solvers.push(s);
                 }
@@ -516,6 +539,42 @@ fn real_main() -> Result<ExitCode> {
                     .map_or(out.display().to_string(), |f| f.display().to_string())
             );
             Ok(ExitCode::from(cmp.exit_code() as u8))
+        }
+        Command::Sweep {
+            scene,
+            codes,
+            jobs,
+            timeout,
+            out,
+        } => {
+            use hydem::compare::{self, Solver};
+            if !(timeout.is_finite() && timeout > 0.0) {
+                bail!("--timeout = {timeout}: must be a positive number of seconds");
+            }
+            let mut solvers = vec![Solver::Rust];
+            for c in &codes {
+                let s = Solver::parse(c)
+                    .ok_or_else(|| anyhow::anyhow!("--codes: unknown code {c:?} (allowed: rust, yade, liggghts)"))?;
+                if !solvers.contains(&s) {
+                    solvers.push(s);
+                }
+            }
+            let loaded = resolve(&scene)?;
+            if loaded.scene.triaxial.is_none() {
+                bail!("{scene}: not a triaxial scene (no [triaxial] section)");
+            }
+            let log = |m: &str| eprintln!("hydem sweep: {m}");
+            let settings = compare::sweep::default_settings();
+            let smooth = compare::Tolerances::default().smooth_window;
+            let how = compare::sweep::How {
+                jobs: jobs as usize,
+                timeout_s: timeout,
+                smooth_window: smooth,
+            };
+            let sw = compare::sweep::run(&loaded, &settings, &solvers, &out, &how, &log);
+            compare::sweep::write(&sw, &out)?;
+            print!("{}", compare::sweep::markdown(&sw));
+            Ok(ExitCode::from(if sw.problems.is_empty() { 0 } else { 2 }))
         }
         Command::Check { scene } => {
             let loaded = resolve(&scene)?;

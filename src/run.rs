@@ -503,7 +503,7 @@ fn prepare(
     pr::set_friction(e, &t.material, t.growth_friction);
     let every = (t.growth_steps / 20).max(1);
     let cap = t.growth_stress;
-    let mut control = |w: &mut crate::engine::World| pr::growth_control(w, &servo, cap);
+    let mut control = |w: &mut crate::engine::World| pr::growth_control(w, servo, cap);
     let growth_steps = t.growth_steps;
     let mut write_error = None;
     // Growth pauses while a wall stress is above half the cap, so the stresses of
@@ -631,7 +631,17 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
     let vtk_every = opts.vtk_every.unwrap_or(u64::MAX).max(1);
     let growth_held = match &from_file {
         Some(_) => 0,
-        None => prepare(e.as_mut(), &full, &t, &mut servo, &mut series, &series_path, &reference, &mut progress, max_steps)?,
+        None => prepare(
+            e.as_mut(),
+            &full,
+            &t,
+            &mut servo,
+            &mut series,
+            &series_path,
+            &reference,
+            &mut progress,
+            max_steps,
+        )?,
     };
     e.world_mut().walls[pr::TOP].velocity = V3::zeros();
     e.world_mut().walls[pr::CYLINDER].radial_velocity = 0.0;

@@ -5,8 +5,15 @@
 //!
 //! 1. The two-body checks of `hydem verify` in all three codes, each within the Rust
 //!    check's tolerance of the analytical value (0.5%).
-//! 2. `dense-1mpa-small-xc` (304 grains) from one Rust preparation, consolidated and
-//!    sheared by each code. Tolerances, with their reasons:
+//! 2. `hydem compare` on `dense-1mpa-small-xc` and `loose-1mpa-small-xc` with all three
+//!    codes, three replicas each, writes the CI comparison report into `target/report/`
+//!    (from scratch: no earlier run is reused) and exits 0; the report shows every code's
+//!    curves; its HTML renders in headless Chromium (`ci/screenshot-report.sh`).
+//! 3. A deliberately perturbed run (friction 0.3 instead of 0.5 in the Rust solver's
+//!    scene, from the same specimen) against the YADE and LIGGGHTS runs of the report:
+//!    compare exits 1 and names peak q and the codes.
+//! 4. Replica 0 of `dense-1mpa-small-xc` (304 grains) from the report, the same specimen
+//!    consolidated and sheared by each code. Tolerances, with their reasons:
 //!    - each code's consolidation ends with both stresses within 1% of sigma'o (the
 //!      protocol's criterion) and holds sigma_r within 2% RMS during shear (issue 3's
 //!      criterion for the Rust servo, the same law here);
@@ -131,35 +138,159 @@ fn mean_over(x: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
         / n as f64
 }
 
+/// The CI comparison report: `hydem compare` of the two small cross-code scenes in all
+/// three codes into `target/report/`, run once per test binary (from scratch).
+fn report() -> &'static (i32, String, std::path::PathBuf) {
+    static REPORT: OnceLock<(i32, String, std::path::PathBuf)> = OnceLock::new();
+    REPORT.get_or_init(|| {
+        let target = std::env::var_os("CARGO_TARGET_DIR")
+            .map(std::path::PathBuf::from)
+            .unwrap_or_else(|| common::root().join("target"));
+        let dir = target.join("report");
+        let _ = std::fs::remove_dir_all(&dir);
+        let t0 = std::time::Instant::now();
+        let out = hydem(3600)
+            .args([
+                "compare",
+                "dense-1mpa-small-xc",
+                "loose-1mpa-small-xc",
+                "--codes",
+                "rust,yade,liggghts",
+            ])
+            .args(["--replicas", "3", "-j", "2", "-o"])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        println!(
+            "compare: {:.0} s\n{}{stderr}",
+            t0.elapsed().as_secs_f64(),
+            String::from_utf8_lossy(&out.stdout)
+        );
+        (out.status.code().unwrap_or(-1), stderr, dir)
+    })
+}
+
+#[test]
+fn compare_passes_on_the_small_scenes_with_all_three_codes() {
+    if !codes_available() {
+        return;
+    }
+    let (code, stderr, dir) = report();
+    assert_eq!(*code, 0, "compare exit {code}: {stderr}");
+    for f in ["report.md", "report.html", "report.json", "csl-pq.svg", "csl-pq.png"] {
+        assert!(dir.join(f).is_file(), "{f} missing in {}", dir.display());
+    }
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    for scene in ["dense-1mpa-small-xc", "loose-1mpa-small-xc"] {
+        for suffix in ["q", "e"] {
+            let svg = std::fs::read_to_string(dir.join(format!("{scene}-{suffix}.svg"))).unwrap();
+            for c in ["rust (mean of 3)", "yade (mean of 3)", "liggghts (mean of 3)"] {
+                assert!(svg.contains(c), "{scene}-{suffix}.svg has no curve {c}");
+            }
+        }
+        assert!(
+            html.contains(&format!("{scene}: q against axial strain")),
+            "no q plot of {scene} in the HTML"
+        );
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    let checks = json["comparison"]["checks"].as_array().unwrap();
+    // 8 metrics x 3 pairs x 2 scenes, and M and phi_cs over the CSL for 3 pairs.
+    assert_eq!(checks.len(), 8 * 3 * 2 + 2 * 3, "checks: {}", checks.len());
+}
+
+#[test]
+fn the_html_report_renders_in_headless_chromium() {
+    if !codes_available() {
+        return;
+    }
+    let (_, _, dir) = report();
+    let png = dir.join("report-screenshot.png");
+    let script = common::root().join("ci/screenshot-report.sh");
+    let st = std::process::Command::new("bash")
+        .arg(&script)
+        .arg(dir.join("report.html"))
+        .arg(&png)
+        .status()
+        .unwrap();
+    if !st.success() {
+        if std::env::var("CI").is_ok_and(|v| v == "true") {
+            panic!("CI=true and {} failed: {st}", script.display());
+        }
+        eprintln!("SKIPPED: no headless Chromium ({st})");
+        return;
+    }
+    // A page of tables and six plots: far more than a blank page's few kB.
+    let size = std::fs::metadata(&png).unwrap().len();
+    assert!(size > 100_000, "screenshot {} is {size} bytes", png.display());
+}
+
+#[test]
+fn a_different_friction_in_one_code_makes_compare_fail_and_name_it() {
+    if !codes_available() {
+        return;
+    }
+    let (_, _, dir) = report();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene_dir = dir.join("runs").join("dense-1mpa-small-xc");
+    let text = String::from_utf8(
+        hydem(30)
+            .args(["scene", "show", "dense-1mpa-small-xc"])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    // The grains' friction (the first material) from 0.5 to 0.3.
+    let perturbed = text.replacen("friction = 0.5", "friction = 0.3", 1);
+    assert_ne!(perturbed, text, "no friction = 0.5 in the scene");
+    let scene = tmp.path().join("perturbed.toml");
+    std::fs::write(&scene, perturbed).unwrap();
+    let rust = tmp.path().join("rust-perturbed");
+    hydem(600)
+        .arg("run")
+        .arg(&scene)
+        .args(["-q", "-j", "1", "--prepared"])
+        .arg(scene_dir.join("specimen-r0"))
+        .arg("-o")
+        .arg(&rust)
+        .assert()
+        .success();
+    let mut cmd = hydem(120);
+    cmd.args(["compare", "--runs"]).arg(&rust);
+    for k in 0..3 {
+        cmd.arg(scene_dir.join(format!("yade-r{k}")))
+            .arg(scene_dir.join(format!("liggghts-r{k}")));
+    }
+    let out = cmd.arg("-o").arg(tmp.path().join("report")).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "exit {:?}: {stderr}", out.status.code());
+    assert!(
+        stderr
+            .lines()
+            .any(|l| l.contains("FAIL") && l.contains("peak_q") && l.contains("between rust and yade")),
+        "{stderr}"
+    );
+    assert!(stderr.contains("between rust and liggghts"), "{stderr}");
+}
+
 #[test]
 fn small_dense_triaxial_agrees_across_codes() {
     if !codes_available() {
         return;
     }
-    let tmp = tempfile::tempdir().unwrap();
-    let rust = tmp.path().join("rust");
-    hydem(600)
-        .args(["run", "dense-1mpa-small-xc", "-q", "-o"])
-        .arg(&rust)
-        .assert()
-        .success();
-    // The two reference codes in parallel, from the Rust run's prepared specimen.
-    let runs: Vec<_> = ["yade", "liggghts"]
+    let (_, stderr, dir) = report();
+    let scene_dir = dir.join("runs").join("dense-1mpa-small-xc");
+    let rust = scene_dir.join("rust-r0");
+    assert!(
+        rust.join("summary.json").is_file(),
+        "no Rust run in the report: {stderr}"
+    );
+    let runs: Vec<(&str, std::path::PathBuf)> = ["yade", "liggghts"]
         .into_iter()
-        .map(|code| {
-            let out = tmp.path().join(code);
-            let rust = rust.clone();
-            std::thread::spawn(move || {
-                hydem(1800)
-                    .args(["reference", "run", code, "dense-1mpa-small-xc", "--prepared"])
-                    .arg(&rust)
-                    .arg("-o")
-                    .arg(&out)
-                    .assert()
-                    .success();
-                (code, out)
-            })
-        })
+        .map(|c| (c, scene_dir.join(format!("{c}-r0"))))
         .collect();
     let summary = |d: &Path| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
@@ -168,8 +299,7 @@ fn small_dense_triaxial_agrees_across_codes() {
     let rs = summary(&rust);
     let n_rust = rs["porosity_consolidated"].as_f64().unwrap();
     let q_rust = mean_over(&r.eps_a, &r.q, 0.02, 0.2);
-    for h in runs {
-        let (code, dir) = h.join().unwrap();
+    for (code, dir) in runs {
         let s = summary(&dir);
         let c = shear_rows(&dir);
         for (k, name) in [(0, "sigma_a"), (1, "sigma_r")] {

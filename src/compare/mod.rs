@@ -15,6 +15,7 @@
 //! `|mean_b - mean_a| <= tolerance + spread_factor * sqrt(sd_a^2 / n_a + sd_b^2 / n_b)`.
 
 pub mod report;
+pub mod sweep;
 pub mod tolerances;
 
 use crate::analysis::{self, Curve, TestMetrics};
@@ -189,7 +190,13 @@ pub fn read_shear_curve(path: &Path) -> Result<Curve, String> {
     for (k, line) in lines.enumerate() {
         let v: Vec<f64> = line.split(',').map(|x| x.trim().parse().unwrap_or(f64::NAN)).collect();
         if v.len() != header.len() {
-            return Err(format!("{}: line {} has {} fields, the header {}", path.display(), k + 2, v.len(), header.len()));
+            return Err(format!(
+                "{}: line {} has {} fields, the header {}",
+                path.display(),
+                k + 2,
+                v.len(),
+                header.len()
+            ));
         }
         if v[st] != 2.0 || c.eps_a.last().is_some_and(|&last| v[ea] <= last) {
             continue;
@@ -375,7 +382,12 @@ pub fn judge_runs(mut runs: Vec<RunRecord>, tolerances: Tolerances, mut problems
     // scene -> solver -> metrics of its replicas.
     let mut by_scene: BTreeMap<&str, BTreeMap<Solver, Vec<&RunRecord>>> = BTreeMap::new();
     for r in &runs {
-        by_scene.entry(&r.scene).or_default().entry(r.solver).or_default().push(r);
+        by_scene
+            .entry(&r.scene)
+            .or_default()
+            .entry(r.solver)
+            .or_default()
+            .push(r);
     }
     let solvers: Vec<Solver> = {
         let mut s: Vec<Solver> = runs.iter().map(|r| r.solver).collect();
@@ -422,7 +434,9 @@ pub fn judge_runs(mut runs: Vec<RunRecord>, tolerances: Tolerances, mut problems
             for k in 0.. {
                 let mut points = Vec::new();
                 for codes in by_scene.values() {
-                    let run = codes.get(&s).and_then(|rs| rs.iter().find(|r| r.replica.unwrap_or(0) == k));
+                    let run = codes
+                        .get(&s)
+                        .and_then(|rs| rs.iter().find(|r| r.replica.unwrap_or(0) == k));
                     if let Some(m) = run.and_then(|r| r.metrics.as_ref().ok()) {
                         points.push(analysis::CsPoint::from(m));
                     }
@@ -497,7 +511,9 @@ pub struct Plan {
 
 /// Directory of a run of the plan.
 pub fn run_dir(out: &Path, scene: &str, solver: Solver, replica: usize) -> PathBuf {
-    out.join("runs").join(scene).join(format!("{}-r{replica}", solver.name()))
+    out.join("runs")
+        .join(scene)
+        .join(format!("{}-r{replica}", solver.name()))
 }
 
 /// Write replica `k` of a prepared specimen into `dir`: grain centres moved by
@@ -519,7 +535,7 @@ pub fn write_replica(prepared_dir: &Path, dir: &Path, k: usize, delta: f64) -> R
 }
 
 /// Whether `dir` holds a finished run of the scene with this hash.
-fn finished(dir: &Path, hash: &str) -> bool {
+pub(crate) fn finished(dir: &Path, hash: &str) -> bool {
     let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) else {
         return false;
     };
@@ -577,7 +593,8 @@ fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Solver, k: usize) -> Resul
         }
         Some(code) => {
             let rust = run_dir(&plan.out, &name, Solver::Rust, k);
-            crate::deck::reference::run(code, loaded, &dir, Some(&rust), 1, plan.timeout_s).map_err(|e| e.to_string())?;
+            crate::deck::reference::run(code, loaded, &dir, Some(&rust), 1, plan.timeout_s)
+                .map_err(|e| e.to_string())?;
         }
     }
     std::fs::write(dir.join("replica"), format!("{k}\n")).map_err(|e| e.to_string())?;
@@ -773,7 +790,16 @@ mod tests {
         assert!(!c.pass);
         // The same 10% with a replica spread of 0.1 in each code (n = 3): 2 * 0.0816
         // = 0.163 of spread, so it passes and is marked as limited by the spread.
-        let c = judge("s", "peak_q", Solver::Rust, Solver::Yade, &[0.9, 1.0, 1.1], &[1.0, 1.1, 1.2], &t).unwrap();
+        let c = judge(
+            "s",
+            "peak_q",
+            Solver::Rust,
+            Solver::Yade,
+            &[0.9, 1.0, 1.1],
+            &[1.0, 1.1, 1.2],
+            &t,
+        )
+        .unwrap();
         assert!((c.spread - 2.0 * (2.0f64 * 0.01 / 3.0).sqrt()).abs() < 1e-12);
         assert!(c.pass && c.spread_limited);
     }
@@ -789,7 +815,9 @@ mod tests {
         let cmp = judge_runs(runs, Tolerances::default(), Vec::new());
         assert_eq!(cmp.exit_code(), 1);
         let failed: Vec<&Check> = cmp.checks.iter().filter(|c| !c.pass).collect();
-        assert!(failed.iter().any(|c| c.metric == "peak_q" && c.a == Solver::Rust && c.b == Solver::Liggghts));
+        assert!(failed
+            .iter()
+            .any(|c| c.metric == "peak_q" && c.a == Solver::Rust && c.b == Solver::Liggghts));
         // e, p' and the strain at the peak are the same: they pass.
         assert!(cmp.checks.iter().any(|c| c.metric == "e_cs" && c.pass));
     }

@@ -2,7 +2,7 @@
 //! pull requests), `report.html` (one self-contained page, the plots inline as SVG),
 //! and the plots as SVG and PNG files.
 
-use super::{Check, Comparison, CompareError, RunRecord, Solver};
+use super::{Check, CompareError, Comparison, RunRecord, Solver};
 use crate::plot::{Chart, Series};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -94,7 +94,12 @@ fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
 fn figures(c: &Comparison) -> Vec<Figure> {
     let mut by_scene: BTreeMap<&str, BTreeMap<Solver, Vec<&RunRecord>>> = BTreeMap::new();
     for r in &c.runs {
-        by_scene.entry(&r.scene).or_default().entry(r.solver).or_default().push(r);
+        by_scene
+            .entry(&r.scene)
+            .or_default()
+            .entry(r.solver)
+            .or_default()
+            .push(r);
     }
     let mut out = Vec::new();
     for (scene, codes) in &by_scene {
@@ -103,7 +108,10 @@ fn figures(c: &Comparison) -> Vec<Figure> {
         for (s, runs) in codes {
             let m = mean_curve(runs);
             let name = format!("{} (mean of {})", s.name(), runs.len());
-            q = q.with(Series::line(name.clone(), m.iter().map(|p| (100.0 * p.0, p.1)).collect()));
+            q = q.with(Series::line(
+                name.clone(),
+                m.iter().map(|p| (100.0 * p.0, p.1)).collect(),
+            ));
             e = e.with(Series::line(name, m.iter().map(|p| (100.0 * p.0, p.2)).collect()));
         }
         out.push(Figure {
@@ -128,8 +136,14 @@ fn figures(c: &Comparison) -> Vec<Figure> {
                 .filter_map(|r| r.metrics.as_ref().ok())
                 .map(|m| (m.p_cs, m.q_cs, m.e_cs))
                 .collect();
-            pq = pq.with(Series::markers(csl.solver.name(), pts.iter().map(|p| (p.0 / 1e6, p.1 / 1e6)).collect()));
-            ep = ep.with(Series::markers(csl.solver.name(), pts.iter().map(|p| ((p.0 / 1e3).log10(), p.2)).collect()));
+            pq = pq.with(Series::markers(
+                csl.solver.name(),
+                pts.iter().map(|p| (p.0 / 1e6, p.1 / 1e6)).collect(),
+            ));
+            ep = ep.with(Series::markers(
+                csl.solver.name(),
+                pts.iter().map(|p| ((p.0 / 1e3).log10(), p.2)).collect(),
+            ));
             if let Some(m) = super::Stat::of(&csl.fits.iter().map(|f| f.m).collect::<Vec<_>>()) {
                 let top = pts.iter().map(|p| p.0).fold(0.0, f64::max) * 1.1 / 1e6;
                 pq = pq.with(Series::dashed(
@@ -283,7 +297,10 @@ fn md_table<const N: usize>(header: [&str; N], rows: &[[String; N]]) -> String {
 }
 
 fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 fn html_table<const N: usize>(header: [&str; N], rows: &[[String; N]]) -> String {
@@ -309,8 +326,9 @@ fn csl_rows(c: &Comparison) -> Vec<[String; 6]> {
         .iter()
         .map(|k| {
             let stat = |f: &dyn Fn(&crate::analysis::CslSlopes) -> f64, metric: &str| {
-                super::Stat::of(&k.fits.iter().map(f).collect::<Vec<_>>())
-                    .map_or("-".into(), |s| format!("{} ± {}", show(metric, s.mean), show(metric, s.sd)))
+                super::Stat::of(&k.fits.iter().map(f).collect::<Vec<_>>()).map_or("-".into(), |s| {
+                    format!("{} ± {}", show(metric, s.mean), show(metric, s.sd))
+                })
             };
             [
                 k.solver.name().into(),
@@ -374,8 +392,11 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
         "rule": rule(c),
         "comparison": c,
     });
-    std::fs::write(&json_path, serde_json::to_string_pretty(&json).unwrap_or_default() + "\n")
-        .map_err(|e| werr(&json_path, e.to_string()))?;
+    std::fs::write(
+        &json_path,
+        serde_json::to_string_pretty(&json).unwrap_or_default() + "\n",
+    )
+    .map_err(|e| werr(&json_path, e.to_string()))?;
     written.push(json_path);
 
     let checks: Vec<[String; 9]> = c.checks.iter().map(check_row).collect();
@@ -383,13 +404,19 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
     let versions: BTreeMap<&str, String> = c
         .runs
         .iter()
-        .map(|r| (r.solver.name(), r.code_version.clone().unwrap_or_else(|| "unknown".into())))
+        .map(|r| {
+            (
+                r.solver.name(),
+                r.code_version.clone().unwrap_or_else(|| "unknown".into()),
+            )
+        })
         .collect();
-    let hashes: BTreeMap<&str, &str> = c.runs.iter().map(|r| (r.scene.as_str(), r.scene_hash.as_str())).collect();
-    let mut meta_lines = vec![
-        format!("hydem {}", meta.hydem),
-        format!("command: `{}`", meta.command),
-    ];
+    let hashes: BTreeMap<&str, &str> = c
+        .runs
+        .iter()
+        .map(|r| (r.scene.as_str(), r.scene_hash.as_str()))
+        .collect();
+    let mut meta_lines = vec![format!("hydem {}", meta.hydem), format!("command: `{}`", meta.command)];
     if !meta.date.is_empty() {
         meta_lines.push(format!("date: {}", meta.date));
     }
@@ -424,7 +451,11 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
     }
     let _ = write!(md, "## Checks\n\n{}\n", md_table(CHECK_HEADER, &checks));
     if !c.csl.is_empty() {
-        let _ = write!(md, "## Critical-state line per code\n\n{}\n", md_table(CSL_HEADER, &csl_rows(c)));
+        let _ = write!(
+            md,
+            "## Critical-state line per code\n\n{}\n",
+            md_table(CSL_HEADER, &csl_rows(c))
+        );
     }
     let _ = write!(
         md,
@@ -435,7 +466,11 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
     for f in &figs {
         let _ = writeln!(md, "![{}]({}.svg)\n", f.caption, f.stem);
     }
-    let _ = write!(md, "## Tolerances\n\n{}\n", md_table(["metric", "tolerance", "reason"], &tolerance_rows(c)));
+    let _ = write!(
+        md,
+        "## Tolerances\n\n{}\n",
+        md_table(["metric", "tolerance", "reason"], &tolerance_rows(c))
+    );
     md.push_str("## Metadata\n\n");
     for l in &meta_lines {
         let _ = writeln!(md, "- {l}");
@@ -454,7 +489,11 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
          </style></head><body>\n<h1>hydem cross-code comparison</h1>\n",
     );
     let cls = if c.exit_code() == 0 { "pass" } else { "fail" };
-    let _ = writeln!(h, "<p class=\"{cls}\"><strong>{}</strong></p>", html_escape(&verdict(c)));
+    let _ = writeln!(
+        h,
+        "<p class=\"{cls}\"><strong>{}</strong></p>",
+        html_escape(&verdict(c))
+    );
     let _ = writeln!(h, "<p>{}</p>", html_escape(&rule(c)));
     if !fails.is_empty() {
         h.push_str("<h2>Failed checks</h2><ul>\n");
@@ -474,19 +513,33 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
     for f in &figs {
         let svg = f.chart.to_svg(crate::plot::DEFAULT_WIDTH, crate::plot::DEFAULT_HEIGHT);
         let svg = svg.trim_start_matches(|ch| ch != '<');
-        let svg = svg.strip_prefix("<?xml").map_or(svg, |rest| rest.split_once("?>").map_or(rest, |(_, s)| s));
-        let _ = writeln!(h, "<figure>{svg}<figcaption>{}</figcaption></figure>", html_escape(&f.caption));
+        let svg = svg
+            .strip_prefix("<?xml")
+            .map_or(svg, |rest| rest.split_once("?>").map_or(rest, |(_, s)| s));
+        let _ = writeln!(
+            h,
+            "<figure>{svg}<figcaption>{}</figcaption></figure>",
+            html_escape(&f.caption)
+        );
     }
     let _ = write!(h, "<h2>Checks</h2>\n{}", html_table(CHECK_HEADER, &checks));
     if !c.csl.is_empty() {
-        let _ = write!(h, "<h2>Critical-state line per code</h2>\n{}", html_table(CSL_HEADER, &csl_rows(c)));
+        let _ = write!(
+            h,
+            "<h2>Critical-state line per code</h2>\n{}",
+            html_table(CSL_HEADER, &csl_rows(c))
+        );
     }
     let _ = write!(
         h,
         "<h2>Runs: cost and error against run time</h2>\n{}",
         html_table(RUN_HEADER, &runs)
     );
-    let _ = write!(h, "<h2>Tolerances</h2>\n{}", html_table(["metric", "tolerance", "reason"], &tolerance_rows(c)));
+    let _ = write!(
+        h,
+        "<h2>Tolerances</h2>\n{}",
+        html_table(["metric", "tolerance", "reason"], &tolerance_rows(c))
+    );
     h.push_str("<h2>Metadata</h2><ul>\n");
     for l in &meta_lines {
         let _ = writeln!(h, "<li>{}</li>", html_escape(&l.replace('`', "")));

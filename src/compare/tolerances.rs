@@ -151,21 +151,33 @@ impl Tolerances {
                 continue;
             }
             if !METRICS.contains(&key.as_str()) {
-                return Err(invalid(key, &"a table", &format!("unknown; the metrics are {}", METRICS.join(", "))));
+                return Err(invalid(
+                    key,
+                    &"a table",
+                    &format!("unknown; the metrics are {}", METRICS.join(", ")),
+                ));
             }
             let t = value
                 .as_table()
                 .ok_or_else(|| invalid(key, value, "a table with rel or abs, and reason"))?;
             for k in t.keys() {
                 if !["rel", "abs", "reason"].contains(&k.as_str()) {
-                    return Err(invalid(&format!("{key}.{k}"), &t[k], "unknown; allowed: rel, abs, reason"));
+                    return Err(invalid(
+                        &format!("{key}.{k}"),
+                        &t[k],
+                        "unknown; allowed: rel, abs, reason",
+                    ));
                 }
             }
             let (kind, v) = match (t.get("rel"), t.get("abs")) {
                 (Some(v), None) => (Kind::Rel, v),
                 (None, Some(v)) => (Kind::Abs, v),
                 _ => {
-                    return Err(invalid(key, &"both or neither of rel and abs", "exactly one of rel, abs"));
+                    return Err(invalid(
+                        key,
+                        &"both or neither of rel and abs",
+                        "exactly one of rel, abs",
+                    ));
                 }
             };
             let field = format!("{key}.{}", if kind == Kind::Rel { "rel" } else { "abs" });
@@ -181,7 +193,13 @@ impl Tolerances {
                 .and_then(|r| r.as_str())
                 .map(str::trim)
                 .filter(|r| !r.is_empty())
-                .ok_or_else(|| invalid(&format!("{key}.reason"), &"absent or empty", "the reason for the tolerance, a non-empty string"))?;
+                .ok_or_else(|| {
+                    invalid(
+                        &format!("{key}.reason"),
+                        &"absent or empty",
+                        "the reason for the tolerance, a non-empty string",
+                    )
+                })?;
             metrics.insert(
                 key.clone(),
                 Tolerance {
@@ -222,9 +240,15 @@ mod tests {
     fn bad_files_name_the_field() {
         let base = DEFAULT_TEXT;
         let cases = [
-            (base.replace("smooth_window = 0.01", "smooth_window = -1"), "smooth_window"),
+            (
+                base.replace("smooth_window = 0.01", "smooth_window = -1"),
+                "smooth_window",
+            ),
             (base.replace("rel = 0.05", "rel = 0.05\nabs = 1"), "peak_q"),
-            (base.replacen("reason = \"same packing", "why = \"same packing", 1), "peak_q.why"),
+            (
+                base.replacen("reason = \"same packing", "why = \"same packing", 1),
+                "peak_q.why",
+            ),
             (base.replace("[gamma]", "[gama]"), "gama"),
             (base.replace("abs = 0.02", "abs = \"x\""), "e_cs.abs"),
             (base.replace("spread_factor = 2.0\n", ""), "spread_factor"),

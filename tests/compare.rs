@@ -1,0 +1,72 @@
+//! `hydem compare` and `hydem sweep` without the reference codes: bad input, and the
+//! error-against-run-time sweep in the Rust solver (the three-code comparison is in
+//! `reference_codes.rs`).
+
+mod common;
+
+use common::hydem;
+
+#[test]
+fn compare_refuses_bad_arguments_with_the_field_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("r");
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (vec![], "nothing to compare"),
+        (
+            vec!["dense-1mpa-small-xc".into(), "--perturbation".into(), "1".into()],
+            "--perturbation",
+        ),
+        (vec!["dense-1mpa-small-xc".into(), "--codes".into(), "rust,abaqus".into()], "abaqus"),
+        (vec!["dense-1mpa-small-xc".into(), "--codes".into(), "yade".into(), "--codes".into(), "liggghts".into()], "rust"),
+        (vec!["settle-small".into()], "not a triaxial scene"),
+    ];
+    for (args, expect) in cases {
+        let o = hydem(60).arg("compare").args(&args).arg("-o").arg(&out).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(expect) && !err.contains("panicked"), "{args:?}: {err}");
+    }
+    // A tolerance file with a negative tolerance names the field and the range.
+    let text = String::from_utf8(hydem(10).args(["compare", "--print-tolerances"]).output().unwrap().stdout).unwrap();
+    let bad = tmp.path().join("t.toml");
+    std::fs::write(&bad, text.replace("rel = 0.05", "rel = -0.05")).unwrap();
+    let o = hydem(60)
+        .args(["compare", "dense-1mpa-small-xc", "--tolerances"])
+        .arg(&bad)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("`peak_q.rel` = -0.05") && err.contains(">= 0"), "{err}");
+}
+
+#[test]
+fn the_rust_sweep_reports_every_setting_with_errors_and_a_floor() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("sweep");
+    let o = hydem(1200)
+        .args(["sweep", "dense-1mpa-small-xc", "--codes", "rust", "-j", "2", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    let points = json["points"].as_array().unwrap();
+    assert_eq!(points.len(), 7, "{stdout}");
+    // The reference is the finest Rust run: its own error is zero, the others' are not.
+    assert_eq!(points[0]["setting"], "dt0.10-I2.5e-4");
+    assert_eq!(points[0]["error_vs_rust"][0].as_f64(), Some(0.0));
+    assert!(points[1..].iter().all(|p| p["error_vs_rust"][0].as_f64().unwrap() != 0.0));
+    // Coarser settings cost less: the coarsest runs in under half the finest's steps.
+    let steps = |i: usize| points[i]["steps"].as_u64().unwrap();
+    assert!(steps(6) * 2 < steps(0), "steps {} and {}", steps(6), steps(0));
+    assert!(json["floor"][0].as_array().unwrap().len() == 3, "{}", json["floor"]);
+    for f in ["sweep.md", "sweep-error-time.svg", "sweep-error-time.png"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    assert!(stdout.contains("Chaos floor") && stdout.contains("Cheapest setting"), "{stdout}");
+}
