@@ -518,8 +518,13 @@ fn real_main() -> Result<ExitCode> {
             let meta = compare::report::Meta {
                 hydem: env!("CARGO_PKG_VERSION").into(),
                 command: std::env::args().collect::<Vec<_>>().join(" "),
-                date: String::new(),
+                date: compare::report::now_utc(),
                 replicas: (!plan.scenes.is_empty()).then_some((plan.replicas, perturbation)),
+                seeds: plan
+                    .scenes
+                    .iter()
+                    .filter_map(|l| Some((l.scene.name.clone()?, l.scene.triaxial.as_ref()?.seed)))
+                    .collect(),
             };
             let files = compare::report::write(&cmp, &meta, &out)?;
             for f in compare::report::failures(&cmp) {

@@ -653,8 +653,13 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
     e.advance();
     // The prepared specimen, for this run's record and for the other codes' decks.
     let prepared = opts.out_dir.join("prepared.csv");
-    crate::io::packing::write(&prepared, &crate::io::packing::rows_of(&e.world().particles))
-        .map_err(io_err(&prepared))?;
+    // A run from a prepared specimen passes it on as read (the other codes then start
+    // from the very same positions, not from those one step later).
+    let rows = match &from_file {
+        Some((_, rows)) => rows.clone(),
+        None => crate::io::packing::rows_of(&e.world().particles),
+    };
+    crate::io::packing::write(&prepared, &rows).map_err(io_err(&prepared))?;
     let (prepared_height, prepared_radius, _, _) = pr::wall_stresses(e.world());
     let prepared_info = Prepared {
         scene: scene.name.clone().unwrap_or_default(),

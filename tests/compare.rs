@@ -16,18 +16,43 @@ fn compare_refuses_bad_arguments_with_the_field_named() {
             vec!["dense-1mpa-small-xc".into(), "--perturbation".into(), "1".into()],
             "--perturbation",
         ),
-        (vec!["dense-1mpa-small-xc".into(), "--codes".into(), "rust,abaqus".into()], "abaqus"),
-        (vec!["dense-1mpa-small-xc".into(), "--codes".into(), "yade".into(), "--codes".into(), "liggghts".into()], "rust"),
+        (
+            vec!["dense-1mpa-small-xc".into(), "--codes".into(), "rust,abaqus".into()],
+            "abaqus",
+        ),
+        (
+            vec![
+                "dense-1mpa-small-xc".into(),
+                "--codes".into(),
+                "yade".into(),
+                "--codes".into(),
+                "liggghts".into(),
+            ],
+            "rust",
+        ),
         (vec!["settle-small".into()], "not a triaxial scene"),
     ];
     for (args, expect) in cases {
-        let o = hydem(60).arg("compare").args(&args).arg("-o").arg(&out).output().unwrap();
+        let o = hydem(60)
+            .arg("compare")
+            .args(&args)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(expect) && !err.contains("panicked"), "{args:?}: {err}");
     }
     // A tolerance file with a negative tolerance names the field and the range.
-    let text = String::from_utf8(hydem(10).args(["compare", "--print-tolerances"]).output().unwrap().stdout).unwrap();
+    let text = String::from_utf8(
+        hydem(10)
+            .args(["compare", "--print-tolerances"])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
     let bad = tmp.path().join("t.toml");
     std::fs::write(&bad, text.replace("rel = 0.05", "rel = -0.05")).unwrap();
     let o = hydem(60)
@@ -60,7 +85,9 @@ fn the_rust_sweep_reports_every_setting_with_errors_and_a_floor() {
     // The reference is the finest Rust run: its own error is zero, the others' are not.
     assert_eq!(points[0]["setting"], "dt0.10-I2.5e-4");
     assert_eq!(points[0]["error_vs_rust"][0].as_f64(), Some(0.0));
-    assert!(points[1..].iter().all(|p| p["error_vs_rust"][0].as_f64().unwrap() != 0.0));
+    assert!(points[1..]
+        .iter()
+        .all(|p| p["error_vs_rust"][0].as_f64().unwrap() != 0.0));
     // Coarser settings cost less: the coarsest runs in under half the finest's steps.
     let steps = |i: usize| points[i]["steps"].as_u64().unwrap();
     assert!(steps(6) * 2 < steps(0), "steps {} and {}", steps(6), steps(0));
@@ -68,5 +95,8 @@ fn the_rust_sweep_reports_every_setting_with_errors_and_a_floor() {
     for f in ["sweep.md", "sweep-error-time.svg", "sweep-error-time.png"] {
         assert!(out.join(f).is_file(), "{f}");
     }
-    assert!(stdout.contains("Chaos floor") && stdout.contains("Cheapest setting"), "{stdout}");
+    assert!(
+        stdout.contains("Chaos floor") && stdout.contains("Cheapest setting"),
+        "{stdout}"
+    );
 }

@@ -353,7 +353,11 @@ pub struct CslSlopes {
 ///
 /// - peak q: the maximum of the smoothed q, and the axial strain there;
 /// - E50 = (q_max / 2) / eps_a_50, the secant modulus from the origin to the first point
-///   where the smoothed q reaches q_max / 2 (linear interpolation between samples);
+///   where the raw q reaches q_max / 2 (linear interpolation between samples; q_max is
+///   the smoothed peak). Not the smoothed q: q_max / 2 is reached within the first
+///   tenths of a percent of strain, where the centred window shrinks to [0, 2 eps_a] and
+///   averages the concave rise with the origin, which lowered E50 by a quarter on the
+///   cross-code specimens;
 /// - critical state: means of the raw q, p, e over eps_a >= `cs_from`; steadiness from
 ///   least-squares lines of q and e against eps_a over that window
 ///   (`cs_q_change = |slope L| / q_cs`, `cs_e_change = |slope L|`, L the window length);
@@ -386,17 +390,19 @@ pub fn metrics(c: &Curve, o: &Options) -> Result<TestMetrics, AnalysisError> {
         return Err(AnalysisError::NonPositivePeak { peak_q });
     }
 
-    // E50.
+    // E50, on the raw curve.
     let q_half = 0.5 * peak_q;
-    if q_s[0] >= q_half {
-        return Err(AnalysisError::NoHalfPeakCrossing {
-            q_half,
-            q_start: q_s[0],
-        });
+    let q = &c.q;
+    if q[0] >= q_half {
+        return Err(AnalysisError::NoHalfPeakCrossing { q_half, q_start: q[0] });
     }
-    // Exists (q_s[i_peak] = peak_q > q_half) and is >= 1.
-    let i50 = q_s.iter().position(|&v| v >= q_half).unwrap_or(i_peak);
-    let (q0, q1) = (q_s[i50 - 1], q_s[i50]);
+    // Exists when the raw q reaches q_half somewhere (it does where the smoothed one,
+    // a mean of the raw one, does); i50 >= 1.
+    let i50 = q
+        .iter()
+        .position(|&v| v >= q_half)
+        .ok_or(AnalysisError::NoHalfPeakCrossing { q_half, q_start: q[0] })?;
+    let (q0, q1) = (q[i50 - 1], q[i50]);
     let eps_a_50 = x[i50 - 1] + (q_half - q0) / (q1 - q0) * (x[i50] - x[i50 - 1]);
     if eps_a_50 <= 0.0 {
         return Err(AnalysisError::NonPositiveStrainAtHalfPeak { eps_a: eps_a_50 });
@@ -848,6 +854,29 @@ mod tests {
         assert_eq!(m.eps_a_at_peak, end);
         assert!(rel(m.eps_a_50, eps50) < 1e-12, "{} {}", m.eps_a_50, eps50);
         assert!(rel(m.e50, e50) < 1e-12, "{} {}", m.e50, e50);
+    }
+
+    #[test]
+    fn e50_is_not_biased_by_the_smoothing_window() {
+        // The cross-code specimens' case: q_max / 2 reached at eps_a ~ 5e-4, a window of
+        // 1%. The smoothed curve would put eps50 late (window [0, 2 eps50] over a concave
+        // rise); E50 comes from the raw curve, so it is the exact one within the chord
+        // error of the grid.
+        let (a, b, end) = (4.0e6, 5e-4, 0.2);
+        let q_max = a * end / (b + end);
+        let qh = 0.5 * q_max;
+        let eps50 = b * qh / (a - qh);
+        let mut x: Vec<f64> = (1..=100).map(|i| i as f64 * 1e-4).collect();
+        x.extend((1..=190).map(|i| 0.01 + i as f64 * 1e-3));
+        x.insert(0, 0.0);
+        let c = curve(x, |v| a * v / (b + v), |v| 0.1 * v);
+        let smoothed = Options {
+            smooth_window: 0.01,
+            ..Options::default()
+        };
+        let m = metrics(&c, &smoothed).unwrap();
+        let exact = qh / eps50;
+        assert!(rel(m.e50, exact) < 0.05, "E50 {} against {exact}", m.e50);
     }
 
     #[test]

@@ -15,10 +15,36 @@ pub struct Meta {
     pub hydem: String,
     /// The command line, as given.
     pub command: String,
-    /// UTC date and time of the report (RFC 3339), or empty.
+    /// UTC date and time of the report (RFC 3339).
     pub date: String,
     /// Replicas per code and scene, and their perturbation (m), when the comparator ran them.
     pub replicas: Option<(usize, f64)>,
+    /// Seed of each scene the comparator ran (its specimen's placement).
+    pub seeds: BTreeMap<String, u64>,
+}
+
+/// The current UTC time as RFC 3339 (`2026-12-13T14:05:09Z`), from the system clock.
+pub fn now_utc() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs()) as i64;
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (proleptic Gregorian calendar).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 /// A chart and its file stem.
@@ -108,11 +134,11 @@ fn figures(c: &Comparison) -> Vec<Figure> {
         for (s, runs) in codes {
             let m = mean_curve(runs);
             let name = format!("{} (mean of {})", s.name(), runs.len());
-            q = q.with(Series::line(
-                name.clone(),
-                m.iter().map(|p| (100.0 * p.0, p.1)).collect(),
-            ));
-            e = e.with(Series::line(name, m.iter().map(|p| (100.0 * p.0, p.2)).collect()));
+            let color = *s as usize;
+            let points = m.iter().map(|p| (100.0 * p.0, p.1)).collect();
+            q = q.with(Series::line(name.clone(), points).colored(color));
+            let points = m.iter().map(|p| (100.0 * p.0, p.2)).collect();
+            e = e.with(Series::line(name, points).colored(color));
         }
         out.push(Figure {
             stem: format!("{scene}-q"),
@@ -136,20 +162,20 @@ fn figures(c: &Comparison) -> Vec<Figure> {
                 .filter_map(|r| r.metrics.as_ref().ok())
                 .map(|m| (m.p_cs, m.q_cs, m.e_cs))
                 .collect();
-            pq = pq.with(Series::markers(
-                csl.solver.name(),
-                pts.iter().map(|p| (p.0 / 1e6, p.1 / 1e6)).collect(),
-            ));
-            ep = ep.with(Series::markers(
-                csl.solver.name(),
-                pts.iter().map(|p| ((p.0 / 1e3).log10(), p.2)).collect(),
-            ));
+            let color = csl.solver as usize;
+            let points = pts.iter().map(|p| (p.0 / 1e6, p.1 / 1e6)).collect();
+            pq = pq.with(Series::markers(csl.solver.name(), points).colored(color));
+            let points = pts.iter().map(|p| ((p.0 / 1e3).log10(), p.2)).collect();
+            ep = ep.with(Series::markers(csl.solver.name(), points).colored(color));
             if let Some(m) = super::Stat::of(&csl.fits.iter().map(|f| f.m).collect::<Vec<_>>()) {
                 let top = pts.iter().map(|p| p.0).fold(0.0, f64::max) * 1.1 / 1e6;
-                pq = pq.with(Series::dashed(
-                    format!("{} M = {:.3}", csl.solver.name(), m.mean),
-                    vec![(0.0, 0.0), (top, m.mean * top)],
-                ));
+                pq = pq.with(
+                    Series::dashed(
+                        format!("{} M = {:.3}", csl.solver.name(), m.mean),
+                        vec![(0.0, 0.0), (top, m.mean * top)],
+                    )
+                    .colored(color),
+                );
             }
         }
         out.push(Figure {
@@ -417,19 +443,18 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
         .map(|r| (r.scene.as_str(), r.scene_hash.as_str()))
         .collect();
     let mut meta_lines = vec![format!("hydem {}", meta.hydem), format!("command: `{}`", meta.command)];
-    if !meta.date.is_empty() {
-        meta_lines.push(format!("date: {}", meta.date));
-    }
+    meta_lines.push(format!("date: {}", meta.date));
     if let Some((n, d)) = meta.replicas {
         meta_lines.push(format!(
-            "replicas: {n} per code and scene (replica 0 as prepared, k >= 1 with grain centres moved by up to {d:e} m)"
+            "replicas: {n} per code and scene (replica 0 as prepared, k >= 1 with grain centres moved by up to {d:e} m, offsets from the generator seeded 0x5eed0000 + k)"
         ));
     }
     for (code, v) in &versions {
         meta_lines.push(format!("{code}: {v}"));
     }
     for (scene, h) in &hashes {
-        meta_lines.push(format!("scene {scene}: sha256 {h}"));
+        let seed = meta.seeds.get(*scene).map_or(String::new(), |s| format!("seed {s}, "));
+        meta_lines.push(format!("scene {scene}: {seed}sha256 {h}"));
     }
 
     // Markdown.
@@ -549,4 +574,16 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
     std::fs::write(&html_path, h).map_err(|e| werr(&html_path, e.to_string()))?;
     written.push(html_path);
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn now_is_a_plausible_rfc3339_time() {
+        let t = super::now_utc();
+        assert_eq!(t.len(), 20, "{t}");
+        let year: i32 = t[..4].parse().unwrap();
+        assert!((2024..2200).contains(&year), "{t}");
+        assert!(t.ends_with('Z') && &t[4..5] == "-" && &t[10..11] == "T", "{t}");
+    }
 }

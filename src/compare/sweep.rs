@@ -439,7 +439,7 @@ pub fn chart(s: &Sweep) -> crate::plot::Chart {
             .map(|p| (p.wall_time_s.log10(), 100.0 * p.error_vs_rust[0].abs()))
             .collect();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        c = c.with(crate::plot::Series::markers(solver.name(), pts));
+        c = c.with(crate::plot::Series::markers(solver.name(), pts).colored(solver as usize));
     }
     c
 }

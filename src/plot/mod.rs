@@ -141,6 +141,9 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// How it is drawn.
     pub style: Style,
+    /// Palette index of its colour; `None` = its index in the chart (so series that
+    /// belong together, e.g. a code's points and its fitted line, can share a colour).
+    pub color: Option<usize>,
 }
 
 impl Series {
@@ -150,6 +153,7 @@ impl Series {
             name: name.into(),
             points,
             style: Style::Line,
+            color: None,
         }
     }
 
@@ -159,6 +163,7 @@ impl Series {
             name: name.into(),
             points,
             style: Style::Dashed,
+            color: None,
         }
     }
 
@@ -168,7 +173,14 @@ impl Series {
             name: name.into(),
             points,
             style: Style::Markers,
+            color: None,
         }
+    }
+
+    /// The same series drawn in palette colour `index`.
+    pub fn colored(mut self, index: usize) -> Self {
+        self.color = Some(index);
+        self
     }
 
     fn finite(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
@@ -328,7 +340,7 @@ impl Chart {
             .enumerate()
             .filter(|(_, se)| se.style == Style::Markers);
         for (k, se) in lines.chain(markers) {
-            let color = PALETTE[k % PALETTE.len()];
+            let color = PALETTE[se.color.unwrap_or(k) % PALETTE.len()];
             let _ = writeln!(s, r#"<g class="series-{k}"><desc>{}</desc>"#, esc(&se.name));
             match se.style {
                 Style::Markers => {
@@ -510,7 +522,7 @@ impl Chart {
             r##"<g class="legend" font-size="{LEGEND_SIZE}"><rect x="{bx:.2}" y="{by:.2}" width="{bw:.2}" height="{bh:.2}" fill="white" fill-opacity="0.85" stroke="#999999" stroke-width="1"/>"##
         );
         for (k, (se, name)) in self.series.iter().zip(&names).enumerate() {
-            let color = PALETTE[k % PALETTE.len()];
+            let color = PALETTE[se.color.unwrap_or(k) % PALETTE.len()];
             let yc = by + 4.0 + row * (k as f64 + 0.5);
             let (x0, x1) = (bx + 10.0, bx + 38.0);
             match se.style {
