@@ -132,6 +132,10 @@ enum Command {
         /// Largest move of a grain centre per coordinate in a replica, m (0, 1e-6].
         #[arg(long, default_value_t = 1e-12)]
         perturbation: f64,
+        /// Replicas from seeds: replica k is the scene with seed + k (a specimen of its
+        /// own, shared by all codes) instead of the perturbed specimen.
+        #[arg(long)]
+        replica_seeds: bool,
         /// Runs at once, each on one thread.
         #[arg(short = 'j', long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
         jobs: u16,
@@ -451,6 +455,7 @@ fn real_main() -> Result<ExitCode> {
             print_tolerances,
             replicas,
             perturbation,
+            replica_seeds,
             jobs,
             timeout,
             out,
@@ -477,8 +482,10 @@ fn real_main() -> Result<ExitCode> {
                     solvers.push(s);
                 }
             }
-            if !scenes.is_empty() && solvers.len() > 1 && !solvers.contains(&Solver::Rust) {
-                bail!("--codes: running scenes needs rust in the list (the other codes start from its specimens)");
+            if !scenes.is_empty() && !solvers.contains(&Solver::Rust) {
+                bail!(
+                    "--codes: running scenes needs rust in the list (the other codes start from its runs' specimens)"
+                );
             }
             let tol = match &tolerances {
                 Some(p) => compare::Tolerances::read(p)?,
@@ -498,6 +505,7 @@ fn real_main() -> Result<ExitCode> {
                 solvers,
                 replicas: replicas as usize,
                 perturbation,
+                seeds: replica_seeds,
                 jobs: jobs as usize,
                 timeout_s: timeout,
                 out: out.clone(),
@@ -519,7 +527,8 @@ fn real_main() -> Result<ExitCode> {
                 hydem: env!("CARGO_PKG_VERSION").into(),
                 command: std::env::args().collect::<Vec<_>>().join(" "),
                 date: compare::report::now_utc(),
-                replicas: (!plan.scenes.is_empty()).then_some((plan.replicas, perturbation)),
+                replicas: (!plan.scenes.is_empty())
+                    .then_some((plan.replicas, if replica_seeds { 0.0 } else { perturbation })),
                 seeds: plan
                     .scenes
                     .iter()

@@ -30,6 +30,10 @@ fn compare_refuses_bad_arguments_with_the_field_named() {
             ],
             "rust",
         ),
+        (
+            vec!["dense-1mpa-small-xc".into(), "--codes".into(), "yade".into()],
+            "needs rust",
+        ),
         (vec!["settle-small".into()], "not a triaxial scene"),
     ];
     for (args, expect) in cases {
@@ -99,4 +103,27 @@ fn the_rust_sweep_reports_every_setting_with_errors_and_a_floor() {
         stdout.contains("Chaos floor") && stdout.contains("Cheapest setting"),
         "{stdout}"
     );
+}
+
+#[test]
+fn replicas_from_seeds_are_specimens_of_their_own() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("seeds");
+    let o = hydem(600)
+        .args(["compare", "dense-1mpa-small-xc", "--codes", "rust", "--replicas", "2"])
+        .args(["--replica-seeds", "-j", "2", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let runs = out.join("runs").join("dense-1mpa-small-xc");
+    let specimen = |k: usize| std::fs::read_to_string(runs.join(format!("specimen-r{k}/prepared.csv"))).unwrap();
+    assert_ne!(specimen(0), specimen(1), "the two seeds gave the same specimen");
+    // Each Rust run starts from its own specimen, and says so in its prepared.csv.
+    for k in 0..2 {
+        let passed_on = std::fs::read_to_string(runs.join(format!("rust-r{k}/prepared.csv"))).unwrap();
+        assert_eq!(passed_on, specimen(k), "replica {k}");
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("from seeds (replica k: the scene's seed + k"), "{md}");
 }

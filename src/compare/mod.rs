@@ -501,12 +501,28 @@ pub struct Plan {
     pub replicas: usize,
     /// Largest displacement of a grain centre per coordinate in a replica, m.
     pub perturbation: f64,
+    /// Replicas from seeds instead: replica k is the scene with `seed + k`, a specimen
+    /// of its own prepared by the Rust solver (all codes still share each specimen).
+    /// Samples the variability of the specimen, which 1e-12 m moves do not reach in the
+    /// Rust consolidation (its replicas end in nearly the same contact network).
+    pub seeds: bool,
     /// Runs at once (each on one thread).
     pub jobs: usize,
     /// Timeout of one reference run, s.
     pub timeout_s: f64,
     /// Output directory (runs under `runs/`).
     pub out: PathBuf,
+}
+
+/// The scene of replica `k`: the scene itself, or with `seed + k` when replicas are seeds.
+pub fn replica_scene(plan: &Plan, loaded: &LoadedScene, k: usize) -> LoadedScene {
+    let mut l = loaded.clone();
+    if plan.seeds {
+        if let Some(t) = l.scene.triaxial.as_mut() {
+            t.seed = t.seed.wrapping_add(k as u64);
+        }
+    }
+    l
 }
 
 /// Directory of a run of the plan.
@@ -572,6 +588,8 @@ pub fn parallel<T: Send, R: Send>(tasks: Vec<T>, jobs: usize, f: impl Fn(T) -> R
 /// Run one replica of one scene in one code (Rust from the replica's specimen, a
 /// reference code from the Rust run's directory), unless already finished.
 fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Solver, k: usize) -> Result<PathBuf, String> {
+    let replica = replica_scene(plan, loaded, k);
+    let loaded = &replica;
     let name = loaded.scene.name.clone().unwrap_or_default();
     let hash = crate::run::scene_hash(loaded);
     let dir = run_dir(&plan.out, &name, solver, k);
@@ -609,22 +627,43 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
     let prepared: Vec<Result<(), String>> = parallel(plan.scenes.iter().collect(), plan.jobs, |loaded| {
         let name = loaded.scene.name.clone().unwrap_or_default();
         let base = plan.out.join("runs").join(&name);
-        let prep = base.join("prepare");
-        let hash = crate::run::scene_hash(loaded);
-        let ready = crate::run::read_prepared(&prep).is_ok_and(|(p, _): (Prepared, _)| p.scene_hash == hash);
-        if !ready {
-            log(&format!("{name}: preparing the specimen"));
-            let opts = RunOptions {
-                out_dir: prep.clone(),
-                threads: 1,
-                quiet: true,
-                vtk_every: None,
-                prepared: None,
-            };
-            crate::run::prepare_triaxial(loaded, &opts).map_err(|e| e.to_string())?;
+        // One preparation, or one per replica when the replicas are seeds.
+        let preparations = if plan.seeds { plan.replicas } else { 1 };
+        for j in 0..preparations {
+            let l = replica_scene(plan, loaded, j);
+            let prep = base.join(if plan.seeds {
+                format!("prepare-r{j}")
+            } else {
+                "prepare".into()
+            });
+            let hash = crate::run::scene_hash(&l);
+            let ready = crate::run::read_prepared(&prep).is_ok_and(|(p, _): (Prepared, _)| p.scene_hash == hash);
+            if !ready {
+                log(&format!(
+                    "{name}: preparing the specimen{}",
+                    if plan.seeds {
+                        format!(" of replica {j}")
+                    } else {
+                        String::new()
+                    }
+                ));
+                let opts = RunOptions {
+                    out_dir: prep.clone(),
+                    threads: 1,
+                    quiet: true,
+                    vtk_every: None,
+                    prepared: None,
+                };
+                crate::run::prepare_triaxial(&l, &opts).map_err(|e| e.to_string())?;
+            }
         }
         for k in 0..plan.replicas {
-            write_replica(&prep, &base.join(format!("specimen-r{k}")), k, plan.perturbation)?;
+            let specimen = base.join(format!("specimen-r{k}"));
+            if plan.seeds {
+                write_replica(&base.join(format!("prepare-r{k}")), &specimen, 0, 0.0)?;
+            } else {
+                write_replica(&base.join("prepare"), &specimen, k, plan.perturbation)?;
+            }
         }
         Ok(())
     });

@@ -17,7 +17,8 @@ pub struct Meta {
     pub command: String,
     /// UTC date and time of the report (RFC 3339).
     pub date: String,
-    /// Replicas per code and scene, and their perturbation (m), when the comparator ran them.
+    /// Replicas per code and scene, and their perturbation (m; 0 when the replicas are
+    /// seeds), when the comparator ran them.
     pub replicas: Option<(usize, f64)>,
     /// Seed of each scene the comparator ran (its specimen's placement).
     pub seeds: BTreeMap<String, u64>,
@@ -444,10 +445,14 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
         .collect();
     let mut meta_lines = vec![format!("hydem {}", meta.hydem), format!("command: `{}`", meta.command)];
     meta_lines.push(format!("date: {}", meta.date));
-    if let Some((n, d)) = meta.replicas {
-        meta_lines.push(format!(
+    match meta.replicas {
+        Some((n, d)) if d > 0.0 => meta_lines.push(format!(
             "replicas: {n} per code and scene (replica 0 as prepared, k >= 1 with grain centres moved by up to {d:e} m, offsets from the generator seeded 0x5eed0000 + k)"
-        ));
+        )),
+        Some((n, _)) => meta_lines.push(format!(
+            "replicas: {n} per code and scene, from seeds (replica k: the scene's seed + k, its own specimen, shared by all codes)"
+        )),
+        None => {}
     }
     for (code, v) in &versions {
         meta_lines.push(format!("{code}: {v}"));
