@@ -13,7 +13,7 @@
 //!    scene, from the same specimen) against the YADE and LIGGGHTS runs of the report:
 //!    compare exits 1 and each failure names the metric and the codes, rust against
 //!    yade and rust against liggghts, never yade against liggghts (measured: E50 663
-//!    against 2,071 and 2,085 MPa fails; peak q moves by only -3%).
+//!    against 2,026 and 1,944 MPa fails, and e_cs 0.820 against YADE's 0.857).
 //! 4. `dense-1mpa-small-xc` (304 grains) from the report: the same three specimens
 //!    consolidated and sheared by each code; the void ratio and the mean q judged by the
 //!    comparator's rule (difference of the replica means within the tolerance plus two
