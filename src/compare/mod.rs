@@ -367,6 +367,19 @@ fn judge(scope: &str, metric: &str, a: Solver, b: Solver, va: &[f64], vb: &[f64]
     })
 }
 
+/// Runs grouped by scene, then by code (each code's replicas in their order).
+pub(crate) fn by_scene(runs: &[RunRecord]) -> BTreeMap<&str, BTreeMap<Solver, Vec<&RunRecord>>> {
+    let mut out: BTreeMap<&str, BTreeMap<Solver, Vec<&RunRecord>>> = BTreeMap::new();
+    for r in runs {
+        out.entry(r.scene.as_str())
+            .or_default()
+            .entry(r.solver)
+            .or_default()
+            .push(r);
+    }
+    out
+}
+
 /// Judge finished runs: metrics per scene and code, the CSL per code over the scenes,
 /// every pair of codes present. `problems` carries what already failed to run.
 pub fn judge_runs(mut runs: Vec<RunRecord>, tolerances: Tolerances, mut problems: Vec<Problem>) -> Comparison {
@@ -379,16 +392,7 @@ pub fn judge_runs(mut runs: Vec<RunRecord>, tolerances: Tolerances, mut problems
             });
         }
     }
-    // scene -> solver -> metrics of its replicas.
-    let mut by_scene: BTreeMap<&str, BTreeMap<Solver, Vec<&RunRecord>>> = BTreeMap::new();
-    for r in &runs {
-        by_scene
-            .entry(&r.scene)
-            .or_default()
-            .entry(r.solver)
-            .or_default()
-            .push(r);
-    }
+    let by_scene = by_scene(&runs);
     let solvers: Vec<Solver> = {
         let mut s: Vec<Solver> = runs.iter().map(|r| r.solver).collect();
         s.sort();

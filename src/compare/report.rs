@@ -119,15 +119,7 @@ fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
 }
 
 fn figures(c: &Comparison) -> Vec<Figure> {
-    let mut by_scene: BTreeMap<&str, BTreeMap<Solver, Vec<&RunRecord>>> = BTreeMap::new();
-    for r in &c.runs {
-        by_scene
-            .entry(&r.scene)
-            .or_default()
-            .entry(r.solver)
-            .or_default()
-            .push(r);
-    }
+    let by_scene = super::by_scene(&c.runs);
     let mut out = Vec::new();
     for (scene, codes) in &by_scene {
         let mut q = Chart::new(format!("{scene}: q against axial strain"), "eps_a (%)", "q (MPa)");
