@@ -25,6 +25,7 @@
 //! - [`verify`]: elementary tests against analytical answers.
 
 pub mod analysis;
+pub mod bond;
 pub mod compare;
 pub mod contact;
 pub mod csl;

@@ -372,6 +372,8 @@ pub const TRIAXIAL_COLUMNS: &[&str] = &[
     "height",
     "radius",
     "kinetic",
+    "hydrate_saturation",
+    "bonds",
 ];
 
 /// What a triaxial run adds to `summary.json`.
@@ -401,6 +403,63 @@ pub struct TriaxialSummary {
     pub metrics: Option<crate::analysis::TestMetrics>,
     /// Why the metrics could not be computed, if so.
     pub metrics_error: Option<String>,
+    /// The hydrate placed after consolidation, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hydrate: Option<crate::protocol::hydrate::HydrateSummary>,
+    /// Bond counts at the end, if there were bonds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bonds: Option<BondCounts>,
+    /// The dissociation stage, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dissociation: Option<DissociationSummary>,
+}
+
+/// Bonds at the end of a run.
+#[derive(Clone, Debug, Serialize)]
+pub struct BondCounts {
+    /// Bonds made.
+    pub made: usize,
+    /// Still intact.
+    pub intact: usize,
+    /// Broken in tension and in shear.
+    pub broken: [usize; 2],
+    /// Removed with a dissolved hydrate particle.
+    pub removed: usize,
+}
+
+impl BondCounts {
+    fn of(b: &crate::bond::Bonds) -> BondCounts {
+        let tension = b
+            .breaks
+            .iter()
+            .filter(|x| x.mode == crate::bond::BreakMode::Tension)
+            .count();
+        BondCounts {
+            made: b.len() + b.removed,
+            intact: b.intact_count(),
+            broken: [tension, b.breaks.len() - tension],
+            removed: b.removed,
+        }
+    }
+}
+
+/// What happened during dissociation.
+#[derive(Clone, Debug, Serialize)]
+pub struct DissociationSummary {
+    /// `cs`, `zs` or `k0`.
+    pub boundary: crate::scene::Boundary,
+    /// Deviatoric stress asked for and reached at the start, Pa.
+    pub deviatoric: [f64; 2],
+    /// Axial and radial stress at the start and at the end, Pa.
+    pub stresses: [[f64; 2]; 2],
+    /// Axial and volumetric strain (from the start of the shear) at the start and end.
+    pub strains: [[f64; 2]; 2],
+    /// Mineral void ratio at the start and at the end.
+    pub void_ratio: [f64; 2],
+    /// Whether the axial strain ran away (more than `failure_strain`): failure.
+    pub failed: bool,
+    /// Steps of the stage.
+    pub steps: u64,
 }
 
 fn triaxial_row(stage: crate::protocol::Stage, e: &dyn Engine, reference: &crate::measure::Reference) -> Vec<f64> {
@@ -440,6 +499,14 @@ fn triaxial_row(stage: crate::protocol::Stage, e: &dyn Engine, reference: &crate
         st.height,
         st.radius,
         e.energies().kinetic,
+        match w.hydrate_material {
+            Some(m) => {
+                let vh = w.particles.volume_where(|k| k == m);
+                vh / (st.volume * st.porosity)
+            }
+            None => 0.0,
+        },
+        w.bonds.intact_count() as f64,
     ]
 }
 
@@ -730,11 +797,74 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
     if t.consolidation_friction.is_some() {
         pr::set_friction(e.as_mut(), &t.material, friction);
     }
-    let (rate, inertial_number) = pr::shear_rate(scene, &t, &e.world().particles.radius);
+    // 2b. Hydrate, placed in the consolidated specimen (the walls hold sigma'o).
+    let mut hydrate = None;
+    if let Some(h) = scene.hydrate.as_ref().filter(|_| pr::hydrate::has_hydrate(scene)) {
+        use crate::scene::Habit;
+        progress.update("hydrate", 0.0, "placing");
+        let initial_pore =
+            porosity_prepared * std::f64::consts::PI * prepared_radius * prepared_radius * prepared_height;
+        let summary = match h.habit {
+            Habit::Distributed => {
+                let mut write_error = None;
+                let s = pr::hydrate::place_distributed(e.as_mut(), scene, &t, h, &servo, target, initial_pore, |e| {
+                    e.compute_forces();
+                    if write_error.is_none() {
+                        write_error = series.row(&triaxial_row(Stage::Hydrate, e, &reference)).err();
+                    }
+                    e.advance();
+                })?;
+                if let Some(err) = write_error {
+                    return Err(io_err(&series_path)(err));
+                }
+                s
+            }
+            Habit::Patchy => {
+                let (s, clusters) = pr::hydrate::place_patchy(e.as_mut(), h)?;
+                let path = opts.out_dir.join("clusters.csv");
+                let mut text = String::from("cluster,id\n");
+                for (c, ids) in clusters.iter().enumerate() {
+                    for id in ids {
+                        text += &format!("{c},{id}\n");
+                    }
+                }
+                std::fs::write(&path, text).map_err(io_err(&path))?;
+                s
+            }
+        };
+        e.compute_forces();
+        series
+            .row(&triaxial_row(Stage::Hydrate, e.as_ref(), &reference))
+            .map_err(io_err(&series_path))?;
+        // The shear's strains count from the specimen with its hydrate.
+        if let Ok(s) = pr::state(e.as_ref(), &reference) {
+            reference = crate::measure::Reference {
+                height0: s.height,
+                radius0: s.radius,
+            };
+        }
+        e.advance();
+        progress.update("hydrate", 1.0, "done");
+        progress.stage_done();
+        hydrate = Some(summary);
+    }
+    let mut dt = e.world().dt;
+    let mut breaks = BreakLog::create(&opts.out_dir)?;
+    let grain_radii: Vec<f64> = {
+        let p = &e.world().particles;
+        let hm = e.world().hydrate_material;
+        (0..p.len())
+            .filter(|&i| Some(p.material[i]) != hm)
+            .map(|i| p.radius[i])
+            .collect()
+    };
+    let (rate, inertial_number) = pr::shear_rate(scene, &t, &grain_radii);
     let v_platen = rate * reference.height0;
-    let steps_per_output = ((t.output_strain / rate) / dt).round().max(1.0) as u64;
+    let mut steps_per_output = ((t.output_strain / rate) / dt).round().max(1.0) as u64;
+    let mut broken_seen = e.world().bonds.breaks.len();
     let shear_start = e.world().step;
     let mut curve = crate::analysis::Curve::default();
+    let stop_at_q = scene.dissociation.as_ref().map(|d| d.deviatoric);
     loop {
         e.compute_forces();
         e.world_mut().walls[pr::TOP].velocity = V3::new(0.0, 0.0, -v_platen);
@@ -746,6 +876,13 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
             }
         }
         series.row(&row).map_err(io_err(&series_path))?;
+        breaks.flush(&e.world().bonds)?;
+        if e.world().bonds.breaks.len() != broken_seen {
+            // Broken bonds no longer stiffen their particles: a longer step may do.
+            broken_seen = e.world().bonds.breaks.len();
+            dt = e.retime()?;
+            steps_per_output = ((t.output_strain / rate) / dt).round().max(1.0) as u64;
+        }
         curve.eps_a.push(row[3]);
         curve.eps_v.push(row[4]);
         curve.p.push(row[7]);
@@ -763,7 +900,10 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
                 row[8] / 1e6
             ),
         );
-        if row[3] >= t.axial_strain || e.world().step - shear_start >= max_steps {
+        if row[3] >= t.axial_strain
+            || e.world().step - shear_start >= max_steps
+            || stop_at_q.is_some_and(|q| row[8] >= q)
+        {
             break;
         }
         // Ten times finer rows over the first 1% of strain, where E50 is read: the
@@ -778,11 +918,36 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
         }
     }
     stage_steps[2] = e.world().step - shear_start;
-    let wall = t0.elapsed().as_secs_f64();
-    let (metrics, metrics_error) = match crate::analysis::metrics(&curve, &crate::analysis::Options::default()) {
-        Ok(m) => (Some(m), None),
-        Err(err) => (None, Some(err.to_string())),
+    // 4. Dissociation, if asked for, from the deviatoric stress reached.
+    let dissociation = match &scene.dissociation {
+        Some(d) => Some(dissociate(
+            e.as_mut(),
+            d,
+            &mut servo,
+            &reference,
+            &mut series,
+            &series_path,
+            &mut breaks,
+            &mut progress,
+        )?),
+        None => None,
     };
+    let wall = t0.elapsed().as_secs_f64();
+    let (metrics, metrics_error) = match (
+        &scene.dissociation,
+        crate::analysis::metrics(&curve, &Default::default()),
+    ) {
+        (Some(d), _) => (
+            None,
+            Some(format!(
+                "a dissociation run: the shear stops at q = {} Pa (see dissociation)",
+                d.deviatoric
+            )),
+        ),
+        (None, Ok(m)) => (Some(m), None),
+        (None, Err(err)) => (None, Some(err.to_string())),
+    };
+    breaks.flush(&e.world().bonds)?;
     e.compute_forces();
     let steps = e.world().step;
     let summary = TriaxialSummary {
@@ -797,6 +962,9 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
         inertial_number,
         metrics,
         metrics_error,
+        hydrate,
+        bonds: (!e.world().bonds.is_empty()).then(|| BondCounts::of(&e.world().bonds)),
+        dissociation,
     };
     let path = opts.out_dir.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
@@ -807,4 +975,161 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
         eprintln!("hydem: warning: plots not written: {err}");
     }
     Ok(Outcome::Done(Box::new(summary)))
+}
+
+/// `breaks.csv`: one row per bond break, appended as the run goes.
+struct BreakLog {
+    path: PathBuf,
+    file: Option<std::io::BufWriter<std::fs::File>>,
+    written: usize,
+}
+
+impl BreakLog {
+    fn create(dir: &Path) -> Result<BreakLog, RunError> {
+        Ok(BreakLog {
+            path: dir.join("breaks.csv"),
+            file: None,
+            written: 0,
+        })
+    }
+
+    /// Append the breaks not yet written (the file appears with the first break).
+    fn flush(&mut self, bonds: &crate::bond::Bonds) -> Result<(), RunError> {
+        use std::io::Write;
+        if bonds.breaks.len() == self.written {
+            return Ok(());
+        }
+        let path = self.path.clone();
+        if self.file.is_none() {
+            let f = std::fs::File::create(&path).map_err(io_err(&path))?;
+            let mut w = std::io::BufWriter::new(f);
+            writeln!(w, "step,time,x,y,z,id_a,id_b,mode,sigma,tau").map_err(io_err(&path))?;
+            self.file = Some(w);
+        }
+        let w = self.file.as_mut().expect("created above");
+        for b in &bonds.breaks[self.written..] {
+            writeln!(
+                w,
+                "{},{:e},{:e},{:e},{:e},{},{},{},{:e},{:e}",
+                b.step,
+                b.time,
+                b.position[0],
+                b.position[1],
+                b.position[2],
+                b.ids[0],
+                b.ids[1],
+                match b.mode {
+                    crate::bond::BreakMode::Tension => "tension",
+                    crate::bond::BreakMode::Shear => "shear",
+                },
+                b.stresses[0],
+                b.stresses[1]
+            )
+            .map_err(io_err(&path))?;
+        }
+        w.flush().map_err(io_err(&path))?;
+        self.written = bonds.breaks.len();
+        Ok(())
+    }
+}
+
+/// Stage 4: shrink the hydrate particles to nothing under the boundary of `d`, from
+/// the stresses reached by the shear; rows go to `series`.
+#[allow(clippy::too_many_arguments)]
+fn dissociate(
+    e: &mut dyn Engine,
+    d: &crate::scene::DissociationCfg,
+    servo: &mut crate::protocol::Servo,
+    reference: &crate::measure::Reference,
+    series: &mut SeriesWriter,
+    series_path: &Path,
+    breaks: &mut BreakLog,
+    progress: &mut Progress,
+) -> Result<DissociationSummary, RunError> {
+    use crate::protocol::{self as pr, Stage};
+    e.compute_forces();
+    let start = pr::state(e, reference).map_err(|err| RunError::Prepared {
+        dir: series_path.display().to_string(),
+        msg: format!("dissociation: {err}"),
+    })?;
+    e.advance();
+    let targets = [start.sigma_a, start.sigma_r];
+    servo.sums[0] = 0.0;
+    let hm = e.world().hydrate_material;
+    let full: Vec<(usize, f64)> = {
+        let p = &e.world().particles;
+        (0..p.len())
+            .filter(|&i| hm.is_some() && Some(p.material[i]) == hm)
+            .map(|i| (i, p.radius[i]))
+            .collect()
+    };
+    let total = d.duration + d.settle;
+    let t0 = e.world().time;
+    let step0 = e.world().step;
+    let mut failed = false;
+    let mut removed = full.is_empty();
+    let mut last = start;
+    let mut broken_seen = e.world().bonds.breaks.len();
+    e.retime()?;
+    loop {
+        let elapsed = e.world().time - t0;
+        if elapsed >= total {
+            break;
+        }
+        if !removed {
+            if elapsed >= d.duration {
+                let hm = hm.expect("hydrate present");
+                let keep: Vec<bool> = e.world().particles.material.iter().map(|&m| m != hm).collect();
+                e.remove_particles(&keep);
+                removed = true;
+                e.retime()?;
+            } else {
+                let p = &mut e.world_mut().particles;
+                for &(i, r) in &full {
+                    p.radius[i] = pr::hydrate::shrunk_radius(r, elapsed, d);
+                }
+            }
+        }
+        // A row every 1/200 of the stage (and the radii updated as often).
+        let block = ((total / 200.0) / e.world().dt).ceil().max(1.0) as u64;
+        for _ in 0..block {
+            e.step_with(&mut |w| pr::hydrate::dissociation_control(w, servo, d.boundary, targets));
+        }
+        e.compute_forces();
+        let row = triaxial_row(Stage::Dissociate, e, reference);
+        series.row(&row).map_err(io_err(series_path))?;
+        breaks.flush(&e.world().bonds)?;
+        if let Ok(s) = pr::state(e, reference) {
+            last = s;
+        }
+        e.advance();
+        if e.world().bonds.breaks.len() != broken_seen {
+            broken_seen = e.world().bonds.breaks.len();
+            e.retime()?;
+        }
+        progress.update(
+            "dissociate",
+            (e.world().time - t0) / total,
+            &format!(
+                "sigma_a {:.3} MPa, sigma_r {:.3} MPa, eps_a {:.2}%",
+                last.sigma_a / 1e6,
+                last.sigma_r / 1e6,
+                100.0 * last.eps_a
+            ),
+        );
+        if last.eps_a - start.eps_a > d.failure_strain {
+            failed = true;
+            break;
+        }
+    }
+    progress.stage_done();
+    Ok(DissociationSummary {
+        boundary: d.boundary,
+        deviatoric: [d.deviatoric, start.q],
+        stresses: [[start.sigma_a, start.sigma_r], [last.sigma_a, last.sigma_r]],
+        strains: [[start.eps_a, start.eps_v], [last.eps_a, last.eps_v]],
+        void_ratio: [start.void_ratio, last.void_ratio],
+        failed,
+        steps: e.world().step - step0,
+    })
 }

@@ -225,6 +225,8 @@ pub fn triaxial(
             h,
             r.radius,
             r.kinetic,
+            0.0,
+            0.0,
         ];
         series.row(&row).map_err(werr)?;
         let s = (r.stage as usize).min(2);

@@ -179,6 +179,12 @@ fn check_common(code: Code, scene: &Scene) -> Result<(), DeckError> {
     if scene.simulation.gravity.iter().any(|g| *g != 0.0) {
         return Err(unsupported(code, "simulation.gravity (the decks have no gravity)"));
     }
+    if scene.hydrate.is_some() || scene.dissociation.is_some() {
+        return Err(unsupported(
+            code,
+            "[hydrate] and [dissociation]: the decks do not yet place hydrate, bond or dissociate (docs/hydrate.md)",
+        ));
+    }
     Ok(())
 }
 

@@ -55,6 +55,11 @@ pub struct World {
     pub local_damping: f64,
     /// Verlet skin, m.
     pub skin: f64,
+    /// Bonds between particles (empty: the bond pass does not run).
+    pub bonds: crate::bond::Bonds,
+    /// Material of the hydrate particles, if any: they count as void in the mineral
+    /// void ratio e = (Vv + Vh) / Vm.
+    pub hydrate_material: Option<u16>,
 }
 
 /// Energy bookkeeping, J.
@@ -95,6 +100,8 @@ pub struct ContactRecord {
     pub normal: V3,
     /// Force on A, N.
     pub force: V3,
+    /// True for a bond (not a contact: coordination numbers skip it).
+    pub bond: bool,
 }
 
 /// The law-independent interface of an engine, used by protocols and the CLI. Calls
@@ -135,8 +142,35 @@ pub trait Engine: Send {
     fn rebuilds(&self) -> u64;
     /// Bytes held by particles, contacts and the neighbour structures.
     fn memory_bytes(&self) -> usize;
-    /// Every touching contact with its force (after `compute_forces`).
+    /// Every touching contact with its force (after `compute_forces`), then every
+    /// intact bond (`bond: true`).
     fn contacts(&self) -> Vec<ContactRecord>;
+    /// Re-estimate the critical time step (after adding particles or bonds) and, when
+    /// the scene sets the step by `dt_factor`, take that fraction of it. Errors when a
+    /// scene's fixed `dt` is above the new critical step.
+    fn retime(&mut self) -> Result<f64, EngineError>;
+    /// Append particles (ids continue the numbering); the neighbour list is rebuilt at
+    /// the next step. Call [`Engine::retime`] afterwards.
+    fn add_particles(&mut self, new: &[NewParticle]);
+    /// Remove the particles with `keep[i] == false` (their contacts and bonds go too;
+    /// the survivors keep their contact histories and order).
+    fn remove_particles(&mut self, keep: &[bool]);
+}
+
+/// A particle to add to a running engine.
+#[derive(Clone, Copy, Debug)]
+pub struct NewParticle {
+    /// Centre, m.
+    pub pos: V3,
+    /// Radius, m.
+    pub radius: f64,
+    /// Radius whose mass and inertia the particle gets, m (growth and shrinking keep
+    /// the full-size mass, so the time step holds).
+    pub mass_radius: f64,
+    /// Density, kg/m^3 (scaled, if density scaling applies).
+    pub density: f64,
+    /// Material index.
+    pub material: u16,
 }
 
 /// Output of one particle pair for the current step.
@@ -197,6 +231,20 @@ pub struct Simulation<L: ContactLaw> {
     pair_sums: Vec<f64>,
     wall_sums: Vec<f64>,
     particle_sums: Vec<f64>,
+    // bonds: output slots, per-particle CSR (high bit: the B side), the bond count the
+    // CSR was built for, and per pair slot whether an intact cohesive bond suspends the
+    // contact law (empty when there is no cohesive bond)
+    bond_out: Vec<crate::bond::BondOut>,
+    badj_start: Vec<u32>,
+    badj: Vec<u32>,
+    bonds_indexed: usize,
+    suppress: Vec<bool>,
+    bond_sums: Vec<f64>,
+    // time-step settings of the scene, for `retime`
+    dt_factor: Option<f64>,
+    dt_fixed: Option<f64>,
+    damping_beta: f64,
+    damping_gamma: f64,
     // energy ledger
     dissipated: f64,
     external_work: f64,
@@ -335,6 +383,8 @@ impl<L: ContactLaw> Simulation<L> {
             gravity: V3::from(scene.simulation.gravity),
             local_damping: scene.damping.local,
             skin,
+            bonds: crate::bond::Bonds::default(),
+            hydrate_material: None,
         };
         let mut sim = Simulation {
             world,
@@ -363,6 +413,16 @@ impl<L: ContactLaw> Simulation<L> {
             pair_sums: Vec::new(),
             wall_sums: Vec::new(),
             particle_sums: Vec::new(),
+            bond_out: Vec::new(),
+            badj_start: Vec::new(),
+            badj: Vec::new(),
+            bonds_indexed: 0,
+            suppress: Vec::new(),
+            bond_sums: Vec::new(),
+            dt_factor: scene.simulation.dt.is_none().then_some(scene.simulation.dt_factor),
+            dt_fixed: scene.simulation.dt,
+            damping_beta: scene.damping.normal_ratio(),
+            damping_gamma: scene.damping.normal_gamma.unwrap_or(0.0),
             dissipated: 0.0,
             external_work: 0.0,
         };
@@ -418,6 +478,22 @@ impl<L: ContactLaw> Simulation<L> {
             partners.push((w.material, f64::INFINITY, f64::INFINITY));
         }
         let rmin = p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        // Intact bonds add their stiffness to both particles (summed: a grain may carry
+        // many bonds, and they are stiffer than its contacts).
+        let (mut bond_tran, mut bond_rot) = (vec![0.0; p.len()], vec![0.0; p.len()]);
+        let bonds = &self.world.bonds;
+        for k in 0..bonds.len() {
+            if !bonds.intact[k] {
+                continue;
+            }
+            let (a, b) = (bonds.a[k] as usize, bonds.b[k] as usize);
+            let (ra, rb) = (p.radius[a], p.radius[b]);
+            for (i, r) in [(a, ra), (b, rb)] {
+                let (t, rot) = crate::bond::stiffness(&bonds.spec[k], ra, rb, r);
+                bond_tran[i] += t;
+                bond_rot[i] += rot;
+            }
+        }
         let mut dt = f64::INFINITY;
         for i in 0..p.len() {
             if p.is_fixed(i) {
@@ -439,7 +515,7 @@ impl<L: ContactLaw> Simulation<L> {
                 k.normal = k.normal.max(s.normal);
                 k.tangential = k.tangential.max(s.tangential);
             }
-            let kt = k.normal.max(k.tangential);
+            let kt = k.normal.max(k.tangential) + bond_tran[i];
             // Damping ratio of this particle's stiffest contact: the scene's ratio plus
             // that of a mass-proportional dashpot gamma m (against a wall, m* = m).
             let b = if kt > 0.0 {
@@ -451,8 +527,9 @@ impl<L: ContactLaw> Simulation<L> {
             if kt > 0.0 {
                 dt = dt.min((p.mass[i] / kt).sqrt() * reduce);
             }
-            if k.tangential > 0.0 {
-                dt = dt.min((p.inertia[i] / (k.tangential * p.radius[i] * p.radius[i])).sqrt() * reduce);
+            let k_rot = k.tangential * p.radius[i] * p.radius[i] + bond_rot[i];
+            if k_rot > 0.0 {
+                dt = dt.min((p.inertia[i] / k_rot).sqrt() * reduce);
             }
         }
         dt
@@ -570,6 +647,9 @@ impl<L: ContactLaw> Simulation<L> {
         self.pair_sums.resize(self.pairs.len().div_ceil(CHUNK), 0.0);
         self.wall_sums.resize(self.wall_pairs.len().div_ceil(CHUNK), 0.0);
         self.particle_sums.resize(n.div_ceil(integrate::CHUNK), 0.0);
+        if !self.world.bonds.is_empty() {
+            self.index_bonds();
+        }
     }
 
     /// Largest distance any wall moved since the last rebuild, m.
@@ -621,8 +701,9 @@ impl<L: ContactLaw> Simulation<L> {
             &mut self.wall_out,
             &mut self.wall_sums,
         );
+        let suppress = &self.suppress;
         rayon::join(
-            || pair_kernel(law, dt, p, pairs, pair_params, pair_hist, pair_out, pair_sums),
+            || pair_kernel(law, dt, p, pairs, pair_params, pair_hist, pair_out, pair_sums, suppress),
             || {
                 wall_kernel(
                     law,
@@ -639,12 +720,140 @@ impl<L: ContactLaw> Simulation<L> {
         );
         self.dissipated += self.pair_sums.iter().sum::<f64>() + self.wall_sums.iter().sum::<f64>();
         self.external_work += wall_totals(&mut w.walls, &self.wall_pairs, &self.wall_out, dt);
+        if !self.world.bonds.is_empty() {
+            self.bond_pass();
+        }
+    }
+
+    /// Per-particle bond lists (CSR, in bond order) and the pair slots whose contact
+    /// law an intact cohesive bond suspends; run when bonds or particles changed.
+    fn index_bonds(&mut self) {
+        let n = self.world.particles.len();
+        let bonds = &self.world.bonds;
+        self.badj_start.clear();
+        self.badj.clear();
+        self.bond_out.clear();
+        self.bond_out.resize(bonds.len(), crate::bond::BondOut::default());
+        self.bond_sums.resize(bonds.len().div_ceil(CHUNK), 0.0);
+        if !bonds.is_empty() {
+            self.badj_start.resize(n + 1, 0);
+            for k in 0..bonds.len() {
+                self.badj_start[bonds.a[k] as usize + 1] += 1;
+                self.badj_start[bonds.b[k] as usize + 1] += 1;
+            }
+            for i in 0..n {
+                self.badj_start[i + 1] += self.badj_start[i];
+            }
+            self.badj.resize(2 * bonds.len(), 0);
+            let mut fill: Vec<u32> = self.badj_start[..n].to_vec();
+            for k in 0..bonds.len() {
+                let (a, b) = (bonds.a[k] as usize, bonds.b[k] as usize);
+                self.badj[fill[a] as usize] = k as u32;
+                fill[a] += 1;
+                self.badj[fill[b] as usize] = k as u32 | J_FLAG;
+                fill[b] += 1;
+            }
+        }
+        self.bonds_indexed = bonds.len();
+        self.mark_suppressed();
+    }
+
+    /// Pair slots with an intact cohesive bond (a merge of two sorted lists).
+    fn mark_suppressed(&mut self) {
+        let bonds = &self.world.bonds;
+        let mut cohesive: Vec<[u32; 2]> = (0..bonds.len())
+            .filter(|&k| bonds.intact[k] && bonds.spec[k].law == crate::scene::BondLaw::Cohesive)
+            .map(|k| [bonds.a[k], bonds.b[k]])
+            .collect();
+        self.suppress.clear();
+        if cohesive.is_empty() {
+            return;
+        }
+        cohesive.sort_unstable();
+        self.suppress.resize(self.pairs.len(), false);
+        let mut k = 0;
+        for (slot, pr) in self.pairs.iter().enumerate() {
+            while k < cohesive.len() && cohesive[k] < *pr {
+                k += 1;
+            }
+            self.suppress[slot] = k < cohesive.len() && cohesive[k] == *pr;
+        }
+    }
+
+    /// Bond forces into their slots (parallel, one slot per bond), then the breaks in
+    /// bond order (sequential: the log and the energy ledger are deterministic).
+    fn bond_pass(&mut self) {
+        if self.bonds_indexed != self.world.bonds.len() || self.badj_start.len() != self.world.particles.len() + 1 {
+            self.index_bonds();
+        }
+        let w = &mut self.world;
+        let (p, dt) = (&w.particles, w.dt);
+        let bonds = &mut w.bonds;
+        let (a, b, spec, intact) = (&bonds.a, &bonds.b, &bonds.spec, &bonds.intact);
+        bonds
+            .state
+            .par_chunks_mut(CHUNK)
+            .zip(self.bond_out.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, (state, out))| {
+                for k in 0..state.len() {
+                    let g = c * CHUNK + k;
+                    if !intact[g] {
+                        out[k] = crate::bond::BondOut::default();
+                        continue;
+                    }
+                    let (i, j) = (a[g] as usize, b[g] as usize);
+                    let pair = crate::bond::Pair {
+                        xa: p.pos[i],
+                        xb: p.pos[j],
+                        ra: p.radius[i],
+                        rb: p.radius[j],
+                        va: p.vel[i],
+                        vb: p.vel[j],
+                        wa: p.omega[i],
+                        wb: p.omega[j],
+                    };
+                    let before = state[k];
+                    out[k] = crate::bond::advance(&spec[g], &mut state[k], &pair, dt);
+                    if out[k].broke.is_some() {
+                        // Keep what it held for the energy ledger (below).
+                        state[k] = before;
+                    }
+                }
+            });
+        let mut any_cohesive_broke = false;
+        for k in 0..bonds.len() {
+            let Some(mode) = self.bond_out[k].broke else {
+                continue;
+            };
+            let (i, j) = (bonds.a[k] as usize, bonds.b[k] as usize);
+            // The energy the bond held is released (counted as dissipated).
+            self.dissipated += crate::bond::elastic_energy(&bonds.spec[k], &bonds.state[k], p.radius[i], p.radius[j]);
+            bonds.state[k] = crate::bond::BondState::default();
+            bonds.intact[k] = false;
+            any_cohesive_broke |= bonds.spec[k].law == crate::scene::BondLaw::Cohesive;
+            let x = self.bond_out[k].point;
+            bonds.breaks.push(crate::bond::BreakEvent {
+                step: w.step,
+                time: w.time,
+                position: [x.x, x.y, x.z],
+                ids: [p.id[i], p.id[j]],
+                mode,
+                stresses: self.bond_out[k].stresses,
+            });
+        }
+        if any_cohesive_broke {
+            self.mark_suppressed();
+        }
     }
 
     /// Net force and torque on every particle (parallel, fixed order).
     fn gather(&mut self) {
         let slots = Slots {
             gravity: self.world.gravity,
+            badj_start: &self.badj_start,
+            badj: &self.badj,
+            bond_out: &self.bond_out,
             adj_start: &self.adj_start,
             adj: &self.adj,
             pair_out: &self.pair_out,
@@ -669,6 +878,9 @@ impl<L: ContactLaw> Simulation<L> {
     fn integrate(&mut self, gather: bool) {
         let slots = Slots {
             gravity: self.world.gravity,
+            badj_start: &self.badj_start,
+            badj: &self.badj,
+            bond_out: &self.bond_out,
             adj_start: &self.adj_start,
             adj: &self.adj,
             pair_out: &self.pair_out,
@@ -714,6 +926,9 @@ impl<L: ContactLaw> Simulation<L> {
 /// Read-only view of the contact slots for gathering per particle.
 struct Slots<'a> {
     gravity: V3,
+    badj_start: &'a [u32],
+    badj: &'a [u32],
+    bond_out: &'a [crate::bond::BondOut],
     adj_start: &'a [u32],
     adj: &'a [u32],
     pair_out: &'a [PairSlot],
@@ -744,6 +959,18 @@ impl Slots<'_> {
             f += s.f;
             t += s.t;
         }
+        if !self.badj_start.is_empty() {
+            for &e in &self.badj[self.badj_start[i] as usize..self.badj_start[i + 1] as usize] {
+                let s = &self.bond_out[(e & !J_FLAG) as usize];
+                if e & J_FLAG == 0 {
+                    f += s.f;
+                    t += s.ta;
+                } else {
+                    f -= s.f;
+                    t += s.tb;
+                }
+            }
+        }
         (f, t)
     }
 }
@@ -760,6 +987,7 @@ fn pair_kernel<L: ContactLaw>(
     hist: &mut [L::History],
     out: &mut [PairSlot],
     sums: &mut [f64],
+    suppress: &[bool],
 ) {
     let (pos, vel, omega, radius) = (&p.pos, &p.vel, &p.omega, &p.radius);
     pairs
@@ -768,9 +996,16 @@ fn pair_kernel<L: ContactLaw>(
         .zip(hist.par_chunks_mut(CHUNK))
         .zip(out.par_chunks_mut(CHUNK))
         .zip(sums.par_iter_mut())
-        .for_each(|((((pairs, params), hist), out), diss)| {
+        .enumerate()
+        .for_each(|(c, ((((pairs, params), hist), out), diss))| {
             let mut d = 0.0;
             for k in 0..pairs.len() {
+                if !suppress.is_empty() && suppress[c * CHUNK + k] {
+                    // An intact cohesive bond is this pair's interaction.
+                    hist[k] = L::History::default();
+                    out[k] = PairSlot::default();
+                    continue;
+                }
                 let [i, j] = pairs[k];
                 let (i, j) = (i as usize, j as usize);
                 let Some(t) = geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j]) else {
@@ -945,6 +1180,13 @@ impl<L: ContactLaw> Engine for Simulation<L> {
                 elastic += self.law.elastic_energy(&self.wall_params[k], -gap, &self.wall_hist[k]);
             }
         }
+        let b = &w.bonds;
+        for k in 0..b.len() {
+            if b.intact[k] {
+                let (i, j) = (b.a[k] as usize, b.b[k] as usize);
+                elastic += crate::bond::elastic_energy(&b.spec[k], &b.state[k], p.radius[i], p.radius[j]);
+            }
+        }
         Energies {
             kinetic,
             elastic,
@@ -1021,6 +1263,10 @@ impl<L: ContactLaw> Engine for Simulation<L> {
             + self.ref_pos.capacity() * size_of::<V3>()
             + self.ref_radius.capacity() * 8
             + self.grid.bytes()
+            + self.world.bonds.bytes()
+            + self.bond_out.capacity() * size_of::<crate::bond::BondOut>()
+            + (self.badj.capacity() + self.badj_start.capacity()) * 4
+            + self.suppress.capacity()
     }
 
     fn contacts(&self) -> Vec<ContactRecord> {
@@ -1036,6 +1282,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
                     point: p.pos[iu] + t.normal * t.arm_a,
                     normal: t.normal,
                     force: self.pair_out[k].f,
+                    bond: false,
                 });
             }
         }
@@ -1050,10 +1297,110 @@ impl<L: ContactLaw> Engine for Simulation<L> {
                     point: p.pos[iu] + s.n * p.radius[iu],
                     normal: s.n,
                     force: s.f,
+                    bond: false,
                 });
             }
         }
+        let b = &self.world.bonds;
+        if self.bond_out.len() == b.len() {
+            for k in 0..b.len() {
+                if b.intact[k] {
+                    let o = &self.bond_out[k];
+                    out.push(ContactRecord {
+                        a: b.a[k],
+                        b: Some(b.b[k]),
+                        wall: None,
+                        point: o.point,
+                        normal: o.normal,
+                        force: o.f,
+                        bond: true,
+                    });
+                }
+            }
+        }
         out
+    }
+
+    fn retime(&mut self) -> Result<f64, EngineError> {
+        self.dt_crit = self.estimate_critical_dt(self.damping_beta, self.damping_gamma);
+        let dt = match (self.dt_factor, self.dt_fixed) {
+            (Some(f), _) => f * self.dt_crit,
+            (None, Some(dt)) if dt <= self.dt_crit => dt,
+            (None, dt) => {
+                return Err(invalid(
+                    "simulation.dt",
+                    format!("{:e} s", dt.unwrap_or(f64::NAN)),
+                    format!(
+                        "at most the critical time step {:e} s with the particles and bonds added (or leave dt out and \
+                         set dt_factor)",
+                        self.dt_crit
+                    ),
+                )
+                .into())
+            }
+        };
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(invalid("simulation.dt", dt, "a positive critical time step").into());
+        }
+        self.world.dt = dt;
+        Ok(dt)
+    }
+
+    fn add_particles(&mut self, new: &[NewParticle]) {
+        let p = &mut self.world.particles;
+        for q in new {
+            let before = p.len();
+            p.push(
+                q.pos,
+                q.mass_radius,
+                q.density,
+                q.material,
+                V3::zeros(),
+                V3::zeros(),
+                false,
+            );
+            p.radius[before] = q.radius;
+        }
+        self.needs_rebuild = true;
+    }
+
+    fn remove_particles(&mut self, keep: &[bool]) {
+        let n = self.world.particles.len();
+        let mut map = vec![None; n];
+        let mut next = 0u32;
+        for (i, m) in map.iter_mut().enumerate() {
+            if keep.get(i).copied().unwrap_or(true) {
+                *m = Some(next);
+                next += 1;
+            }
+        }
+        if next as usize == n {
+            return;
+        }
+        self.world.particles.retain(keep);
+        self.world.bonds.remap(&map);
+        // Contact lists renumbered (the map is monotone: the lists stay sorted), so the
+        // rebuild carries the survivors' histories over.
+        let (mut pairs, mut params, mut hist) = (Vec::new(), Vec::new(), Vec::new());
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            if let (Some(a), Some(b)) = (map[i as usize], map[j as usize]) {
+                pairs.push([a, b]);
+                params.push(self.pair_params[k]);
+                hist.push(self.pair_hist[k]);
+            }
+        }
+        (self.pairs, self.pair_params, self.pair_hist) = (pairs, params, hist);
+        let (mut wp, mut wpar, mut wh) = (Vec::new(), Vec::new(), Vec::new());
+        for (k, &(w, i)) in self.wall_pairs.iter().enumerate() {
+            if let Some(a) = map[i as usize] {
+                wp.push((w, a));
+                wpar.push(self.wall_params[k]);
+                wh.push(self.wall_hist[k]);
+            }
+        }
+        (self.wall_pairs, self.wall_params, self.wall_hist) = (wp, wpar, wh);
+        self.bonds_indexed = usize::MAX;
+        self.needs_rebuild = true;
     }
 }
 

@@ -168,6 +168,9 @@ pub fn coordination(contacts: &[ContactRecord], n: usize) -> Coordination {
     let mut count = vec![0u32; n];
     let mut cpp = 0usize;
     for c in contacts {
+        if c.bond {
+            continue;
+        }
         if let Some(b) = c.b {
             cpp += 1;
             count[c.a as usize] += 1;
@@ -389,7 +392,8 @@ pub fn triaxial_state(
     let sigma_a = 0.5 * (f_top + f_bottom) / area;
     let sigma_r = world.walls[cylinder].radial_force / (2.0 * PI * r * h);
     let volume = area * h;
-    let vs = world.particles.volume();
+    // Mineral solids only: hydrate counts as void, e = (Vv + Vh) / Vm.
+    let vs = world.particles.volume_where(|m| Some(m) != world.hydrate_material);
     let c = coordination(contacts, world.particles.len());
     Ok(TriaxialState {
         sigma_a,
@@ -561,6 +565,7 @@ mod tests {
             point,
             normal: V3::zeros(),
             force,
+            bond: false,
         }
     }
 
@@ -572,6 +577,7 @@ mod tests {
             point,
             normal: V3::zeros(),
             force,
+            bond: false,
         }
     }
 
@@ -704,6 +710,8 @@ mod tests {
             gravity: V3::zeros(),
             local_damping: 0.0,
             skin: 0.0,
+            bonds: Default::default(),
+            hydrate_material: None,
         }
     }
 

@@ -12,6 +12,8 @@
 //! alpha the gain; |u| is capped.
 //! Positive u moves the top platen up and the cylinder outwards.
 
+pub mod hydrate;
+
 use crate::contact::registry::build_engine;
 use crate::engine::{Engine, EngineError, World};
 use crate::measure::{self, Reference, TriaxialState};
@@ -32,6 +34,10 @@ pub enum Stage {
     Consolidate = 1,
     /// Strain-controlled shear.
     Shear = 2,
+    /// Hydrate placement: growth, relaxation, bonding.
+    Hydrate = 3,
+    /// Hydrate dissociation.
+    Dissociate = 4,
 }
 
 /// Index of the bottom platen, top platen and cylinder in `World::walls`.

@@ -3,7 +3,10 @@
 //!
 //! Every field, its unit, default and range is documented in `docs/scenes.md`.
 
+pub mod hydrate;
 pub mod presets;
+
+pub use hydrate::{BondCfg, BondLaw, Boundary, DissociationCfg, Habit, HydrateCfg, PoreVolume};
 
 use crate::contact::registry::LawName;
 use crate::contact::ShearRotation;
@@ -101,6 +104,12 @@ pub struct Scene {
     /// and `[[walls]]` must then be absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub triaxial: Option<TriaxialCfg>,
+    /// Hydrate placed after the consolidation of a triaxial specimen.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hydrate: Option<HydrateCfg>,
+    /// Hydrate dissociation instead of a shear to the end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dissociation: Option<DissociationCfg>,
 }
 
 /// `[triaxial]`: the study's triaxial test on a cylindrical specimen.
@@ -886,6 +895,13 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
             }
         }
     }
+    let material_names: Vec<&str> = s.materials.iter().map(|m| m.name.as_str()).collect();
+    hydrate::validate(
+        s.hydrate.as_ref(),
+        s.dissociation.as_ref(),
+        &material_names,
+        s.triaxial.is_some(),
+    )?;
     if s.particles.is_empty() && s.packing.is_none() && s.generate.is_none() && s.triaxial.is_none() {
         return Err(invalid(
             "particles",

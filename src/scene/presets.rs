@@ -89,6 +89,212 @@ pub const PRESETS: &[Preset] = &[
             "loose-1mpa-small with viscous damping per unit mass and servo every 2 steps: runs in YADE and LIGGGHTS too",
         toml: include_str!("../../scenes/loose-1mpa-small-xc.toml"),
     },
+    Preset {
+        name: "hydrate-dist-sh00",
+        about: "distributed hydrate Sh = 0% in the loose specimen (n = 0.532), D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-dist-sh00.toml"),
+    },
+    Preset {
+        name: "hydrate-dist-sh05",
+        about: "distributed hydrate Sh = 5% in the loose specimen (n = 0.532), D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-dist-sh05.toml"),
+    },
+    Preset {
+        name: "hydrate-dist-sh20",
+        about: "distributed hydrate Sh = 20% in the loose specimen (n = 0.532), D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-dist-sh20.toml"),
+    },
+    Preset {
+        name: "hydrate-dist-sh50",
+        about: "distributed hydrate Sh = 50% in the loose specimen (n = 0.532), D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-dist-sh50.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh20-c05",
+        about: "patchy hydrate Sh = 20% in 5 clusters, loose specimen, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh20-c05.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh20-c10",
+        about: "patchy hydrate Sh = 20% in 10 clusters, loose specimen, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh20-c10.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh20-c15",
+        about: "patchy hydrate Sh = 20% in 15 clusters, loose specimen, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh20-c15.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh20-c20",
+        about: "patchy hydrate Sh = 20% in 20 clusters, loose specimen, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh20-c20.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh20-c25",
+        about: "patchy hydrate Sh = 20% in 25 clusters, loose specimen, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh20-c25.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh00-c15",
+        about: "patchy hydrate Sh = 0% in 15 clusters, loose specimen, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh00-c15.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh10-c15",
+        about: "patchy hydrate Sh = 10% in 15 clusters, loose specimen, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh10-c15.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh30-c15",
+        about: "patchy hydrate Sh = 30% in 15 clusters, loose specimen, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh30-c15.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh40-c15",
+        about: "patchy hydrate Sh = 40% in 15 clusters, loose specimen, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh40-c15.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh50-c15",
+        about: "patchy hydrate Sh = 50% in 15 clusters, loose specimen, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh50-c15.toml"),
+    },
+    Preset {
+        name: "dissociation-cs-low",
+        about:
+            "dissociation of distributed hydrate Sh = 20% under CS from q = 0.5 MPa, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/dissociation-cs-low.toml"),
+    },
+    Preset {
+        name: "dissociation-cs-high",
+        about:
+            "dissociation of distributed hydrate Sh = 20% under CS from q = 1.3 MPa, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/dissociation-cs-high.toml"),
+    },
+    Preset {
+        name: "dissociation-zs-low",
+        about:
+            "dissociation of distributed hydrate Sh = 20% under ZS from q = 0.5 MPa, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/dissociation-zs-low.toml"),
+    },
+    Preset {
+        name: "dissociation-zs-high",
+        about:
+            "dissociation of distributed hydrate Sh = 20% under ZS from q = 1.3 MPa, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/dissociation-zs-high.toml"),
+    },
+    Preset {
+        name: "dissociation-k0-low",
+        about:
+            "dissociation of distributed hydrate Sh = 20% under K0 from q = 0.5 MPa, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/dissociation-k0-low.toml"),
+    },
+    Preset {
+        name: "dissociation-k0-high",
+        about:
+            "dissociation of distributed hydrate Sh = 20% under K0 from q = 1.3 MPa, D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../scenes/dissociation-k0-high.toml"),
+    },
+    Preset {
+        name: "hydrate-dist-sh00-small",
+        about: "distributed hydrate Sh = 0% in the loose specimen (n = 0.532), D 4 x H 8 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-dist-sh00-small.toml"),
+    },
+    Preset {
+        name: "hydrate-dist-sh05-small",
+        about: "distributed hydrate Sh = 5% in the loose specimen (n = 0.532), D 4 x H 8 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-dist-sh05-small.toml"),
+    },
+    Preset {
+        name: "hydrate-dist-sh20-small",
+        about: "distributed hydrate Sh = 20% in the loose specimen (n = 0.532), D 4 x H 8 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-dist-sh20-small.toml"),
+    },
+    Preset {
+        name: "hydrate-dist-sh50-small",
+        about: "distributed hydrate Sh = 50% in the loose specimen (n = 0.532), D 4 x H 8 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-dist-sh50-small.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh20-c05-small",
+        about: "patchy hydrate Sh = 20% in 5 clusters, loose specimen, D 6 x H 12 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh20-c05-small.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh20-c10-small",
+        about: "patchy hydrate Sh = 20% in 10 clusters, loose specimen, D 6 x H 12 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh20-c10-small.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh20-c15-small",
+        about: "patchy hydrate Sh = 20% in 15 clusters, loose specimen, D 6 x H 12 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh20-c15-small.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh20-c20-small",
+        about: "patchy hydrate Sh = 20% in 20 clusters, loose specimen, D 6 x H 12 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh20-c20-small.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh20-c25-small",
+        about: "patchy hydrate Sh = 20% in 25 clusters, loose specimen, D 6 x H 12 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh20-c25-small.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh00-c15-small",
+        about: "patchy hydrate Sh = 0% in 15 clusters, loose specimen, D 6 x H 12 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh00-c15-small.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh10-c15-small",
+        about: "patchy hydrate Sh = 10% in 15 clusters, loose specimen, D 6 x H 12 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh10-c15-small.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh30-c15-small",
+        about: "patchy hydrate Sh = 30% in 15 clusters, loose specimen, D 6 x H 12 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh30-c15-small.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh40-c15-small",
+        about: "patchy hydrate Sh = 40% in 15 clusters, loose specimen, D 6 x H 12 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh40-c15-small.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh50-c15-small",
+        about: "patchy hydrate Sh = 50% in 15 clusters, loose specimen, D 6 x H 12 mm, 1 MPa",
+        toml: include_str!("../../scenes/hydrate-patchy-sh50-c15-small.toml"),
+    },
+    Preset {
+        name: "dissociation-cs-low-small",
+        about: "dissociation of distributed hydrate Sh = 20% under CS from q = 0.5 MPa, D 4 x H 8 mm, 1 MPa",
+        toml: include_str!("../../scenes/dissociation-cs-low-small.toml"),
+    },
+    Preset {
+        name: "dissociation-cs-high-small",
+        about: "dissociation of distributed hydrate Sh = 20% under CS from q = 1.3 MPa, D 4 x H 8 mm, 1 MPa",
+        toml: include_str!("../../scenes/dissociation-cs-high-small.toml"),
+    },
+    Preset {
+        name: "dissociation-zs-low-small",
+        about: "dissociation of distributed hydrate Sh = 20% under ZS from q = 0.5 MPa, D 4 x H 8 mm, 1 MPa",
+        toml: include_str!("../../scenes/dissociation-zs-low-small.toml"),
+    },
+    Preset {
+        name: "dissociation-zs-high-small",
+        about: "dissociation of distributed hydrate Sh = 20% under ZS from q = 1.3 MPa, D 4 x H 8 mm, 1 MPa",
+        toml: include_str!("../../scenes/dissociation-zs-high-small.toml"),
+    },
+    Preset {
+        name: "dissociation-k0-low-small",
+        about: "dissociation of distributed hydrate Sh = 20% under K0 from q = 0.5 MPa, D 4 x H 8 mm, 1 MPa",
+        toml: include_str!("../../scenes/dissociation-k0-low-small.toml"),
+    },
+    Preset {
+        name: "dissociation-k0-high-small",
+        about: "dissociation of distributed hydrate Sh = 20% under K0 from q = 1.3 MPa, D 4 x H 8 mm, 1 MPa",
+        toml: include_str!("../../scenes/dissociation-k0-high-small.toml"),
+    },
 ];
 
 /// The scene `hydem run` uses without an argument.

@@ -182,6 +182,8 @@ pub fn scene(
         generate: None,
         walls,
         triaxial: None,
+        hydrate: None,
+        dissociation: None,
     }
 }
 

@@ -118,6 +118,22 @@ impl Particles {
         self.permute(&order);
     }
 
+    /// Keep the particles with `keep[i]` (missing entries count as kept), in order.
+    pub fn retain(&mut self, keep: &[bool]) {
+        let order: Vec<usize> = (0..self.len())
+            .filter(|&i| keep.get(i).copied().unwrap_or(true))
+            .collect();
+        self.permute(&order);
+    }
+
+    /// Total volume of the spheres whose material passes `filter`, m^3.
+    pub fn volume_where(&self, filter: impl Fn(u16) -> bool) -> f64 {
+        (0..self.len())
+            .filter(|&i| filter(self.material[i]))
+            .map(|i| 4.0 / 3.0 * std::f64::consts::PI * self.radius[i].powi(3))
+            .sum()
+    }
+
     /// Release spare capacity of every array.
     pub fn shrink_to_fit(&mut self) {
         self.pos.shrink_to_fit();

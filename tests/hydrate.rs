@@ -1,0 +1,391 @@
+//! Hydrate-bearing specimens (issue 6), end to end on the `-small` presets, checked
+//! against the study's qualitative findings (`../shared/paper/PARAMETERS.md`), never
+//! against numbers the code printed before:
+//! - distributed hydrate: peak q and E50 rise with Sh (5 < 20 < 50%) [15, 25];
+//! - patchy hydrate: the critical-state friction q/p' (mean over eps_a >= 15%) rises
+//!   with Sh (0 < 20 < 50%, 15 clusters) [20];
+//! - dissociation [26]: under ZS both stresses fall; under K0 the specimen contracts
+//!   vertically without failing; under CS it fails (axial strain runs away) from a
+//!   deviatoric stress above the hydrate-free strength and only contracts from one
+//!   below it;
+//! - every other `-small` hydrate preset runs to its end;
+//! - a scene without hydrate pays nothing for it; hydrate runs are deterministic across
+//!   thread counts; a bond in the engine breaks at its strength and is logged.
+
+mod common;
+
+use common::hydem;
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// A finished run: the series by column name and the summary.
+struct Run {
+    cols: HashMap<String, Vec<f64>>,
+    summary: serde_json::Value,
+}
+
+impl Run {
+    fn col(&self, name: &str) -> &[f64] {
+        self.cols.get(name).unwrap_or_else(|| panic!("no column {name}"))
+    }
+    /// Values of `name` in the rows of `stage`.
+    fn stage(&self, stage: u8, name: &str) -> Vec<f64> {
+        let s = self.col("stage");
+        self.col(name)
+            .iter()
+            .zip(s)
+            .filter(|(_, &k)| k as u8 == stage)
+            .map(|(v, _)| *v)
+            .collect()
+    }
+    fn metric(&self, name: &str) -> f64 {
+        self.summary["metrics"][name]
+            .as_f64()
+            .unwrap_or_else(|| panic!("metric {name} missing: {}", self.summary["metrics_error"]))
+    }
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = common::root().join("target").join("test-hydrate").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn run_once(preset: &str) -> Run {
+    let dir = out_dir(preset);
+    let out = hydem(3600)
+        .args(["run", preset, "-q", "-o"])
+        .arg(&dir)
+        .output()
+        .expect("hydem runs");
+    assert!(
+        out.status.success(),
+        "{preset}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    read_run(&dir)
+}
+
+fn read_run(dir: &std::path::Path) -> Run {
+    let text = std::fs::read_to_string(dir.join("series.csv")).expect("series.csv");
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().expect("header").split(',').map(String::from).collect();
+    let mut cols: HashMap<String, Vec<f64>> = header.iter().map(|h| (h.clone(), Vec::new())).collect();
+    for l in lines {
+        for (h, v) in header.iter().zip(l.split(',')) {
+            cols.get_mut(h).expect("column").push(v.parse().unwrap_or(f64::NAN));
+        }
+    }
+    let summary = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary.json"))
+        .expect("summary is JSON");
+    Run { cols, summary }
+}
+
+/// Per preset, the cell its one run lands in.
+type Cache = Mutex<HashMap<String, Arc<OnceLock<Arc<Run>>>>>;
+
+/// One run per preset, shared by the tests of this file.
+fn run(preset: &str) -> Arc<Run> {
+    static CACHE: OnceLock<Cache> = OnceLock::new();
+    let cell = CACHE
+        .get_or_init(Default::default)
+        .lock()
+        .expect("cache lock")
+        .entry(preset.to_string())
+        .or_default()
+        .clone();
+    cell.get_or_init(|| Arc::new(run_once(preset))).clone()
+}
+
+/// Mean of q / p' over the shear rows with eps_a >= 0.15.
+fn critical_friction(r: &Run) -> f64 {
+    let (ea, q, p) = (r.stage(2, "eps_a"), r.stage(2, "q"), r.stage(2, "p"));
+    let v: Vec<f64> = (0..ea.len()).filter(|&k| ea[k] >= 0.15).map(|k| q[k] / p[k]).collect();
+    assert!(v.len() >= 5, "too few rows past 15% strain");
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+#[test]
+fn distributed_hydrate_raises_peak_strength_and_stiffness() {
+    let runs: Vec<(u32, Arc<Run>)> = [5, 20, 50]
+        .into_iter()
+        .map(|sh| (sh, run(&format!("hydrate-dist-sh{sh:02}-small"))))
+        .collect();
+    let peaks: Vec<f64> = runs.iter().map(|(_, r)| r.metric("peak_q")).collect();
+    let e50: Vec<f64> = runs.iter().map(|(_, r)| r.metric("e50")).collect();
+    for (sh, r) in &runs {
+        let h = &r.summary["hydrate"];
+        let target = *sh as f64 / 100.0;
+        let reached = h["saturation_reached"].as_f64().unwrap();
+        // Placed at Sh of the pore volume at placement; the specimen may expand while
+        // the hydrate grows, so the saturation of the final pore volume is a bit lower.
+        assert!(
+            reached > 0.8 * target && reached <= target * 1.001,
+            "Sh {sh}%: reached {reached}"
+        );
+        // The mineral void ratio counts hydrate as void: e = (Vv + Vh) / Vm above the
+        // plain void ratio of the bulk.
+        let e = r.stage(2, "void_ratio")[0];
+        let n = r.stage(2, "porosity")[0];
+        assert!(
+            (e - n / (1.0 - n)).abs() < 1e-9 * e,
+            "void ratio and porosity from the same Vm"
+        );
+    }
+    eprintln!("distributed: peak q {peaks:?} Pa, E50 {e50:?} Pa");
+    assert!(
+        peaks[0] < peaks[1] && peaks[1] < peaks[2],
+        "peak q by Sh 5/20/50%: {peaks:?}"
+    );
+    assert!(e50[0] < e50[1] && e50[1] < e50[2], "E50 by Sh 5/20/50%: {e50:?}");
+}
+
+#[test]
+fn patchy_hydrate_raises_the_critical_state_friction() {
+    let f: Vec<f64> = [0, 20, 50]
+        .into_iter()
+        .map(|sh| critical_friction(&run(&format!("hydrate-patchy-sh{sh:02}-c15-small"))))
+        .collect();
+    eprintln!("patchy: q/p' at 15-20% by Sh 0/20/50%: {f:?}");
+    assert!(
+        f[0] < f[1] && f[1] < f[2],
+        "q/p' at critical state by Sh 0/20/50%: {f:?}"
+    );
+    // Fifteen clusters of Sh N / 15 grains each. (The 20 MPa bonds of [8] were chosen
+    // so that clusters never break; with the moment terms of the parallel bond a part
+    // of them does break here: docs/hydrate.md.)
+    let r = run("hydrate-patchy-sh50-c15-small");
+    let sizes = r.summary["hydrate"]["cluster_sizes"].as_array().unwrap();
+    assert_eq!(sizes.len(), 15);
+}
+
+fn dissociation(preset: &str) -> (Arc<Run>, serde_json::Value) {
+    let r = run(preset);
+    let d = r.summary["dissociation"].clone();
+    assert!(d.is_object(), "{preset}: no dissociation in the summary");
+    // The hydrate is gone at the end (unless the run stopped on failure).
+    if d["failed"] == serde_json::json!(false) {
+        let sh = r.stage(4, "hydrate_saturation");
+        assert_eq!(*sh.last().unwrap(), 0.0, "{preset}: hydrate left");
+    }
+    (r, d)
+}
+
+#[test]
+fn zero_strain_dissociation_lowers_both_stresses() {
+    let (_, d) = dissociation("dissociation-zs-low-small");
+    let s = &d["stresses"];
+    let (a0, r0, a1, r1) = (
+        s[0][0].as_f64().unwrap(),
+        s[0][1].as_f64().unwrap(),
+        s[1][0].as_f64().unwrap(),
+        s[1][1].as_f64().unwrap(),
+    );
+    eprintln!("ZS: sigma_a {a0} -> {a1}, sigma_r {r0} -> {r1}");
+    // "Fall sharply": by more than a tenth.
+    assert!(a1 < 0.9 * a0 && r1 < 0.9 * r0, "ZS stresses: {s}");
+}
+
+#[test]
+fn k0_dissociation_contracts_the_specimen_vertically() {
+    let (_, d) = dissociation("dissociation-k0-low-small");
+    let e = &d["strains"];
+    let (ea0, ea1) = (e[0][0].as_f64().unwrap(), e[1][0].as_f64().unwrap());
+    eprintln!("K0: eps_a {ea0} -> {ea1}");
+    assert_eq!(d["failed"], serde_json::json!(false));
+    // Vertical contraction: at least 0.1% more axial strain.
+    assert!(ea1 - ea0 > 1e-3, "K0 axial strain {ea0} -> {ea1}");
+}
+
+#[test]
+fn constant_stress_dissociation_fails_only_above_the_hydrate_free_strength() {
+    // The hydrate-free specimen of the same size, rate and preparation.
+    let free = run("hydrate-dist-sh00-small");
+    let strength = free.metric("peak_q");
+    let (_, high) = dissociation("dissociation-cs-high-small");
+    let (_, low) = dissociation("dissociation-cs-low-small");
+    let q_high = high["deviatoric"][1].as_f64().unwrap();
+    let q_low = low["deviatoric"][1].as_f64().unwrap();
+    eprintln!("CS: hydrate-free strength {strength}, high {q_high} -> {high}, low {q_low} -> {low}");
+    assert!(
+        q_high > strength && q_low < strength,
+        "levels {q_low} / {q_high} around {strength}"
+    );
+    assert_eq!(
+        high["failed"],
+        serde_json::json!(true),
+        "CS above the hydrate-free strength: {high}"
+    );
+    assert_eq!(low["failed"], serde_json::json!(false), "CS below it: {low}");
+    let ev = &low["strains"];
+    assert!(
+        ev[1][1].as_f64().unwrap() > ev[0][1].as_f64().unwrap(),
+        "CS below the strength contracts: {ev}"
+    );
+}
+
+#[test]
+fn every_other_small_hydrate_preset_runs() {
+    let covered = [
+        "hydrate-dist-sh00-small",
+        "hydrate-dist-sh05-small",
+        "hydrate-dist-sh20-small",
+        "hydrate-dist-sh50-small",
+        "hydrate-patchy-sh00-c15-small",
+        "hydrate-patchy-sh20-c15-small",
+        "hydrate-patchy-sh50-c15-small",
+        "dissociation-zs-low-small",
+        "dissociation-k0-low-small",
+        "dissociation-cs-low-small",
+        "dissociation-cs-high-small",
+    ];
+    for p in hydem::scene::presets::PRESETS {
+        let hydrate = p.name.starts_with("hydrate-") || p.name.starts_with("dissociation-");
+        if !hydrate || !p.name.ends_with("-small") || covered.contains(&p.name) {
+            continue;
+        }
+        let r = run(p.name);
+        assert!(r.summary["hydrate"].is_object(), "{}: no hydrate summary", p.name);
+        let ea = r.col("eps_a");
+        assert!(ea.iter().all(|x| x.is_finite()), "{}: NaN in the series", p.name);
+        if p.name.starts_with("hydrate-") {
+            assert!(
+                r.stage(2, "eps_a").last().unwrap() >= &0.2,
+                "{}: shear did not reach 20%",
+                p.name
+            );
+        } else {
+            assert!(r.summary["dissociation"].is_object(), "{}", p.name);
+        }
+    }
+}
+
+#[test]
+fn a_scene_without_hydrate_pays_nothing_for_it() {
+    use hydem::scene::presets::find;
+    let base = hydem::scene::parse(find("dense-1mpa-small").unwrap().toml, "x").unwrap();
+    let with_hydrate_material = {
+        let text = find("dense-1mpa-small").unwrap().toml.replace(
+            "[triaxial]",
+            "[[materials]]\nname = \"hydrate\"\ndensity = 2650.0\nkn = 1.54e8\nfriction = 0.5\n\n[triaxial]",
+        );
+        hydem::scene::parse(&text, "y").unwrap()
+    };
+    let t = base.triaxial.clone().unwrap();
+    let (a, _) = hydem::protocol::build(&base, &t).unwrap();
+    let (b, _) = hydem::protocol::build(&with_hydrate_material, &t).unwrap();
+    // No hydrate particle: the hydrate species is not in the time-step bound, and there
+    // are no bonds (the bond pass never runs).
+    assert_eq!(a.critical_dt(), b.critical_dt());
+    assert_eq!(a.world().dt, b.world().dt);
+    assert!(a.world().bonds.is_empty() && b.world().bonds.is_empty());
+    assert_eq!(a.memory_bytes(), b.memory_bytes());
+}
+
+#[test]
+fn hydrate_runs_are_deterministic_across_thread_counts() {
+    let text = hydem::scene::presets::find("hydrate-dist-sh05-small")
+        .unwrap()
+        .toml
+        .replace("axial_strain = 0.2", "axial_strain = 0.01");
+    let dir = out_dir("determinism");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    let mut series = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.join(format!("j{threads}"));
+        let o = hydem(1800)
+            .args(["run", "-q", "-j", threads, "-o"])
+            .arg(&out)
+            .arg(&scene)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        series.push(std::fs::read(out.join("series.csv")).unwrap());
+        assert!(out.join("breaks.csv").exists(), "bonds break in the first 1% of shear");
+    }
+    assert!(series[0] == series[1], "series.csv differs between 1 and 2 threads");
+}
+
+#[test]
+fn a_bond_in_the_engine_breaks_at_its_strength_and_is_logged() {
+    use hydem::bond::{section, BondSpec, BreakMode};
+    use hydem::scene::BondLaw;
+    // Two touching spheres, B fixed and pulled away along x at 1 mm/s.
+    let text = r#"
+[simulation]
+duration = 1.0
+dt = 1e-8
+
+[[materials]]
+name = "m"
+density = 2650.0
+kn = 1e7
+friction = 0.5
+
+[[particles]]
+position = [0.0, 0.0, 0.0]
+radius = 1e-4
+material = "m"
+
+[[particles]]
+position = [2e-4, 0.0, 0.0]
+radius = 1e-4
+material = "m"
+fixed = true
+velocity = [1e-3, 0.0, 0.0]
+"#;
+    let scene = hydem::scene::parse(text, "pair").unwrap();
+    let mut e = hydem::contact::registry::build_engine(&scene, std::path::Path::new(".")).unwrap();
+    let spec = BondSpec {
+        law: BondLaw::Parallel,
+        kn: 1e14,
+        ks: 1e14,
+        lambda: 1.0,
+        sigma_c: 1e5,
+        tau_c: 1e9,
+    };
+    let (_, area, _, _) = section(&spec, 1e-4, 1e-4);
+    // Particle A is free: hold it with a large mass? Fix it too, so the pull is pure.
+    {
+        let w = e.world_mut();
+        let (ia, ib) = (
+            w.particles.id.iter().position(|&i| i == 0).unwrap(),
+            w.particles.id.iter().position(|&i| i == 1).unwrap(),
+        );
+        w.particles.inv_mass[ia] = 0.0;
+        w.particles.inv_inertia[ia] = 0.0;
+        w.bonds.push(ia as u32, ib as u32, spec);
+    }
+    let mut peak: f64 = 0.0;
+    for _ in 0..100_000 {
+        e.compute_forces();
+        let f = e
+            .contacts()
+            .iter()
+            .filter(|c| c.bond)
+            .map(|c| c.force.norm())
+            .fold(0.0, f64::max);
+        peak = peak.max(f);
+        e.advance();
+        if !e.world().bonds.breaks.is_empty() {
+            break;
+        }
+    }
+    let b = &e.world().bonds;
+    assert_eq!(b.breaks.len(), 1, "one break");
+    assert_eq!(b.breaks[0].mode, BreakMode::Tension);
+    assert_eq!(b.breaks[0].ids, [0, 1]);
+    assert!(!b.intact[0]);
+    // The largest tension carried is one step's increment below sigma_c A.
+    let inc = 1e14 * area * 1e-3 * 1e-8;
+    assert!(
+        peak <= 1e5 * area && peak > 1e5 * area - 1.001 * inc,
+        "peak {peak} vs {}",
+        1e5 * area
+    );
+    // The time step of the bonded pair includes the bond (re-estimated on demand).
+    assert!(e.retime().is_ok());
+}
