@@ -456,7 +456,7 @@ pub struct DissociationSummary {
     pub strains: [[f64; 2]; 2],
     /// Mineral void ratio at the start and at the end.
     pub void_ratio: [f64; 2],
-    /// Whether the axial strain ran away (more than `failure_strain`): failure.
+    /// Whether the deviatoric strain ran away (more than `failure_strain`): failure.
     pub failed: bool,
     /// Steps of the stage.
     pub steps: u64,
@@ -1117,7 +1117,8 @@ fn dissociate(
                 100.0 * last.eps_a
             ),
         );
-        if last.eps_a - start.eps_a > d.failure_strain {
+        // Deviatoric strain since the start: a runaway is failure.
+        if (last.eps_a - last.eps_v / 3.0) - (start.eps_a - start.eps_v / 3.0) > d.failure_strain {
             failed = true;
             break;
         }

@@ -107,6 +107,11 @@ impl Grid {
     fn insert(&mut self, x: &V3, i: u32) {
         self.map.entry(self.key(x)).or_default().push(i);
     }
+    fn remove(&mut self, x: &V3, i: u32) {
+        if let Some(v) = self.map.get_mut(&self.key(x)) {
+            v.retain(|&k| k != i);
+        }
+    }
     /// Indices in the cells within `reach` (m) of `x`, in a fixed order.
     fn near(&self, x: &V3, reach: f64, out: &mut Vec<u32>) {
         out.clear();
@@ -375,25 +380,25 @@ fn move_to_contact(e: &mut dyn Engine, first: usize, rng: &mut Rng) -> (usize, u
         grid.insert(&p.pos[i], i as u32);
     }
     let mut near = Vec::new();
-    let touches = |i: usize, x: &V3, near: &[u32], pos: &[V3], rad: &[f64]| {
-        near.iter().any(|&j| {
-            let j = j as usize;
-            j != i && (pos[j] - x).norm() <= rad[i] + rad[j] + 1e-9 * rad[i]
-        })
-    };
     let mut moved = 0;
     let mut free = 0;
-    let reach = 4.0 * rmax;
-    // Moves apply at once, so a later particle sees the earlier ones where they went
-    // (the grid holds the old positions: the search covers twice the reach).
+    // A pore is about a grain across: look that far along each direction.
+    let reach = 2.0 * rmax;
+    // Moves apply at once (the grid follows), so a later particle sees the earlier
+    // ones where they went.
     let mut pos = p.pos.clone();
     let rad = &p.radius;
     for i in first..p.len() {
         let x = pos[i];
-        grid.near(&x, 2.0 * reach + 2.0 * rmax, &mut near);
-        if touches(i, &x, &near, &pos, rad) {
+        grid.near(&x, 2.0 * rmax, &mut near);
+        let touching = near.iter().any(|&j| {
+            let j = j as usize;
+            j != i && (pos[j] - x).norm() <= rad[i] + rad[j] + 1e-9 * rad[i]
+        });
+        if touching {
             continue;
         }
+        grid.near(&x, reach + 2.0 * rmax, &mut near);
         near.sort_unstable();
         let mut done = false;
         for _ in 0..20 {
@@ -425,6 +430,8 @@ fn move_to_contact(e: &mut dyn Engine, first: usize, rng: &mut Rng) -> (usize, u
             let r = rad[i];
             let inside = (y.x * y.x + y.y * y.y).sqrt() <= radius - r && y.z >= z0 + r && y.z <= z0 + height - r;
             if inside {
+                grid.remove(&x, i as u32);
+                grid.insert(&y, i as u32);
                 pos[i] = y;
                 moved += 1;
                 done = true;

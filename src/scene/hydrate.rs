@@ -156,8 +156,8 @@ pub struct DissociationCfg {
     /// Simulated time after the last hydrate particle is gone, s.
     #[serde(default = "default_settle_time")]
     pub settle: f64,
-    /// Axial strain accumulated during dissociation that counts as failure (runaway);
-    /// the run then stops, (0, 0.9].
+    /// Deviatoric strain `eps_a - eps_v / 3` accumulated during dissociation that counts
+    /// as failure (a runaway); the run then stops, (0, 0.9].
     #[serde(default = "default_failure_strain")]
     pub failure_strain: f64,
 }
@@ -184,10 +184,10 @@ fn default_shrink_time() -> f64 {
     1e-3
 }
 fn default_settle_time() -> f64 {
-    1e-3
+    3e-3
 }
 fn default_failure_strain() -> f64 {
-    0.05
+    0.15
 }
 
 /// Check `[hydrate]` (with the names of the scene's materials) and `[dissociation]`.
