@@ -60,7 +60,8 @@ fn out_dir(name: &str) -> PathBuf {
 fn run_once(preset: &str) -> Run {
     let dir = out_dir(preset);
     let out = hydem(3600)
-        .args(["run", preset, "-q", "-o"])
+        // One thread per run: the tests of this file run side by side.
+        .args(["run", preset, "-q", "-j", "1", "-o"])
         .arg(&dir)
         .output()
         .expect("hydem runs");
@@ -103,6 +104,14 @@ fn run(preset: &str) -> Arc<Run> {
     cell.get_or_init(|| Arc::new(run_once(preset))).clone()
 }
 
+/// The runs of several presets, started side by side.
+fn in_parallel<const N: usize>(presets: [String; N]) -> Vec<Arc<Run>> {
+    std::thread::scope(|s| {
+        let handles: Vec<_> = presets.iter().map(|p| s.spawn(move || run(p))).collect();
+        handles.into_iter().map(|h| h.join().expect("run thread")).collect()
+    })
+}
+
 /// Mean of q / p' over the shear rows with eps_a >= 0.15.
 fn critical_friction(r: &Run) -> f64 {
     let (ea, q, p) = (r.stage(2, "eps_a"), r.stage(2, "q"), r.stage(2, "p"));
@@ -113,9 +122,10 @@ fn critical_friction(r: &Run) -> f64 {
 
 #[test]
 fn distributed_hydrate_raises_peak_strength() {
-    let runs: Vec<(u32, Arc<Run>)> = [5, 20, 50]
+    let runs: Vec<(u32, Arc<Run>)> = in_parallel([5, 20, 50].map(|sh| format!("hydrate-dist-sh{sh:02}-small")))
         .into_iter()
-        .map(|sh| (sh, run(&format!("hydrate-dist-sh{sh:02}-small"))))
+        .zip([5, 20, 50])
+        .map(|(r, sh)| (sh, r))
         .collect();
     let peaks: Vec<f64> = runs.iter().map(|(_, r)| r.metric("peak_q")).collect();
     for (sh, r) in &runs {
@@ -163,9 +173,9 @@ fn open_points_of_issue_6() {
 
 #[test]
 fn patchy_hydrate_raises_the_critical_state_friction() {
-    let f: Vec<f64> = [0, 20, 50]
-        .into_iter()
-        .map(|sh| critical_friction(&run(&format!("hydrate-patchy-sh{sh:02}-c15-small"))))
+    let f: Vec<f64> = in_parallel([0, 20, 50].map(|sh| format!("hydrate-patchy-sh{sh:02}-c15-small")))
+        .iter()
+        .map(|r| critical_friction(r))
         .collect();
     eprintln!("patchy: q/p' at 15-20% by Sh 0/20/50%: {f:?}");
     assert!(
