@@ -2,14 +2,14 @@
 //! they touch [7], patchy clusters of bonded grains [8], and dissociation [26].
 //!
 //! Distributed: `count = Sh Vv / (pi d^3 / 6)` particles (Vv the pore volume chosen by
-//! `hydrate.pore_volume`). Each is placed at a random point of the cylinder where the
-//! full-size particle lies inside the walls and clear of every grain (it starts in a
-//! pore), at least one small diameter from the hydrate particles already placed; all
-//! start at `initial_scale` of their size and grow together to full size while the walls
-//! hold sigma'o (growing particles push each other and the grains, as in PFC); then the
-//! specimen relaxes. A particle that still touches nothing is moved along random
-//! directions to the first particle in its way (placed exactly touching). Every pair of
-//! touching particles with a hydrate particle in it is bonded (hydrate-mineral and
+//! `hydrate.pore_volume`), placed one after the other at random points of the cylinder:
+//! at full size where the particle fits in a pore (inside the walls, clear of grains and
+//! of the hydrate placed so far), else, after 1000 misses in a row, at `initial_scale`
+//! of its size where that fits. The small ones grow to full size while the walls hold
+//! sigma'o (growing particles push each other and the grains, as in PFC); the specimen
+//! relaxes; a particle that still touches nothing is moved along random directions to
+//! the first particle in its way (placed exactly touching); velocities are zeroed and
+//! every touching pair with a hydrate particle in it is bonded (hydrate-mineral and
 //! hydrate-hydrate), the bond unloaded at its creation.
 //!
 //! Patchy: `clusters` clusters of `round(Sh N / clusters)` grains each, N the grains;
