@@ -783,10 +783,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
     let st = pr::state(e.as_ref(), &reference).ok();
     let porosity_consolidated = st.as_ref().map(|s| s.porosity).unwrap_or(f64::NAN);
     if let Some(s) = &st {
-        reference = crate::measure::Reference {
-            height0: s.height,
-            radius0: s.radius,
-        };
+        reference = crate::measure::Reference::at(s);
     }
     e.advance();
 
@@ -838,10 +835,7 @@ fn run_triaxial_inner(loaded: &LoadedScene, opts: &RunOptions, prepare_only: boo
             .map_err(io_err(&series_path))?;
         // The shear's strains count from the specimen with its hydrate.
         if let Ok(s) = pr::state(e.as_ref(), &reference) {
-            reference = crate::measure::Reference {
-                height0: s.height,
-                radius0: s.radius,
-            };
+            reference = crate::measure::Reference::at(&s);
         }
         e.advance();
         progress.update("hydrate", 1.0, "done");

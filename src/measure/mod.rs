@@ -210,6 +210,14 @@ pub struct Reference {
 }
 
 impl Reference {
+    /// The dimensions of a measured state, to measure later strains from.
+    pub fn at(s: &TriaxialState) -> Reference {
+        Reference {
+            height0: s.height,
+            radius0: s.radius,
+        }
+    }
+
     /// The current dimensions of the specimen in `world` (same wall indices and checks
     /// as [`triaxial_state`]), to measure later strains from.
     pub fn of(world: &World, top: usize, bottom: usize, cylinder: usize) -> Result<Reference, MeasureError> {
