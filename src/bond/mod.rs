@@ -39,7 +39,7 @@ use crate::V3;
 use std::f64::consts::PI;
 
 /// Parameters of one bond, fixed at its creation.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BondSpec {
     /// Parallel or cohesive.
     pub law: BondLaw,
@@ -56,7 +56,7 @@ pub struct BondSpec {
 }
 
 /// What a bond carries (on particle A), updated incrementally.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BondState {
     /// Normal force, N, compression positive (force on A is `-fn n`).
     pub fn_: f64,
@@ -69,7 +69,7 @@ pub struct BondState {
 }
 
 /// How a bond broke.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BreakMode {
     /// Peak tensile stress reached the normal strength.
@@ -79,7 +79,7 @@ pub enum BreakMode {
 }
 
 /// One break, for the log.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BreakEvent {
     /// Step of the break.
     pub step: u64,
@@ -96,7 +96,7 @@ pub struct BreakEvent {
 }
 
 /// All bonds of a world, one array per quantity.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Bonds {
     /// Particle A (slot), the smaller slot of the two.
     pub a: Vec<u32>,

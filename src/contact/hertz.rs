@@ -29,7 +29,7 @@ pub struct HertzMindlin {
 }
 
 /// Per-contact parameters.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct HertzParams {
     /// Effective Young's modulus, Pa.
     pub e_star: f64,
@@ -44,7 +44,7 @@ pub struct HertzParams {
 }
 
 /// History: tangential spring force on A, N.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HertzHistory {
     /// Tangential spring force on A, N.
     pub fs: V3,

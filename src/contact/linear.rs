@@ -33,7 +33,7 @@ pub struct Linear {
 }
 
 /// Per-contact parameters of the linear law.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct LinearParams {
     /// Contact normal stiffness, N/m.
     pub kn: f64,
@@ -48,7 +48,7 @@ pub struct LinearParams {
 }
 
 /// History of a linear contact: the tangential spring force on A, N.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinearHistory {
     /// Tangential spring force on A, N.
     pub fs: V3,

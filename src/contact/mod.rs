@@ -18,7 +18,7 @@ use crate::scene::{ContactCfg, DampingCfg};
 use crate::V3;
 
 /// Resolved material properties (SI units). Laws read what they need.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Material {
     /// Name from the scene.
     pub name: String,
@@ -150,9 +150,16 @@ pub struct LawConfig {
 /// A contact law. See the module docs and `docs/adding-a-contact-law.md`.
 pub trait ContactLaw: Send + Sync + Sized + 'static {
     /// Per-contact parameters, computed once when the pair enters the neighbour list.
-    type Params: Copy + Send + Sync + Default + std::fmt::Debug;
+    type Params: Copy + Send + Sync + Default + std::fmt::Debug + serde::Serialize + serde::de::DeserializeOwned;
     /// Per-contact history (tangential spring, ...), typed; `Default` is "no contact".
-    type History: Copy + Default + Send + Sync + PartialEq + std::fmt::Debug;
+    type History: Copy
+        + Default
+        + Send
+        + Sync
+        + PartialEq
+        + std::fmt::Debug
+        + serde::Serialize
+        + serde::de::DeserializeOwned;
 
     /// Name used in scene files (`contact.law`).
     const NAME: &'static str;

@@ -35,7 +35,7 @@ pub enum EngineError {
 }
 
 /// Everything that is not specific to the contact law.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct World {
     /// Particles.
     pub particles: Particles,
@@ -155,6 +155,37 @@ pub trait Engine: Send {
     /// Remove the particles with `keep[i] == false` (their contacts and bonds go too;
     /// the survivors keep their contact histories and order).
     fn remove_particles(&mut self, keep: &[bool]);
+    /// The whole dynamic state (world, neighbour lists with their parameters and
+    /// histories, Verlet references, energy ledger), for a checkpoint; call between
+    /// steps (after `advance`, not between `compute_forces` and `advance`).
+    fn save_state(&self) -> Vec<u8>;
+    /// Replace the state by one from [`Engine::save_state`] of an engine of the same
+    /// law; the run then continues bit for bit as the saved one would have.
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String>;
+}
+
+/// What [`Engine::save_state`] writes: with the law's settings (from the scene) this
+/// is everything the next step reads.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(bound = "P: serde::Serialize + serde::de::DeserializeOwned, H: serde::Serialize + serde::de::DeserializeOwned")]
+struct SavedState<P, H> {
+    law: String,
+    world: World,
+    dt_crit: f64,
+    pairs: Vec<[u32; 2]>,
+    pair_params: Vec<P>,
+    pair_hist: Vec<H>,
+    wall_pairs: Vec<(u16, u32)>,
+    wall_params: Vec<P>,
+    wall_hist: Vec<H>,
+    ref_pos: Vec<V3>,
+    ref_radius: Vec<f64>,
+    wall_ref: Vec<Wall>,
+    max_disp: f64,
+    needs_rebuild: bool,
+    rebuilds: u64,
+    dissipated: f64,
+    external_work: f64,
 }
 
 /// A particle to add to a running engine.
@@ -563,29 +594,8 @@ impl<L: ContactLaw> Simulation<L> {
             .map(|&[i, j]| self.law.params(&body(i as usize), &body(j as usize)))
             .collect();
         self.pair_hist = hist;
-        self.pair_out.clear();
-        self.pair_out.resize(pairs.len(), PairSlot::default());
-        // Adjacency in slot order, so each particle sums its contacts in a fixed order.
-        let n = p.len();
-        self.adj_start.clear();
-        self.adj_start.resize(n + 1, 0);
-        for &[i, j] in &pairs {
-            self.adj_start[i as usize + 1] += 1;
-            self.adj_start[j as usize + 1] += 1;
-        }
-        for i in 0..n {
-            self.adj_start[i + 1] += self.adj_start[i];
-        }
-        self.adj.clear();
-        self.adj.resize(2 * pairs.len(), 0);
-        let mut fill: Vec<u32> = self.adj_start[..n].to_vec();
-        for (slot, &[i, j]) in pairs.iter().enumerate() {
-            self.adj[fill[i as usize] as usize] = slot as u32;
-            fill[i as usize] += 1;
-            self.adj[fill[j as usize] as usize] = slot as u32 | J_FLAG;
-            fill[j as usize] += 1;
-        }
         self.pairs = pairs;
+        let n = p.len();
 
         // Particle-wall candidates.
         let mut wall_pairs = Vec::new();
@@ -618,8 +628,6 @@ impl<L: ContactLaw> Simulation<L> {
             })
             .collect();
         self.wall_hist = whist;
-        self.wall_out.clear();
-        self.wall_out.resize(wall_pairs.len(), WallSlot::default());
         self.wall_pairs = wall_pairs;
 
         self.ref_pos.clone_from(&p.pos);
@@ -628,7 +636,36 @@ impl<L: ContactLaw> Simulation<L> {
         self.max_disp = 0.0;
         self.needs_rebuild = false;
         self.rebuilds += 1;
-        // Wall slots per particle, in slot order.
+        self.index_lists();
+    }
+
+    /// Everything derived from the pair and wall lists: per-particle adjacency (CSR,
+    /// slot order), output slots, per-chunk sums, the bond index.
+    fn index_lists(&mut self) {
+        let n = self.world.particles.len();
+        self.pair_out.clear();
+        self.pair_out.resize(self.pairs.len(), PairSlot::default());
+        self.wall_out.clear();
+        self.wall_out.resize(self.wall_pairs.len(), WallSlot::default());
+        // Adjacency in slot order, so each particle sums its contacts in a fixed order.
+        self.adj_start.clear();
+        self.adj_start.resize(n + 1, 0);
+        for &[i, j] in &self.pairs {
+            self.adj_start[i as usize + 1] += 1;
+            self.adj_start[j as usize + 1] += 1;
+        }
+        for i in 0..n {
+            self.adj_start[i + 1] += self.adj_start[i];
+        }
+        self.adj.clear();
+        self.adj.resize(2 * self.pairs.len(), 0);
+        let mut fill: Vec<u32> = self.adj_start[..n].to_vec();
+        for (slot, &[i, j]) in self.pairs.iter().enumerate() {
+            self.adj[fill[i as usize] as usize] = slot as u32;
+            fill[i as usize] += 1;
+            self.adj[fill[j as usize] as usize] = slot as u32 | J_FLAG;
+            fill[j as usize] += 1;
+        }
         self.wadj_start.clear();
         self.wadj_start.resize(n + 1, 0);
         for &(_, i) in &self.wall_pairs {
@@ -1364,6 +1401,75 @@ impl<L: ContactLaw> Engine for Simulation<L> {
         self.needs_rebuild = true;
     }
 
+    fn save_state(&self) -> Vec<u8> {
+        let s = SavedState {
+            law: L::NAME.to_string(),
+            world: self.world.clone(),
+            dt_crit: self.dt_crit,
+            pairs: self.pairs.clone(),
+            pair_params: self.pair_params.clone(),
+            pair_hist: self.pair_hist.clone(),
+            wall_pairs: self.wall_pairs.clone(),
+            wall_params: self.wall_params.clone(),
+            wall_hist: self.wall_hist.clone(),
+            ref_pos: self.ref_pos.clone(),
+            ref_radius: self.ref_radius.clone(),
+            wall_ref: self.wall_ref.clone(),
+            max_disp: self.max_disp,
+            needs_rebuild: self.needs_rebuild,
+            rebuilds: self.rebuilds,
+            dissipated: self.dissipated,
+            external_work: self.external_work,
+        };
+        bincode::serialize(&s).unwrap_or_default()
+    }
+
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let s: SavedState<L::Params, L::History> =
+            bincode::deserialize(bytes).map_err(|e| format!("engine state unreadable: {e}"))?;
+        if s.law != L::NAME {
+            return Err(format!("the state is of law `{}`, the scene's is `{}`", s.law, L::NAME));
+        }
+        let n = s.world.particles.len();
+        let lists_fit = s.pair_params.len() == s.pairs.len()
+            && s.pair_hist.len() == s.pairs.len()
+            && s.wall_params.len() == s.wall_pairs.len()
+            && s.wall_hist.len() == s.wall_pairs.len()
+            && s.pairs.iter().all(|&[i, j]| i < j && (j as usize) < n)
+            && s.wall_pairs
+                .iter()
+                .all(|&(w, i)| (w as usize) < s.world.walls.len() && (i as usize) < n)
+            && s.world
+                .bonds
+                .a
+                .iter()
+                .chain(&s.world.bonds.b)
+                .all(|&i| (i as usize) < n);
+        if !lists_fit {
+            return Err("engine state inconsistent (list lengths or indices)".into());
+        }
+        self.world = s.world;
+        self.dt_crit = s.dt_crit;
+        self.pairs = s.pairs;
+        self.pair_params = s.pair_params;
+        self.pair_hist = s.pair_hist;
+        self.wall_pairs = s.wall_pairs;
+        self.wall_params = s.wall_params;
+        self.wall_hist = s.wall_hist;
+        self.ref_pos = s.ref_pos;
+        self.ref_radius = s.ref_radius;
+        self.wall_ref = s.wall_ref;
+        self.max_disp = s.max_disp;
+        self.needs_rebuild = s.needs_rebuild;
+        self.rebuilds = s.rebuilds;
+        self.dissipated = s.dissipated;
+        self.external_work = s.external_work;
+        self.forces_gathered = false;
+        self.bonds_indexed = usize::MAX;
+        self.index_lists();
+        Ok(())
+    }
+
     fn remove_particles(&mut self, keep: &[bool]) {
         let n = self.world.particles.len();
         let mut map = vec![None; n];
@@ -1454,6 +1560,36 @@ mod tests {
             e.advance();
         }
         assert!(checked > 10);
+    }
+
+    #[test]
+    fn a_saved_state_continues_bit_for_bit() {
+        let s = boxed(300);
+        let mut a = Simulation::<Linear>::from_scene(&s, Path::new(".")).unwrap();
+        for _ in 0..1500 {
+            a.step();
+        }
+        let saved = a.save_state();
+        let mut b = Simulation::<Linear>::from_scene(&s, Path::new(".")).unwrap();
+        b.load_state(&saved).unwrap();
+        for _ in 0..2500 {
+            a.step();
+            b.step();
+        }
+        assert!(a.contact_count().0 > 0);
+        assert_eq!(a.world.particles.pos, b.world.particles.pos);
+        assert_eq!(a.world.particles.omega, b.world.particles.omega);
+        assert_eq!(a.rebuilds(), b.rebuilds());
+        assert_eq!(a.energies(), b.energies());
+        // A state of another law, or garbage, is refused with a message.
+        let mut hs = s.clone();
+        for m in hs.materials.iter_mut() {
+            m.young = Some(1e8);
+            m.poisson = Some(0.3);
+        }
+        let mut h = Simulation::<crate::contact::hertz::HertzMindlin>::from_scene(&hs, Path::new(".")).unwrap();
+        assert!(h.load_state(&saved).unwrap_err().contains("law"));
+        assert!(b.load_state(&saved[..saved.len() / 2]).is_err());
     }
 
     #[test]

@@ -6,7 +6,7 @@ use crate::contact::Material;
 use crate::V3;
 
 /// All particles, one array per quantity (SI units).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Particles {
     /// Centre, m.
     pub pos: Vec<V3>,
@@ -184,7 +184,7 @@ impl Particles {
 }
 
 /// Wall geometry.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum WallShape {
     /// Infinite plane; `normal` (unit) points towards the particles.
     Plane {
@@ -205,7 +205,7 @@ pub enum WallShape {
 }
 
 /// A rigid wall of infinite mass, moved kinematically.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Wall {
     /// Name used in output columns.
     pub name: String,
