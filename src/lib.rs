@@ -26,12 +26,14 @@
 
 pub mod analysis;
 pub mod bond;
+pub mod checkpoint;
 pub mod compare;
 pub mod contact;
 pub mod csl;
 pub mod deck;
 pub mod detect;
 pub mod engine;
+pub mod guard;
 pub mod integrate;
 pub mod io;
 pub mod measure;

@@ -41,6 +41,22 @@ enum Command {
         /// prepared.csv) instead of preparing one, as the reference decks do.
         #[arg(long, value_name = "RUN_DIR")]
         prepared: Option<PathBuf>,
+        /// Write the whole state to OUT/checkpoint.bin every N steps (atomically);
+        /// `hydem resume OUT` continues a killed run from it, bit for bit.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        checkpoint_every: Option<u64>,
+    },
+    /// Continue a run from the checkpoint.bin of its output directory (written with
+    /// --checkpoint-every); the result is the one an uninterrupted run gives.
+    Resume {
+        /// The run's output directory.
+        dir: PathBuf,
+        /// Worker threads (0: one per core; at most 256). Any count gives the same numbers.
+        #[arg(short = 'j', long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
+        threads: u16,
+        /// No progress output on stderr.
+        #[arg(short, long)]
+        quiet: bool,
     },
     /// Run the elementary verification tests and print the table.
     Verify {
@@ -254,6 +270,7 @@ fn real_main() -> Result<ExitCode> {
             quiet,
             vtk_every,
             prepared,
+            checkpoint_every,
         } => {
             let name = scene.unwrap_or_else(|| presets::DEFAULT.to_string());
             let loaded = resolve(&name)?;
@@ -268,39 +285,20 @@ fn real_main() -> Result<ExitCode> {
                 quiet,
                 vtk_every,
                 prepared,
+                checkpoint_every,
             };
             if loaded.scene.triaxial.is_some() {
-                let t = hydem::run::run_triaxial(&loaded, &opts)?;
-                let m = t.metrics.as_ref();
-                println!(
-                    "{}: {} grains, porosity {:.4} prepared, {:.4} consolidated; shear at I = {:.1e}; peak q {:.3} MPa at eps_a {:.3}, E50 {:.1} MPa; {} steps in {:.1} s wall; output in {}",
-                    t.run.scene,
-                    t.run.particles,
-                    t.porosity_prepared,
-                    t.porosity_consolidated,
-                    t.inertial_number,
-                    m.map(|m| m.peak_q / 1e6).unwrap_or(f64::NAN),
-                    m.map(|m| m.eps_a_at_peak).unwrap_or(f64::NAN),
-                    m.map(|m| m.e50 / 1e6).unwrap_or(f64::NAN),
-                    t.run.steps,
-                    t.run.wall_time_s,
-                    out.display()
-                );
-                return Ok(ExitCode::SUCCESS);
+                print_triaxial(&hydem::run::run_triaxial(&loaded, &opts)?, &out);
+            } else {
+                print_plain(&hydem::run::run_scene(&loaded, &opts)?, &out);
             }
-            let s = hydem::run::run_scene(&loaded, &opts)?;
-            println!(
-                "{}: {} particles, {} steps of {:.3e} s (critical {:.3e} s) in {:.2} s wall, {:.3e} particle-steps/s on {} threads; output in {}",
-                s.scene,
-                s.particles,
-                s.steps,
-                s.dt,
-                s.dt_critical,
-                s.wall_time_s,
-                s.particle_steps_per_s,
-                s.threads,
-                out.display()
-            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Resume { dir, threads, quiet } => {
+            match hydem::run::resume(&dir, threads as usize, quiet)? {
+                hydem::run::Resumed::Plain(s) => print_plain(&s, &dir),
+                hydem::run::Resumed::Triaxial(t) => print_triaxial(&t, &dir),
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Verify { threads, codes, out } => {
@@ -619,4 +617,39 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// The one-line result of a triaxial run.
+fn print_triaxial(t: &hydem::run::TriaxialSummary, out: &std::path::Path) {
+    let m = t.metrics.as_ref();
+    println!(
+        "{}: {} grains, porosity {:.4} prepared, {:.4} consolidated; shear at I = {:.1e}; peak q {:.3} MPa at eps_a {:.3}, E50 {:.1} MPa; {} steps in {:.1} s wall; output in {}",
+        t.run.scene,
+        t.run.particles,
+        t.porosity_prepared,
+        t.porosity_consolidated,
+        t.inertial_number,
+        m.map(|m| m.peak_q / 1e6).unwrap_or(f64::NAN),
+        m.map(|m| m.eps_a_at_peak).unwrap_or(f64::NAN),
+        m.map(|m| m.e50 / 1e6).unwrap_or(f64::NAN),
+        t.run.steps,
+        t.run.wall_time_s,
+        out.display()
+    );
+}
+
+/// The one-line result of a plain run.
+fn print_plain(s: &hydem::run::Summary, out: &std::path::Path) {
+    println!(
+        "{}: {} particles, {} steps of {:.3e} s (critical {:.3e} s) in {:.2} s wall, {:.3e} particle-steps/s on {} threads; output in {}",
+        s.scene,
+        s.particles,
+        s.steps,
+        s.dt,
+        s.dt_critical,
+        s.wall_time_s,
+        s.particle_steps_per_s,
+        s.threads,
+        out.display()
+    );
 }

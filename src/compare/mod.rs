@@ -610,6 +610,7 @@ fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Solver, k: usize) -> Resul
                 quiet: true,
                 vtk_every: None,
                 prepared: Some(specimen),
+                checkpoint_every: None,
             };
             crate::run::run_triaxial(loaded, &opts).map_err(|e| e.to_string())?;
         }
@@ -657,6 +658,7 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
                     quiet: true,
                     vtk_every: None,
                     prepared: None,
+                    checkpoint_every: None,
                 };
                 crate::run::prepare_triaxial(&l, &opts).map_err(|e| e.to_string())?;
             }

@@ -168,6 +168,7 @@ pub fn run(
             quiet: true,
             vtk_every: None,
             prepared: None,
+            checkpoint_every: None,
         };
         if let Err(e) = crate::run::prepare_triaxial(base, &opts) {
             problems.push(Problem {
@@ -202,6 +203,7 @@ pub fn run(
                     quiet: true,
                     vtk_every: None,
                     prepared: Some(prep.clone()),
+                    checkpoint_every: None,
                 };
                 crate::run::run_triaxial(&v, &opts)
                     .map(|_| ())
@@ -310,6 +312,7 @@ pub fn run(
                     quiet: true,
                     vtk_every: None,
                     prepared: Some(spec),
+                    checkpoint_every: None,
                 };
                 crate::run::run_triaxial(&v, &opts).map_err(|e| e.to_string())?;
             }

@@ -34,6 +34,13 @@ macro_rules! register_laws {
                 $(LawName::$variant => Ok(Box::new(Simulation::<$ty>::from_scene(scene, base_dir)?))),+
             }
         }
+
+        /// An engine of the scene's law holding a saved state (`Engine::save_state`).
+        pub fn restore_engine(scene: &Scene, state: &[u8]) -> Result<Box<dyn Engine>, String> {
+            match scene.contact.law {
+                $(LawName::$variant => Ok(Box::new(Simulation::<$ty>::restore(scene, state)?))),+
+            }
+        }
     };
 }
 

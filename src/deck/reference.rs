@@ -83,6 +83,7 @@ pub fn write_deck(
                 quiet: true,
                 vtk_every: None,
                 prepared: None,
+                checkpoint_every: None,
             };
             crate::run::prepare_triaxial(loaded, &opts)?;
             read_prepared(&dir)?

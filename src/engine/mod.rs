@@ -159,9 +159,25 @@ pub trait Engine: Send {
     /// histories, Verlet references, energy ledger), for a checkpoint; call between
     /// steps (after `advance`, not between `compute_forces` and `advance`).
     fn save_state(&self) -> Vec<u8>;
+    /// The largest overlap of a listed pair or wall contact over the smaller radius
+    /// (wall: the particle's), for the guards; `None` without any overlap.
+    fn worst_overlap(&self) -> Option<Overlap>;
     /// Replace the state by one from [`Engine::save_state`] of an engine of the same
     /// law; the run then continues bit for bit as the saved one would have.
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String>;
+}
+
+/// An overlap, for the guards.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Overlap {
+    /// Overlap over the smaller radius.
+    pub fraction: f64,
+    /// Particle A (slot).
+    pub a: u32,
+    /// Particle B (slot), for a pair.
+    pub b: Option<u32>,
+    /// Wall index, for a wall contact.
+    pub wall: Option<u16>,
 }
 
 /// What [`Engine::save_state`] writes: with the law's settings (from the scene) this
@@ -417,7 +433,41 @@ impl<L: ContactLaw> Simulation<L> {
             bonds: crate::bond::Bonds::default(),
             hydrate_material: None,
         };
-        let mut sim = Simulation {
+        let mut sim = Simulation::with_world(scene, law, world);
+        sim.dt_crit = sim.estimate_critical_dt(scene.damping.normal_ratio(), scene.damping.normal_gamma.unwrap_or(0.0));
+        if !sim.dt_crit.is_finite() && scene.simulation.dt.is_none() {
+            return Err(invalid(
+                "simulation.dt",
+                "absent",
+                "given when no free particle has a stiff contact (the critical time step is then unbounded)",
+            )
+            .into());
+        }
+        let dt = match scene.simulation.dt {
+            Some(dt) => {
+                if dt > sim.dt_crit {
+                    return Err(invalid(
+                        "simulation.dt",
+                        format!("{dt:e} s"),
+                        format!(
+                            "at most the critical time step {:e} s (or leave dt out and set dt_factor)",
+                            sim.dt_crit
+                        ),
+                    )
+                    .into());
+                }
+                dt
+            }
+            None => scene.simulation.dt_factor * sim.dt_crit,
+        };
+        sim.world.dt = dt;
+        Ok(sim)
+    }
+
+    /// The engine around `world` with the law and the time-step settings of `scene`;
+    /// empty neighbour lists (built at the first step).
+    fn with_world(scene: &Scene, law: L, world: World) -> Self {
+        Simulation {
             world,
             law,
             dt_crit: 0.0,
@@ -456,34 +506,31 @@ impl<L: ContactLaw> Simulation<L> {
             damping_gamma: scene.damping.normal_gamma.unwrap_or(0.0),
             dissipated: 0.0,
             external_work: 0.0,
-        };
-        sim.dt_crit = sim.estimate_critical_dt(scene.damping.normal_ratio(), scene.damping.normal_gamma.unwrap_or(0.0));
-        if !sim.dt_crit.is_finite() && scene.simulation.dt.is_none() {
-            return Err(invalid(
-                "simulation.dt",
-                "absent",
-                "given when no free particle has a stiff contact (the critical time step is then unbounded)",
-            )
-            .into());
         }
-        let dt = match scene.simulation.dt {
-            Some(dt) => {
-                if dt > sim.dt_crit {
-                    return Err(invalid(
-                        "simulation.dt",
-                        format!("{dt:e} s"),
-                        format!(
-                            "at most the critical time step {:e} s (or leave dt out and set dt_factor)",
-                            sim.dt_crit
-                        ),
-                    )
-                    .into());
-                }
-                dt
-            }
-            None => scene.simulation.dt_factor * sim.dt_crit,
+    }
+
+    /// An engine of `scene`'s law and settings holding a state from
+    /// [`Engine::save_state`] (`hydem resume`): no particle is generated or read.
+    pub fn restore(scene: &Scene, bytes: &[u8]) -> Result<Self, String> {
+        let law = L::new(&LawConfig {
+            contact: scene.contact.clone(),
+            damping: scene.damping.clone(),
+        });
+        let world = World {
+            particles: Particles::default(),
+            walls: Vec::new(),
+            materials: Vec::new(),
+            dt: 0.0,
+            time: 0.0,
+            step: 0,
+            gravity: V3::zeros(),
+            local_damping: 0.0,
+            skin: 0.0,
+            bonds: crate::bond::Bonds::default(),
+            hydrate_material: None,
         };
-        sim.world.dt = dt;
+        let mut sim = Simulation::with_world(scene, law, world);
+        sim.load_state(bytes)?;
         Ok(sim)
     }
 
@@ -1422,6 +1469,41 @@ impl<L: ContactLaw> Engine for Simulation<L> {
             external_work: self.external_work,
         };
         bincode::serialize(&s).unwrap_or_default()
+    }
+
+    fn worst_overlap(&self) -> Option<Overlap> {
+        let p = &self.world.particles;
+        let mut worst: Option<Overlap> = None;
+        let mut keep = |o: Overlap| {
+            if o.fraction > 0.0 && !worst.is_some_and(|w| o.fraction <= w.fraction) {
+                worst = Some(o);
+            }
+        };
+        for &[i, j] in &self.pairs {
+            let (a, b) = (i as usize, j as usize);
+            let d = (p.pos[b] - p.pos[a]).norm();
+            let rmin = p.radius[a].min(p.radius[b]);
+            if rmin > 0.0 {
+                keep(Overlap {
+                    fraction: (p.radius[a] + p.radius[b] - d) / rmin,
+                    a: i,
+                    b: Some(j),
+                    wall: None,
+                });
+            }
+        }
+        for &(k, i) in &self.wall_pairs {
+            let r = p.radius[i as usize];
+            if let (Some(w), true) = (self.world.walls.get(k as usize), r > 0.0) {
+                keep(Overlap {
+                    fraction: -w.gap(&p.pos[i as usize], r) / r,
+                    a: i,
+                    b: None,
+                    wall: Some(k),
+                });
+            }
+        }
+        worst
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {

@@ -52,6 +52,15 @@ impl VtkWriter {
         })
     }
 
+    /// A writer that continues the collections of `entries` (a resumed run).
+    pub fn resume(dir: &Path, entries: Vec<(f64, String)>) -> io::Result<Self> {
+        fs::create_dir_all(dir.join("vtk"))?;
+        Ok(VtkWriter {
+            dir: dir.to_path_buf(),
+            entries,
+        })
+    }
+
     /// The output directory.
     pub fn dir(&self) -> &Path {
         &self.dir

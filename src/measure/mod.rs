@@ -231,7 +231,7 @@ impl Reference {
 
 /// State of a triaxial specimen. Stresses in Pa, lengths in m, volume in m^3, strains
 /// and ratios dimensionless; compression positive.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TriaxialState {
     /// Axial stress `(|F_top . z| + |F_bottom . z|) / 2 / (pi R^2)`, Pa: the mean of the
     /// two platen forces over the cross-section.

@@ -31,7 +31,7 @@ use std::collections::HashMap;
 use std::f64::consts::PI;
 
 /// What the placement did, for `summary.json`.
-#[derive(Clone, Debug, Default, serde::Serialize)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct HydrateSummary {
     /// `distributed` or `patchy`.
     pub habit: String,

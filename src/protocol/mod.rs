@@ -197,7 +197,7 @@ pub fn wall_contact_stiffness(scene: &Scene, grain: &str, wall: &str) -> Result<
 /// (kappa) 0 this is PFC's servo, which needs a steady error to move a wall at a steady
 /// speed (sigma_r lags during a dilating shear); kappa removes that lag over about
 /// 1 / (alpha kappa) steps.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Servo {
     /// Gain alpha (dimensionless, < 1).
     pub alpha: f64,

@@ -110,6 +110,9 @@ pub struct Scene {
     /// Hydrate dissociation instead of a shear to the end.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dissociation: Option<DissociationCfg>,
+    /// Limits of the run guards (see [`crate::guard`]).
+    #[serde(default, skip_serializing_if = "crate::guard::GuardCfg::is_default")]
+    pub guards: crate::guard::GuardCfg,
 }
 
 /// `[triaxial]`: the study's triaxial test on a cylindrical specimen.
@@ -895,6 +898,24 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
             }
         }
     }
+    range(
+        "guards.overlap",
+        s.guards.overlap,
+        0.0,
+        2.0,
+        true,
+        false,
+        "(fraction of the smaller radius)",
+    )?;
+    range(
+        "guards.motion",
+        s.guards.motion,
+        0.0,
+        1.0,
+        true,
+        false,
+        "(fraction of the radius per step)",
+    )?;
     let material_names: Vec<&str> = s.materials.iter().map(|m| m.name.as_str()).collect();
     hydrate::validate(
         s.hydrate.as_ref(),

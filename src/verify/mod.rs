@@ -184,6 +184,7 @@ pub fn scene(
         triaxial: None,
         hydrate: None,
         dissociation: None,
+        guards: Default::default(),
     }
 }
 
