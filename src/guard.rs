@@ -159,7 +159,7 @@ pub fn check(e: &dyn Engine, cfg: &GuardCfg) -> Result<(), Trip> {
             if out > 0.0 {
                 return Err(trip(
                     Some(i),
-                    format!("centre outside wall `{}` by (m)", wall.name),
+                    format!("distance of its centre outside wall `{}` (m)", wall.name),
                     out,
                     "must be inside every wall".into(),
                 ));
