@@ -1526,7 +1526,40 @@ impl<L: ContactLaw> Engine for Simulation<L> {
                 .a
                 .iter()
                 .chain(&s.world.bonds.b)
-                .all(|&i| (i as usize) < n);
+                .all(|&i| (i as usize) < n)
+            && [
+                s.world.bonds.b.len(),
+                s.world.bonds.spec.len(),
+                s.world.bonds.state.len(),
+                s.world.bonds.intact.len(),
+            ]
+            .iter()
+            .all(|&k| k == s.world.bonds.a.len())
+            && {
+                let p = &s.world.particles;
+                [
+                    p.vel.len(),
+                    p.omega.len(),
+                    p.force.len(),
+                    p.torque.len(),
+                    p.radius.len(),
+                    p.mass.len(),
+                ]
+                .iter()
+                .chain(&[
+                    p.inv_mass.len(),
+                    p.inertia.len(),
+                    p.inv_inertia.len(),
+                    p.material.len(),
+                    p.id.len(),
+                ])
+                .all(|&k| k == n)
+                    && p.material.iter().all(|&m| (m as usize) < s.world.materials.len())
+            }
+            && s.world
+                .walls
+                .iter()
+                .all(|w| (w.material as usize) < s.world.materials.len());
         if !lists_fit {
             return Err("engine state inconsistent (list lengths or indices)".into());
         }

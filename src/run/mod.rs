@@ -213,6 +213,8 @@ pub fn resume(dir: &Path, threads: usize, quiet: bool) -> Result<Resumed, RunErr
                 run_inner(&loaded, &opts, Some(r)).map(|s| Resumed::Plain(Box::new(s)))
             }
             RunState::Triaxial(progress) => {
+                let w = engine.world();
+                progress.check(w.particles.len(), w.walls.len()).map_err(&bad)?;
                 let r = triaxial::Resume {
                     engine,
                     progress: *progress,

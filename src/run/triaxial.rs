@@ -56,6 +56,31 @@ pub struct TriaxialProgress {
     breaks_bytes: u64,
 }
 
+impl TriaxialProgress {
+    /// Whether a checkpoint's progress fits its engine state (`particles`, `walls`):
+    /// the loops it is in have their counters, the walls are the protocol's three.
+    pub(super) fn check(&self, particles: usize, walls: usize) -> Result<(), String> {
+        let loops = match self.phase {
+            Phase::Consolidate => true,
+            Phase::Shear => self.shear.is_some(),
+            Phase::Dissociate => {
+                self.shear.is_some()
+                    && self
+                        .dissociation
+                        .as_ref()
+                        .is_some_and(|d| d.full.iter().all(|&(i, _)| d.removed || i < particles))
+            }
+        };
+        if !loops || walls != 3 {
+            return Err(format!(
+                "triaxial progress inconsistent with its state (phase {:?}, {walls} walls)",
+                self.phase
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Counters of the shear loop.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct ShearLoop {

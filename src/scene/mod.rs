@@ -585,10 +585,48 @@ fn toml_message(text: &str, e: &toml::de::Error) -> String {
             let upto = &text[..span.start.min(text.len())];
             let line = upto.matches('\n').count() + 1;
             let col = upto.len() - upto.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
-            format!("{msg} (line {line}, column {col})")
+            match field_at(text, line) {
+                Some(field) => format!("`{field}`: {msg} (line {line}, column {col})"),
+                None => format!("{msg} (line {line}, column {col})"),
+            }
         }
         None => msg,
     }
+}
+
+/// The field a `key = value` line sets, with its table (`materials[1].kn`), from the
+/// table headers above it; `None` when the line is not such a line.
+fn field_at(text: &str, line: usize) -> Option<String> {
+    let lines: Vec<&str> = text.lines().collect();
+    let here = lines.get(line.checked_sub(1)?)?;
+    let key = here.split('=').next().filter(|_| here.contains('='))?.trim();
+    if key.is_empty() || key.starts_with('[') || key.starts_with('#') {
+        return None;
+    }
+    let mut table = String::new();
+    for (k, l) in lines[..line - 1].iter().enumerate().rev() {
+        let l = l.trim();
+        if let Some(name) = l.strip_prefix("[[").and_then(|s| s.split("]]").next()) {
+            let name = name.trim();
+            let index = lines[..k]
+                .iter()
+                .filter(|o| {
+                    o.trim()
+                        .strip_prefix("[[")
+                        .and_then(|s| s.split("]]").next())
+                        .map(str::trim)
+                        == Some(name)
+                })
+                .count();
+            table = format!("{name}[{index}].");
+            break;
+        }
+        if let Some(name) = l.strip_prefix('[').and_then(|s| s.split(']').next()) {
+            table = format!("{}.", name.trim());
+            break;
+        }
+    }
+    Some(format!("{table}{key}"))
 }
 
 fn finite3(field: &str, v: &[f64; 3]) -> Result<(), SceneError> {
