@@ -41,6 +41,7 @@ pub mod plot;
 pub mod protocol;
 pub mod run;
 pub mod scene;
+pub mod stability;
 pub mod verify;
 pub mod world;
 

@@ -58,6 +58,19 @@ enum Command {
         #[arg(short, long)]
         quiet: bool,
     },
+    /// The stability suite: the largest stable time-step factor on stiff and extreme
+    /// cases, by bisection, and the behaviour at 0.5 and 0.9 of it; prints the table.
+    Stability {
+        /// Output directory (stability.md, stability.json).
+        #[arg(short, long, default_value = "hydem-stability")]
+        out: PathBuf,
+        /// Worker threads (0: one per core); the cases run side by side.
+        #[arg(short = 'j', long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
+        threads: u16,
+        /// Only the cases whose name contains this text.
+        #[arg(long)]
+        only: Option<String>,
+    },
     /// Run the elementary verification tests and print the table.
     Verify {
         /// Worker threads (0: one per core; at most 256).
@@ -299,6 +312,42 @@ fn real_main() -> Result<ExitCode> {
                 hydem::run::Resumed::Plain(s) => print_plain(&s, &dir),
                 hydem::run::Resumed::Triaxial(t) => print_triaxial(&t, &dir),
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Stability { out, threads, only } => {
+            use rayon::prelude::*;
+            let cases: Vec<_> = hydem::stability::cases()
+                .into_iter()
+                .filter(|c| only.as_ref().is_none_or(|o| c.name.contains(o.as_str())))
+                .collect();
+            if cases.is_empty() {
+                bail!("--only: no case name contains the text given");
+            }
+            let t0 = std::time::Instant::now();
+            let rows = hydem::run::with_threads(threads as usize, || {
+                cases
+                    .par_iter()
+                    .map(hydem::stability::run_case)
+                    .collect::<Result<Vec<_>, String>>()
+            })?
+            .map_err(|e| anyhow::anyhow!("stability: {e}"))?;
+            let table = hydem::stability::table(&rows);
+            print!("{table}");
+            std::fs::create_dir_all(&out)?;
+            let md = format!(
+                "# Stability suite\n\n`hydem stability` (hydem {}), {} cases in {:.0} s wall.\n\n{table}",
+                env!("CARGO_PKG_VERSION"),
+                rows.len(),
+                t0.elapsed().as_secs_f64()
+            );
+            std::fs::write(out.join("stability.md"), md)?;
+            std::fs::write(out.join("stability.json"), serde_json::to_string_pretty(&rows)? + "\n")?;
+            println!(
+                "{} cases in {:.0} s; table in {}",
+                rows.len(),
+                t0.elapsed().as_secs_f64(),
+                out.join("stability.md").display()
+            );
             Ok(ExitCode::SUCCESS)
         }
         Command::Verify { threads, codes, out } => {

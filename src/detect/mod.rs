@@ -33,15 +33,24 @@ impl CellGrid {
         let n = pos.len();
         let mut lo = V3::repeat(f64::INFINITY);
         let mut hi = V3::repeat(f64::NEG_INFINITY);
-        for x in pos {
+        // Bounds of the finite positions only: a state blowing up (infinite or NaN
+        // positions, caught by the run guards at the next check) must not break the
+        // binning; such particles land in the edge cells.
+        for x in pos.iter().filter(|x| x.iter().all(|c| c.is_finite())) {
             lo = lo.inf(x);
             hi = hi.sup(x);
+        }
+        if !(lo.iter().all(|c| c.is_finite()) && hi.iter().all(|c| c.is_finite())) {
+            lo = V3::zeros();
+            hi = V3::zeros();
         }
         // Cap the number of cells at about 8 per particle: a dilute gas or a particle far
         // away enlarges the cells instead of exhausting memory.
         let mut cell = cell;
         loop {
-            let d: Vec<usize> = (0..3).map(|k| ((hi[k] - lo[k]) / cell).floor() as usize + 1).collect();
+            let d: Vec<usize> = (0..3)
+                .map(|k| ((hi[k] - lo[k]) / cell).floor().clamp(0.0, 1e12) as usize + 1)
+                .collect();
             let total = d[0] as f64 * d[1] as f64 * d[2] as f64;
             if total <= (8 * n.max(8)) as f64 {
                 self.dims = [d[0], d[1], d[2]];

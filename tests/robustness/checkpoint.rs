@@ -4,9 +4,7 @@
 //! threads and allocation figures). Resumed on one thread after running on two: the
 //! result does not depend on the thread count either.
 
-mod common;
-
-use common::{hydem, read_summary};
+use crate::common::{hydem, read_summary};
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
@@ -203,7 +201,7 @@ fn resume_without_a_checkpoint_says_why() {
         .unwrap();
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(common::one_line_error_problem(&err).is_none(), "{err}");
+    assert!(crate::common::one_line_error_problem(&err).is_none(), "{err}");
     assert!(
         err.contains("checkpoint.bin") && err.contains("--checkpoint-every"),
         "{err}"

@@ -5,9 +5,7 @@
 //! (validation refuses non-finite input), so that guard is fired by resuming a state
 //! with a NaN velocity planted in it.
 
-mod common;
-
-use common::{hydem, one_line_error_problem, scenes, toml_files};
+use crate::common::{hydem, one_line_error_problem, scenes, toml_files};
 use std::path::Path;
 
 fn expectations(path: &Path) -> Vec<String> {
@@ -89,7 +87,7 @@ fn each_guard_stops_the_scene_built_to_trigger_it() {
 fn a_nan_in_the_state_stops_the_run_at_the_next_row() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
-    let path = common::root().join("scenes").join("settle-small.toml");
+    let path = crate::common::root().join("scenes").join("settle-small.toml");
     let mut loaded = hydem::scene::load(&path).unwrap();
     loaded.scene.simulation.output_interval = 50;
     let mut e = hydem::contact::registry::build_engine(&loaded.scene, &loaded.base_dir).unwrap();

@@ -10,8 +10,6 @@
 //! compiles it into an engine, as `hydem check` does), or `io::packing::parse`. A panic
 //! is caught, the input written to `target/fuzz-failures/`, and the test fails.
 
-mod common;
-
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// xorshift64*: deterministic, no dependency.
@@ -136,7 +134,7 @@ fn check_scene(bytes: &[u8]) -> usize {
     }
     let small = scene.triaxial.is_none()
         && scene.packing.is_none()
-        && scene.generate.as_ref().is_none_or(|g| g.count <= 2000)
+        && scene.generate.as_ref().map_or(true, |g| g.count <= 2000)
         && scene.particles.len() <= 2000;
     if small {
         let _ = hydem::contact::registry::build_engine(&scene, std::path::Path::new("."));
@@ -161,7 +159,7 @@ fn fuzz(name: &str, seeds: &[Vec<u8>], cases: usize, seed: u64, target: fn(&[u8]
     }
     std::panic::set_hook(hook);
     if !failures.is_empty() {
-        let dir = common::root().join("target").join("fuzz-failures");
+        let dir = crate::common::root().join("target").join("fuzz-failures");
         std::fs::create_dir_all(&dir).unwrap();
         for (k, f) in failures.iter().enumerate() {
             std::fs::write(dir.join(format!("{name}-{k}.txt")), f).unwrap();
@@ -177,12 +175,12 @@ fn fuzz(name: &str, seeds: &[Vec<u8>], cases: usize, seed: u64, target: fn(&[u8]
 
 #[test]
 fn no_scene_input_makes_the_parser_panic() {
-    let root = common::root();
+    let root = crate::common::root();
     let dirs = [
         root.join("scenes"),
-        common::scenes("good"),
-        common::scenes("bad"),
-        common::scenes("guards"),
+        crate::common::scenes("good"),
+        crate::common::scenes("bad"),
+        crate::common::scenes("guards"),
     ];
     let depth = fuzz("scene", &seeds(&dirs, "toml"), 40_000, 0x5eed_0001, check_scene);
     // The mutations must reach past the TOML parser, or the test would only fuzz it.
@@ -192,7 +190,7 @@ fn no_scene_input_makes_the_parser_panic() {
 
 #[test]
 fn no_packing_input_makes_the_parser_panic() {
-    let mut s = seeds(&[common::scenes("bad").join("data")], "csv");
+    let mut s = seeds(&[crate::common::scenes("bad").join("data")], "csv");
     let mut gen = String::from("# generated\nx,y,z,r,material\n");
     for k in 0..50 {
         let f = k as f64;
