@@ -318,7 +318,7 @@ fn real_main() -> Result<ExitCode> {
             use rayon::prelude::*;
             let cases: Vec<_> = hydem::stability::cases()
                 .into_iter()
-                .filter(|c| only.as_ref().is_none_or(|o| c.name.contains(o.as_str())))
+                .filter(|c| only.as_ref().map_or(true, |o| c.name.contains(o.as_str())))
                 .collect();
             if cases.is_empty() {
                 bail!("--only: no case name contains the text given");
