@@ -10,6 +10,7 @@
 pub mod convert;
 pub mod reference;
 pub mod runner;
+pub mod static_packing;
 
 use crate::contact::linear::combine;
 use crate::contact::registry::LawName;
@@ -481,7 +482,10 @@ pub fn triaxial(code: Code, scene: &Scene, prepared: &Prepared, rows: &[PackingR
                 code.deck_file().into(),
                 render(code, "liggghts/in.triaxial.j2", LIGGGHTS_TRIAXIAL, &ctx)?,
             ));
-            files.push((ctx.packing_data.into(), packing_data(scene, t, &ctx, rows)));
+            files.push((
+                ctx.packing_data.into(),
+                packing_data(&ctx.scene, &ctx.bounds, material(scene, &t.material).density, rows),
+            ));
         }
     }
     files.push(("context.json".into(), context_json));
@@ -589,14 +593,13 @@ fn packing_text(rows: &[PackingRow]) -> String {
     s
 }
 
-/// A LIGGGHTS `read_data` file (`atom_style granular`: id type diameter density x y z).
-fn packing_data(scene: &Scene, t: &TriaxialCfg, ctx: &TriaxialCtx, rows: &[PackingRow]) -> String {
-    let rho = material(scene, &t.material).density;
-    let b = &ctx.bounds;
+/// A LIGGGHTS `read_data` file (`atom_style granular`: id type diameter density x y z)
+/// of grains of density `rho` (kg/m^3) in the simulation box `b`.
+fn packing_data(name: &str, b: &BoxCtx, rho: f64, rows: &[PackingRow]) -> String {
     let mut s = format!(
-        "LIGGGHTS data file: the prepared specimen of {} (hydem, 17 significant digits)\n\n{} atoms\n1 atom \
+        "LIGGGHTS data file: the packing of {} (hydem, 17 significant digits)\n\n{} atoms\n1 atom \
          types\n\n{:.16e} {:.16e} xlo xhi\n{:.16e} {:.16e} ylo yhi\n{:.16e} {:.16e} zlo zhi\n\nAtoms\n\n",
-        ctx.scene,
+        name,
         rows.len(),
         b.xlo,
         b.xhi,

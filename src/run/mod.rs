@@ -455,17 +455,18 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions, resume: Option<PlainResume
         let snapshot = vtk.is_some() && s % vtk_every == 0;
         if output || snapshot {
             e.compute_forces();
+            // The guards at every row and snapshot, before anything is written.
+            if let Err(trip) = crate::guard::check(e.as_ref(), &scene.guards) {
+                let run = RunState::Plain {
+                    next: s,
+                    wall_before: wall_before + t0.elapsed().as_secs_f64(),
+                };
+                let files = vec![("series.csv".to_string(), series.bytes())];
+                let msg = trip.to_string();
+                saver.save(e.as_ref(), run, files, Vec::new(), crate::checkpoint::FINAL, Some(msg))?;
+                return Err(RunError::Guard(trip));
+            }
             if output {
-                if let Err(trip) = crate::guard::check(e.as_ref(), &scene.guards) {
-                    let run = RunState::Plain {
-                        next: s,
-                        wall_before: wall_before + t0.elapsed().as_secs_f64(),
-                    };
-                    let files = vec![("series.csv".to_string(), series.bytes())];
-                    let msg = trip.to_string();
-                    saver.save(e.as_ref(), run, files, Vec::new(), crate::checkpoint::FINAL, Some(msg))?;
-                    return Err(RunError::Guard(trip));
-                }
                 series.row(&series_row(e.as_ref())).map_err(io_err(&series_path))?;
             }
             if let (true, Some(w)) = (snapshot, vtk.as_mut()) {

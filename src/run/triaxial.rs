@@ -681,12 +681,6 @@ fn shear(
         ctx.e.compute_forces();
         ctx.e.world_mut().walls[pr::TOP].velocity = V3::new(0.0, 0.0, -sh.v_platen);
         let step = ctx.e.world().step;
-        if let Some(w) = ctx.vtk.as_mut() {
-            // Snapshots at series rows: every `vtk_every` rows of the shear.
-            if (step - sh.shear_start) % (sh.steps_per_output * ctx.vtk_every) < sh.steps_per_output / 10 + 1 {
-                w.snapshot(ctx.e.as_ref()).map_err(io_err(&ctx.saver.dir))?;
-            }
-        }
         let row = match ctx.row(Stage::Shear) {
             Ok(row) => row,
             Err(err) => {
@@ -694,6 +688,12 @@ fn shear(
                 return Err(err);
             }
         };
+        if let Some(w) = ctx.vtk.as_mut() {
+            // Snapshots at series rows (after the guards): every `vtk_every` rows.
+            if (step - sh.shear_start) % (sh.steps_per_output * ctx.vtk_every) < sh.steps_per_output / 10 + 1 {
+                w.snapshot(ctx.e.as_ref()).map_err(io_err(&ctx.saver.dir))?;
+            }
+        }
         ctx.breaks.flush(&ctx.e.world().bonds)?;
         if ctx.e.world().bonds.breaks.len() != sh.broken_seen {
             // Broken bonds no longer stiffen their particles: a longer step may do.

@@ -1,0 +1,280 @@
+//! `hydem-crosscode`: the same static confined packing, contact law and time step in
+//! hydem (1 and 2 threads), LIGGGHTS (serial and `mpirun -np 2`) and YADE (`-j1`,
+//! `-j2`), alternating, at several sizes; prints particle-steps per second, the ratios
+//! to LIGGGHTS serial and the peak resident memory of each process.
+//!
+//! The packings are those of `hydem-bench` (cached under `target/bench-cache/`; made by
+//! running `hydem-bench --particles N` when absent). Every code runs them undamped
+//! (LIGGGHTS has no Cundall local damping; the same work everywhere) with linear
+//! constant-stiffness contacts (ball rule, 5e6 N/m between grains), mu = 0.5 and the
+//! six walls at their final positions. hydem runs as `hydem run SCENE` (its
+//! summary's loop time, which includes the first neighbour-list build); LIGGGHTS and
+//! YADE run the decks of `hydem::deck::static_packing` (their loop time after 100
+//! warm-up steps). Peak memory: VmHWM of the process, polled (for mpirun, summed over
+//! its children).
+//!
+//! Usage: `cargo run --release --bin hydem-crosscode -- [--particles-list 1000,5000,20000]
+//! [--steps 2000] [--repeats 2] [--codes rust,liggghts,yade] [-o DIR]`.
+
+use anyhow::{bail, Context, Result};
+use clap::Parser;
+use hydem::deck::{static_packing::static_packing, Code};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+#[derive(Parser)]
+struct Args {
+    /// Packing sizes (grains).
+    #[arg(long, value_delimiter = ',', default_value = "1000,5000,20000")]
+    particles_list: Vec<usize>,
+    /// Steps per measured run.
+    #[arg(long, default_value_t = 2000)]
+    steps: u64,
+    /// Runs of each code and thread count (alternating).
+    #[arg(long, default_value_t = 2)]
+    repeats: usize,
+    /// Codes: rust, liggghts, yade.
+    #[arg(long, value_delimiter = ',', default_value = "rust,liggghts,yade")]
+    codes: Vec<String>,
+    /// Work directory (decks, outputs, results.json).
+    #[arg(short, long, default_value = "target/crosscode")]
+    out: PathBuf,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+struct Sample {
+    particles: usize,
+    code: String,
+    procs: usize,
+    rate: f64,
+    peak_rss_kb: u64,
+}
+
+fn bin_dir() -> PathBuf {
+    std::env::current_exe()
+        .ok()
+        .and_then(|p| p.parent().map(Path::to_path_buf))
+        .unwrap_or_default()
+}
+
+/// Run `cmd` to the end, polling the peak resident memory of it and its children (kB).
+fn run_polled(mut cmd: Command, log: &Path, timeout_s: f64) -> Result<u64> {
+    let out = std::fs::File::create(log)?;
+    let err = out.try_clone()?;
+    let mut child = cmd.stdin(Stdio::null()).stdout(out).stderr(err).spawn()?;
+    let pid = child.id();
+    let t0 = Instant::now();
+    let mut peak = 0u64;
+    loop {
+        peak = peak.max(tree_hwm_kb(pid));
+        if let Some(status) = child.try_wait()? {
+            if !status.success() {
+                bail!("{:?} failed ({status}); see {}", cmd.get_program(), log.display());
+            }
+            return Ok(peak);
+        }
+        if t0.elapsed().as_secs_f64() > timeout_s {
+            let _ = child.kill();
+            bail!("{:?} timed out; see {}", cmd.get_program(), log.display());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// VmHWM of a process plus that of its children (recursively), kB.
+fn tree_hwm_kb(pid: u32) -> u64 {
+    let own = std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse().ok()))
+        })
+        .unwrap_or(0);
+    let children: Vec<u32> = std::fs::read_dir(format!("/proc/{pid}/task"))
+        .map(|d| {
+            d.flatten()
+                .filter_map(|t| std::fs::read_to_string(t.path().join("children")).ok())
+                .flat_map(|s| {
+                    s.split_whitespace()
+                        .filter_map(|x| x.parse().ok())
+                        .collect::<Vec<u32>>()
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    // mpirun itself is small; its ranks are what counts.
+    own + children.iter().map(|&c| tree_hwm_kb(c)).sum::<u64>()
+}
+
+fn loop_seconds(code: Code, log: &Path) -> Result<f64> {
+    let text = std::fs::read_to_string(log)?;
+    let secs = match code {
+        Code::Liggghts => text
+            .lines()
+            .rfind(|l| l.starts_with("Loop time of "))
+            .and_then(|l| l["Loop time of ".len()..].split_whitespace().next()?.parse().ok()),
+        Code::Yade => text
+            .lines()
+            .find(|l| l.starts_with("HYDEM_LOOP "))
+            .and_then(|l| l.split_whitespace().nth(1)?.parse().ok()),
+    };
+    secs.with_context(|| format!("no loop time in {}", log.display()))
+}
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    std::fs::create_dir_all(&args.out)?;
+    let cache = Path::new(env!("CARGO_MANIFEST_DIR")).join("target").join("bench-cache");
+    let mut samples: Vec<Sample> = Vec::new();
+    for &n in &args.particles_list {
+        let stem = format!("static-packing-N{n}-v1");
+        let toml = cache.join(format!("{stem}.toml"));
+        if !toml.exists() {
+            eprintln!("preparing the {n}-grain packing with hydem-bench ...");
+            let st = Command::new(bin_dir().join("hydem-bench"))
+                .args([
+                    "--particles",
+                    &n.to_string(),
+                    "--steps",
+                    "10",
+                    "--repeats",
+                    "1",
+                    "--threads-list",
+                    "2",
+                ])
+                .args(["--quiet-wait", "0"])
+                .status()?;
+            if !st.success() {
+                bail!("hydem-bench could not prepare the {n}-grain packing");
+            }
+        }
+        let mut loaded = hydem::scene::load(&toml)?;
+        let s = &mut loaded.scene;
+        s.damping.local = 0.0;
+        s.name = Some(format!("crosscode-N{n}"));
+        let e = hydem::contact::registry::build_engine(s, &loaded.base_dir)?;
+        let dt = e.world().dt;
+        let skin = e.world().skin;
+        drop(e);
+        s.simulation.duration = args.steps as f64 * dt;
+        s.simulation.output_interval = args.steps;
+        let undamped = cache.join(format!("{stem}-undamped.toml"));
+        std::fs::write(&undamped, s.to_toml())?;
+        let rows = hydem::io::packing::read(&cache.join(format!("{stem}.csv")))?;
+        let mut runs: Vec<(String, usize)> = Vec::new();
+        for c in &args.codes {
+            for p in [1, 2] {
+                runs.push((c.clone(), p));
+            }
+        }
+        for rep in 0..args.repeats {
+            for (code, procs) in &runs {
+                let dir = args.out.join(format!("N{n}-{code}-{procs}"));
+                std::fs::create_dir_all(&dir)?;
+                let log = dir.join("run.log");
+                let rate = match code.as_str() {
+                    "rust" => {
+                        let mut cmd = Command::new(bin_dir().join("hydem"));
+                        cmd.args(["run", undamped.to_str().unwrap_or_default(), "-q", "-o"])
+                            .arg(&dir)
+                            .args(["-j", &procs.to_string()]);
+                        let peak = run_polled(cmd, &log, 3600.0)?;
+                        let sum: serde_json::Value =
+                            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
+                        let rate = sum["particle_steps_per_s"].as_f64().unwrap_or(f64::NAN);
+                        samples.push(Sample {
+                            particles: n,
+                            code: "hydem".into(),
+                            procs: *procs,
+                            rate,
+                            peak_rss_kb: peak,
+                        });
+                        rate
+                    }
+                    other => {
+                        let Some(c) = Code::parse(other) else {
+                            bail!("--codes: unknown code `{other}`");
+                        };
+                        let deck = static_packing(c, &loaded.scene, &rows, dt, skin, args.steps, 100)?;
+                        deck.write(&dir)?;
+                        let (exe, _) = hydem::deck::runner::executable(c);
+                        let mut cmd = match (c, procs) {
+                            (Code::Liggghts, 1) => {
+                                let mut k = Command::new(&exe);
+                                k.args(["-in", c.deck_file()]);
+                                k
+                            }
+                            (Code::Liggghts, p) => {
+                                let mut k = Command::new("mpirun");
+                                k.args(["--allow-run-as-root", "--oversubscribe", "-np", &p.to_string(), &exe]);
+                                k.args(["-in", c.deck_file()]);
+                                k
+                            }
+                            (Code::Yade, p) => {
+                                let mut k = Command::new(&exe);
+                                k.args(["-n", "-x", &format!("-j{p}"), c.deck_file()]);
+                                k
+                            }
+                        };
+                        cmd.current_dir(&dir);
+                        let peak = run_polled(cmd, &log, 3600.0)?;
+                        let secs = loop_seconds(c, &log)?;
+                        let rate = n as f64 * args.steps as f64 / secs;
+                        samples.push(Sample {
+                            particles: n,
+                            code: c.name().into(),
+                            procs: *procs,
+                            rate,
+                            peak_rss_kb: peak,
+                        });
+                        rate
+                    }
+                };
+                eprintln!(
+                    "N {n} {code} x{procs} (repeat {}): {rate:.3e} particle-steps/s",
+                    rep + 1
+                );
+            }
+        }
+    }
+    // Best of the repeats per (N, code, procs).
+    let mut best: Vec<Sample> = Vec::new();
+    for s in &samples {
+        match best
+            .iter_mut()
+            .find(|b| b.particles == s.particles && b.code == s.code && b.procs == s.procs)
+        {
+            Some(b) if b.rate >= s.rate => {}
+            Some(b) => *b = s.clone(),
+            None => best.push(s.clone()),
+        }
+    }
+    println!("| grains | code | threads / procs | particle-steps/s (best of {}) | / LIGGGHTS serial | / own 1 | peak RSS (MB) |", args.repeats);
+    println!("|---:|---|---:|---:|---:|---:|---:|");
+    for b in &best {
+        let of = |code: &str, p: usize| {
+            best.iter()
+                .find(|x| x.particles == b.particles && x.code == code && x.procs == p)
+                .map(|x| x.rate)
+        };
+        let vs_lig = of("liggghts", 1).map_or("-".into(), |l| format!("{:.2}", b.rate / l));
+        let vs_own = of(&b.code, 1).map_or("-".into(), |l| format!("{:.2}", b.rate / l));
+        println!(
+            "| {} | {} | {} | {:.3e} | {} | {} | {:.0} |",
+            b.particles,
+            b.code,
+            b.procs,
+            b.rate,
+            vs_lig,
+            vs_own,
+            b.peak_rss_kb as f64 / 1024.0
+        );
+    }
+    std::fs::write(
+        args.out.join("results.json"),
+        serde_json::to_string_pretty(&samples)? + "\n",
+    )?;
+    Ok(())
+}
