@@ -114,6 +114,16 @@ fn assert_same_summary(a: &Path, b: &Path) {
     assert_eq!(x, y, "summaries differ beyond wall time, threads and allocations");
 }
 
+/// The files `names` and the summaries of runs `a` (uninterrupted) and `b` (resumed)
+/// are the same.
+fn assert_same_outputs(a: &Path, b: &Path, names: &[&str]) {
+    for f in names {
+        let (x, y) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap());
+        assert!(x == y, "{f} differs after resume");
+    }
+    assert_same_summary(a, b);
+}
+
 fn resume(dir: &Path) {
     let o = hydem(600)
         .args(["resume", dir.to_str().unwrap(), "-q", "-j", "1"])
@@ -143,9 +153,7 @@ fn a_triaxial_run_killed_in_the_shear_resumes_bit_for_bit() {
         "the rows of the killed run are those of the uninterrupted one"
     );
     resume(&b);
-    let resumed = std::fs::read_to_string(b.join("series.csv")).unwrap();
-    assert!(resumed == uninterrupted, "series.csv differs after resume");
-    assert_same_summary(&a, &b);
+    assert_same_outputs(&a, &b, &["series.csv"]);
 }
 
 #[test]
@@ -168,11 +176,7 @@ fn a_hydrate_run_killed_after_breaks_resumes_bit_for_bit() {
     });
     assert_readable(&killed);
     resume(&b);
-    for f in ["series.csv", "breaks.csv"] {
-        let (x, y) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap());
-        assert!(x == y, "{f} differs after resume");
-    }
-    assert_same_summary(&a, &b);
+    assert_same_outputs(&a, &b, &["series.csv", "breaks.csv"]);
 }
 
 #[test]
@@ -184,12 +188,7 @@ fn a_plain_run_killed_resumes_bit_for_bit() {
     let killed = run_and_kill(&scene, &b, 2000, |s| s.lines().count() > 12);
     assert_readable(&killed);
     resume(&b);
-    let (x, y) = (
-        std::fs::read(a.join("series.csv")).unwrap(),
-        std::fs::read(b.join("series.csv")).unwrap(),
-    );
-    assert!(x == y, "series.csv differs after resume");
-    assert_same_summary(&a, &b);
+    assert_same_outputs(&a, &b, &["series.csv"]);
 }
 
 #[test]
