@@ -484,7 +484,12 @@ pub fn triaxial(code: Code, scene: &Scene, prepared: &Prepared, rows: &[PackingR
             ));
             files.push((
                 ctx.packing_data.into(),
-                packing_data(&ctx.scene, &ctx.bounds, material(scene, &t.material).density, rows),
+                packing_data(
+                    &format!("the prepared specimen of {}", ctx.scene),
+                    &ctx.bounds,
+                    material(scene, &t.material).density,
+                    rows,
+                ),
             ));
         }
     }
@@ -594,12 +599,13 @@ fn packing_text(rows: &[PackingRow]) -> String {
 }
 
 /// A LIGGGHTS `read_data` file (`atom_style granular`: id type diameter density x y z)
-/// of grains of density `rho` (kg/m^3) in the simulation box `b`.
-fn packing_data(name: &str, b: &BoxCtx, rho: f64, rows: &[PackingRow]) -> String {
+/// of grains of density `rho` (kg/m^3) in the simulation box `b`; `what` goes in its
+/// title line.
+fn packing_data(what: &str, b: &BoxCtx, rho: f64, rows: &[PackingRow]) -> String {
     let mut s = format!(
-        "LIGGGHTS data file: the packing of {} (hydem, 17 significant digits)\n\n{} atoms\n1 atom \
+        "LIGGGHTS data file: {} (hydem, 17 significant digits)\n\n{} atoms\n1 atom \
          types\n\n{:.16e} {:.16e} xlo xhi\n{:.16e} {:.16e} ylo yhi\n{:.16e} {:.16e} zlo zhi\n\nAtoms\n\n",
-        name,
+        what,
         rows.len(),
         b.xlo,
         b.xhi,

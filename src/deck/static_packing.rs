@@ -189,7 +189,12 @@ pub fn static_packing(
                 code.deck_file().into(),
                 render(code, "liggghts/in.static.j2", LIGGGHTS_STATIC, &ctx)?,
             ));
-            let data = packing_data(&ctx.scene, &ctx.bounds, grain.density, rows);
+            let data = packing_data(
+                &format!("the packing of {}", ctx.scene),
+                &ctx.bounds,
+                grain.density,
+                rows,
+            );
             files.push((ctx.packing_data.into(), data));
         }
     }
