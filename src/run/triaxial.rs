@@ -172,6 +172,14 @@ impl Ctx {
         self.saver.save(self.e.as_ref(), run, files, entries, name, stopped)
     }
 
+    /// A checkpoint at the start of a stage, when the run writes checkpoints at all.
+    fn checkpoint_at_stage_start(&mut self) -> Result<(), RunError> {
+        if self.saver.schedule.every.is_some() {
+            self.checkpoint(crate::checkpoint::FILE, None)?;
+        }
+        Ok(())
+    }
+
     fn checkpoint_if_due(&mut self) -> Result<(), RunError> {
         if self.saver.schedule.due(self.e.world().step) {
             self.checkpoint(crate::checkpoint::FILE, None)?;
@@ -282,7 +290,8 @@ pub(super) fn run(
                 started: Instant::now(),
             };
             let done = guard_final(&mut ctx, |ctx| {
-                prepare_stage(ctx, loaded, opts, &t, &full, from_file.is_some(), prepare_only)
+                let read = from_file.as_ref().map(|(_, rows)| rows.as_slice());
+                prepare_stage(ctx, loaded, opts, &t, &full, read, prepare_only)
             })?;
             if let Some(p) = done {
                 return Ok(Outcome::Prepared(p));
@@ -315,12 +324,12 @@ fn prepare_stage(
     opts: &RunOptions,
     t: &crate::scene::TriaxialCfg,
     full: &[f64],
-    from_file: bool,
+    from_file: Option<&[crate::io::packing::PackingRow]>,
     prepare_only: bool,
 ) -> Result<Option<Prepared>, RunError> {
     let scene = &loaded.scene;
     let max_steps = (scene.simulation.duration / ctx.e.world().dt).ceil() as u64;
-    if !from_file {
+    if from_file.is_none() {
         ctx.prog.growth_held = prepare(ctx, full, t, max_steps)?;
     }
     let e = ctx.e.as_mut();
@@ -336,9 +345,9 @@ fn prepare_stage(
     let prepared = opts.out_dir.join("prepared.csv");
     // A run from a prepared specimen passes it on as read (the other codes then start
     // from the very same positions, not from those one step later).
-    let rows = match &opts.prepared {
-        Some(dir) if from_file => super::read_prepared(dir)?.1,
-        _ => crate::io::packing::rows_of(&e.world().particles),
+    let rows = match from_file {
+        Some(rows) => rows.to_vec(),
+        None => crate::io::packing::rows_of(&e.world().particles),
     };
     crate::io::packing::write(&prepared, &rows).map_err(io_err(&prepared))?;
     let (prepared_height, prepared_radius, _, _) = pr::wall_stresses(e.world());
@@ -371,9 +380,7 @@ fn prepare_stage(
     // Servo updates count from here, as in the decks of the other codes.
     ctx.prog.servo.origin = ctx.e.world().step;
     ctx.prog.phase = Phase::Consolidate;
-    if ctx.saver.schedule.every.is_some() {
-        ctx.checkpoint(crate::checkpoint::FILE, None)?;
-    }
+    ctx.checkpoint_at_stage_start()?;
     Ok(None)
 }
 
@@ -471,19 +478,14 @@ fn stages(ctx: &mut Ctx, loaded: &LoadedScene, t: &crate::scene::TriaxialCfg) ->
         }
         start_shear(ctx, scene, t);
         ctx.prog.phase = Phase::Shear;
-        if ctx.saver.schedule.every.is_some() {
-            ctx.checkpoint(crate::checkpoint::FILE, None)?;
-        }
+        ctx.checkpoint_at_stage_start()?;
     }
     if ctx.prog.phase == Phase::Shear {
         shear(ctx, scene, t, target)?;
-        if let Some(d) = &scene.dissociation {
+        if scene.dissociation.is_some() {
             start_dissociation(ctx)?;
             ctx.prog.phase = Phase::Dissociate;
-            if ctx.saver.schedule.every.is_some() {
-                ctx.checkpoint(crate::checkpoint::FILE, None)?;
-            }
-            let _ = d;
+            ctx.checkpoint_at_stage_start()?;
         }
     }
     let dissociation = match &scene.dissociation {

@@ -53,11 +53,16 @@ fn stopped_problems(what: &str, out: &Path, stderr: &str, ok: bool, expect: &[St
         }
         Err(e) => problems.push(format!("{what}: series.csv: {e}")),
     }
-    // The final checkpoint is for inspection: resume refuses it (there is no
-    // checkpoint.bin without --checkpoint-every).
+    // The final checkpoint is for inspection: resume refuses it, even put in place of
+    // checkpoint.bin.
+    let _ = std::fs::copy(out.join("checkpoint-final.bin"), out.join("checkpoint.bin"));
     let o = hydem(30).args(["resume", out.to_str().unwrap()]).output().unwrap();
-    if o.status.success() {
-        problems.push(format!("{what}: resume of a stopped run succeeded"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    if o.status.success() || !err.contains("not resumable") {
+        problems.push(format!(
+            "{what}: resume of a stopped run did not refuse it: {}",
+            err.trim_end()
+        ));
     }
     problems
 }
