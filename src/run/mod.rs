@@ -604,6 +604,10 @@ pub struct TriaxialSummary {
     pub prepared_walls: [f64; 2],
     /// Porosity after consolidation (whole specimen).
     pub porosity_consolidated: f64,
+    /// Porosity after consolidation inside a cylinder two mean diameters clear of the
+    /// walls and platens (NaN when the specimen cannot hold one): PFC's measurement
+    /// region, the reading of the paper's porosities.
+    pub porosity_interior_consolidated: f64,
     /// Axial and radial stress at the end of consolidation, Pa.
     pub consolidated_stresses: [f64; 2],
     /// Steps of each stage: preparation, consolidation, shear.

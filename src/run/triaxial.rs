@@ -45,6 +45,7 @@ pub struct TriaxialProgress {
     prepared_walls: [f64; 2],
     consolidation_limit: u64,
     porosity_consolidated: f64,
+    porosity_interior: f64,
     consolidated: [f64; 2],
     stage_steps: [u64; 3],
     hydrate: Option<crate::protocol::hydrate::HydrateSummary>,
@@ -278,6 +279,7 @@ pub(super) fn run(
                     prepared_walls: [f64::NAN; 2],
                     consolidation_limit: 0,
                     porosity_consolidated: f64::NAN,
+                    porosity_interior: f64::NAN,
                     consolidated: [f64::NAN; 2],
                     stage_steps: [0; 3],
                     hydrate: None,
@@ -448,6 +450,29 @@ fn prepare(ctx: &mut Ctx, full: &[f64], t: &crate::scene::TriaxialCfg, max_steps
     Ok(growth_held)
 }
 
+/// Porosity inside a cylinder two mean grain diameters away from the cylindrical wall
+/// and from each platen (the PFC practice of a measurement region clear of the wall
+/// layers), of the specimen as it is; NaN when the specimen is too small to hold such a
+/// region (radius or height left below one mean diameter).
+fn interior_porosity(w: &crate::engine::World) -> f64 {
+    use crate::world::WallShape;
+    let p = &w.particles;
+    let d = 2.0 * p.radius.iter().sum::<f64>() / p.len().max(1) as f64;
+    let z = |k: usize| match &w.walls[k].shape {
+        WallShape::Plane { point, .. } => point.z,
+        WallShape::Cylinder { .. } => f64::NAN,
+    };
+    let (z0, z1) = (z(pr::BOTTOM) + 2.0 * d, z(pr::TOP) - 2.0 * d);
+    let WallShape::Cylinder { center, radius, .. } = &w.walls[pr::CYLINDER].shape else {
+        return f64::NAN;
+    };
+    let r = radius - 2.0 * d;
+    if !(r >= d && z1 - z0 >= d) {
+        return f64::NAN;
+    }
+    crate::measure::interior_porosity(p, *center, r, z0, z1)
+}
+
 /// Consolidation (from its start or a checkpoint in it), hydrate, shear, dissociation
 /// and the summary.
 fn stages(ctx: &mut Ctx, loaded: &LoadedScene, t: &crate::scene::TriaxialCfg) -> Result<TriaxialSummary, RunError> {
@@ -461,6 +486,7 @@ fn stages(ctx: &mut Ctx, loaded: &LoadedScene, t: &crate::scene::TriaxialCfg) ->
         e.compute_forces();
         let st = pr::state(e, &ctx.prog.reference).ok();
         ctx.prog.porosity_consolidated = st.as_ref().map(|s| s.porosity).unwrap_or(f64::NAN);
+        ctx.prog.porosity_interior = interior_porosity(e.world());
         if let Some(s) = &st {
             ctx.prog.reference = Reference::at(s);
         }
@@ -519,6 +545,7 @@ fn stages(ctx: &mut Ctx, loaded: &LoadedScene, t: &crate::scene::TriaxialCfg) ->
         growth_held_steps: p.growth_held,
         prepared_walls: p.prepared_walls,
         porosity_consolidated: p.porosity_consolidated,
+        porosity_interior_consolidated: p.porosity_interior,
         consolidated_stresses: p.consolidated,
         stage_steps: p.stage_steps,
         strain_rate: sh.rate,
