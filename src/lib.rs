@@ -37,6 +37,7 @@ pub mod guard;
 pub mod integrate;
 pub mod io;
 pub mod measure;
+pub mod paper;
 pub mod plot;
 pub mod protocol;
 pub mod run;

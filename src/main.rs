@@ -19,6 +19,20 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
+enum PaperAction {
+    /// Build the report from the finished runs of DIR (its manifest.json), after copying
+    /// in the finished runs of other directories (each holding <case id>/ run
+    /// directories or a runs/ of them), e.g. from other machines.
+    Collect {
+        /// The matrix directory (with manifest.json).
+        dir: PathBuf,
+        /// Directories to gather finished runs from.
+        #[arg(long, num_args = 1..)]
+        from: Vec<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
 enum Command {
     /// Run a scene (a preset name or a TOML file); the embedded default without one.
     Run {
@@ -91,6 +105,37 @@ enum Command {
         runs: Vec<PathBuf>,
         /// Output directory for csl.json, csl.md and the plots.
         #[arg(short, long, default_value = "hydem-csl")]
+        out: PathBuf,
+    },
+    /// Reproduce the study: run its matrix of triaxial tests (hydrate-free, distributed,
+    /// patchy, dissociation; finished runs are skipped, killed ones resumed), then write
+    /// paper-report.{md,html,json} and the figures. `hydem paper collect DIR` rebuilds the
+    /// report from finished runs (also gathered from other machines).
+    #[command(args_conflicts_with_subcommands = true)]
+    Paper {
+        #[command(subcommand)]
+        action: Option<PaperAction>,
+        /// Specimen scale: small (minutes per run) or full (the paper's D 10 x H 20 mm).
+        #[arg(long, default_value = "small")]
+        scale: String,
+        /// Runs at once, each on one thread (0: one per core).
+        #[arg(short, long, default_value_t = 0)]
+        jobs: usize,
+        /// Only the cases whose id contains one of these comma-separated patterns.
+        #[arg(long, default_value = "")]
+        only: String,
+        /// List the cases and exit.
+        #[arg(long)]
+        list: bool,
+        /// Instead of running: write a Slurm job array of the cases (manifest.json,
+        /// scenes/, cases.txt, paper.sbatch) into this directory.
+        #[arg(long)]
+        emit_slurm: Option<PathBuf>,
+        /// The hydem binary the Slurm tasks call (default: this one's absolute path).
+        #[arg(long)]
+        hydem: Option<String>,
+        /// Output directory (manifest, runs/, figures/, the report).
+        #[arg(short, long, default_value = "hydem-paper")]
         out: PathBuf,
     },
     /// Embedded scenes.
@@ -273,6 +318,125 @@ fn resolve(arg: &str) -> Result<LoadedScene> {
     Ok(scene::load(&path)?)
 }
 
+/// `hydem paper ...`: run (or emit, or collect) the matrix, then write the report.
+#[allow(clippy::too_many_arguments)]
+fn paper(
+    action: Option<PaperAction>,
+    scale: &str,
+    jobs: usize,
+    only: &str,
+    list: bool,
+    emit_slurm: Option<PathBuf>,
+    hydem_bin: Option<String>,
+    out: &std::path::Path,
+) -> Result<ExitCode> {
+    use hydem::paper;
+    let command: Vec<String> = std::env::args().collect();
+    let meta = |dir: &std::path::Path| {
+        vec![
+            format!("hydem {}", env!("CARGO_PKG_VERSION")),
+            format!("command: {}", command.join(" ")),
+            format!("report written {}", hydem::compare::report::now_utc()),
+            format!("directory: {}", dir.display()),
+            format!(
+                "machine: {} cores available",
+                std::thread::available_parallelism().map_or(1, |n| n.get())
+            ),
+        ]
+    };
+    let print_report = |rep: &paper::report::PaperReport, dir: &std::path::Path| {
+        use paper::report::Flag;
+        let count = |f: Flag| rep.numbers.iter().filter(|n| n.flag == f).count();
+        let claims = |f: Flag| rep.claims.iter().filter(|n| n.flag == f).count();
+        println!(
+            "paper report: {} numbers within tolerance, {} outside, {} not judged; claims {} true, {} false, {} not judged; {} figures; {}",
+            count(Flag::Pass),
+            count(Flag::Fail),
+            count(Flag::NotJudged),
+            claims(Flag::Pass),
+            claims(Flag::Fail),
+            claims(Flag::NotJudged),
+            rep.figures.len(),
+            dir.join("paper-report.md").display()
+        );
+    };
+    if let Some(PaperAction::Collect { dir, from }) = action {
+        for (id, src) in paper::gather(&dir, &from)? {
+            eprintln!("hydem: {id}: gathered from {}", src.display());
+        }
+        let rep = paper::report::write(&dir, &meta(&dir))?;
+        print_report(&rep, &dir);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let scale = paper::Scale::parse(scale)?;
+    let cases = paper::select(paper::matrix(scale)?, only)?;
+    if list {
+        for c in &cases {
+            println!(
+                "{:<34} {:<12} {:<5} sigma'o {:>4.2} MPa  Sh {:>3.0}%{}",
+                c.id,
+                format!("{:?}", c.group).to_lowercase(),
+                c.density.name(),
+                c.confining / 1e6,
+                100.0 * c.saturation,
+                c.clusters.map_or(String::new(), |k| format!("  {k} clusters"))
+            );
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    if let Some(dir) = emit_slurm {
+        let bin = match hydem_bin {
+            Some(b) => b,
+            None => std::env::current_exe()?.canonicalize()?.display().to_string(),
+        };
+        let files = paper::emit_slurm(scale, &cases, &dir, &bin)?;
+        println!(
+            "{} runs as a Slurm job array: {} (submit from {}; then hydem paper collect {})",
+            cases.len(),
+            files
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            dir.display(),
+            dir.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    let jobs = if jobs == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        jobs.min(256)
+    };
+    let t0 = std::time::Instant::now();
+    let log = |l: &str| eprintln!("hydem: {l}");
+    let outcomes = paper::run(scale, &cases, out, jobs, &log)?;
+    let failed: Vec<String> = cases
+        .iter()
+        .zip(&outcomes)
+        .filter_map(|(c, o)| match o {
+            paper::Outcome::Failed(why) => Some(format!("{}: {why}", c.id)),
+            _ => None,
+        })
+        .collect();
+    let mut m = meta(out);
+    m.push(format!(
+        "this invocation: {} runs ({} skipped as finished) on {jobs} jobs in {:.0} s wall",
+        cases.len(),
+        outcomes.iter().filter(|o| **o == paper::Outcome::Skipped).count(),
+        t0.elapsed().as_secs_f64()
+    ));
+    let rep = paper::report::write(out, &m)?;
+    print_report(&rep, out);
+    if !failed.is_empty() {
+        for f in &failed {
+            eprintln!("hydem: run failed: {f}");
+        }
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn real_main() -> Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
@@ -402,6 +566,16 @@ fn real_main() -> Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
+        Command::Paper {
+            action,
+            scale,
+            jobs,
+            only,
+            list,
+            emit_slurm,
+            hydem,
+            out,
+        } => paper(action, &scale, jobs, &only, list, emit_slurm, hydem, &out),
         Command::Scene { action } => {
             match action {
                 SceneAction::List => {

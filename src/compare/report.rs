@@ -307,7 +307,7 @@ fn run_rows(c: &Comparison) -> Vec<[String; 11]> {
         .collect()
 }
 
-fn md_table<const N: usize>(header: [&str; N], rows: &[[String; N]]) -> String {
+pub(crate) fn md_table<const N: usize>(header: [&str; N], rows: &[[String; N]]) -> String {
     let mut s = format!("| {} |\n|{}\n", header.join(" | "), "---|".repeat(N));
     for r in rows {
         let _ = writeln!(s, "| {} |", r.join(" | "));
@@ -315,14 +315,14 @@ fn md_table<const N: usize>(header: [&str; N], rows: &[[String; N]]) -> String {
     s
 }
 
-fn html_escape(s: &str) -> String {
+pub(crate) fn html_escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
 }
 
-fn html_table<const N: usize>(header: [&str; N], rows: &[[String; N]]) -> String {
+pub(crate) fn html_table<const N: usize>(header: [&str; N], rows: &[[String; N]]) -> String {
     let mut s = String::from("<table>\n<tr>");
     for h in header {
         let _ = write!(s, "<th>{}</th>", html_escape(h));

@@ -1,0 +1,166 @@
+//! `hydem paper` end to end on a two-run matrix: the runs, the report and its figures,
+//! skip-on-rerun (and a changed scene rerun), the Slurm job array and `paper collect`
+//! gathering the finished runs into another directory's report.
+
+mod common;
+
+use common::hydem;
+use hydem::paper::{self, report, Outcome, Scale};
+
+/// The two hydrate-free 1 MPa cases of the small matrix, sheared to 16% (the
+/// critical-state window starts at 15%) at twice the rate (test time: the small runs
+/// themselves are `hydem paper --scale small`).
+fn two_cases() -> Vec<paper::Case> {
+    let cases = paper::select(
+        paper::matrix(Scale::Small).unwrap(),
+        "free-dense-1mpa-small,free-loose-1mpa-small",
+    )
+    .unwrap();
+    assert_eq!(cases.len(), 2);
+    cases
+        .into_iter()
+        .map(|mut c| {
+            let mut l = c.loaded().unwrap();
+            let t = l.scene.triaxial.as_mut().unwrap();
+            t.axial_strain = 0.16;
+            t.inertial_number = Some(4e-3);
+            c.scene = l.scene.to_toml();
+            c
+        })
+        .collect()
+}
+
+fn mtime(p: &std::path::Path) -> std::time::SystemTime {
+    std::fs::metadata(p).unwrap().modified().unwrap()
+}
+
+#[test]
+fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("paper");
+    let cases = two_cases();
+    let log = |_: &str| {};
+
+    // 1. Run: both run, the report and the figures their runs allow are written.
+    let out = paper::run(Scale::Small, &cases, &dir, 2, &log).unwrap();
+    assert!(out.iter().all(|o| matches!(o, Outcome::Ran(_))), "{out:?}");
+    let rep = report::write(&dir, &["test".into()]).unwrap();
+    for f in [
+        "paper-report.md",
+        "paper-report.html",
+        "paper-report.json",
+        "manifest.json",
+    ] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    let row = |rep: &report::PaperReport, what: &str| {
+        rep.numbers
+            .iter()
+            .find(|n| n.what == what)
+            .cloned()
+            .unwrap_or_else(|| panic!("no row {what}"))
+    };
+    let dense = row(&rep, "porosity after 1 MPa, dense (interior)");
+    let ours = dense.ours.expect("the dense run gives the interior porosity");
+    assert!((0.3..0.45).contains(&ours), "{ours}");
+    assert_ne!(dense.flag, report::Flag::NotJudged);
+    // Rows whose runs are not in this matrix say so and are not judged.
+    let patchy = row(&rep, "patchy phi_cs, Sh = 50%");
+    assert!(patchy.ours.is_none() && patchy.flag == report::Flag::NotJudged);
+    let stems: Vec<&str> = rep.figures.iter().map(|f| f.0.as_str()).collect();
+    // The loose run writes Figure 9's snapshots; both give peak states (Figure 8a).
+    for s in ["fig9a-free-consolidated", "fig9b-free-q", "fig8a-peak-pq", "fig5-q"] {
+        assert!(stems.contains(&s), "{s} in {stems:?}");
+        for ext in ["svg", "png"] {
+            let f = dir.join("figures").join(format!("{s}.{ext}"));
+            assert!(std::fs::metadata(&f).unwrap().len() > 500, "{}", f.display());
+        }
+    }
+    let md = std::fs::read_to_string(dir.join("paper-report.md")).unwrap();
+    assert!(
+        md.contains("| porosity after 1 MPa, dense (interior) | 0.3610 |"),
+        "{md}"
+    );
+    assert!(md.contains("not drawn: fig12-cs-stress"), "missing figures are listed");
+    let html = std::fs::read_to_string(dir.join("paper-report.html")).unwrap();
+    assert!(html.contains("<svg") && html.contains("Published numbers beside ours"));
+
+    // 2. Rerun: nothing runs again, the run files stay as they were.
+    let summary = dir.join("runs/free-dense-1mpa-small/summary.json");
+    let before = mtime(&summary);
+    let again = paper::run(Scale::Small, &cases, &dir, 2, &log).unwrap();
+    assert_eq!(again, vec![Outcome::Skipped, Outcome::Skipped]);
+    assert_eq!(mtime(&summary), before);
+    // A changed scene is not the finished run: it runs again.
+    let mut changed = cases[..1].to_vec();
+    let mut l = changed[0].loaded().unwrap();
+    l.scene.triaxial.as_mut().unwrap().axial_strain = 0.17;
+    changed[0].scene = l.scene.to_toml();
+    let re = paper::run(Scale::Small, &changed, &dir, 1, &log).unwrap();
+    assert!(matches!(re[0], Outcome::Ran(_)), "{re:?}");
+    // Put the 16% run back for the collection below (the first run's scene again).
+    let re = paper::run(Scale::Small, &cases[..1], &dir, 1, &log).unwrap();
+    assert!(matches!(re[0], Outcome::Ran(_)), "{re:?}");
+    let rep = report::write(&dir, &[]).unwrap();
+
+    // 3. Past one machine: the Slurm array of the same runs in another directory,
+    // then `hydem paper collect` gathers the finished runs from the first.
+    let far = tmp.path().join("cluster");
+    let files = paper::emit_slurm(Scale::Small, &cases, &far, "/opt/hydem").unwrap();
+    assert_eq!(files.len(), 3);
+    let sbatch = std::fs::read_to_string(far.join("paper.sbatch")).unwrap();
+    assert!(sbatch.contains("#SBATCH --array=0-1"), "{sbatch}");
+    assert!(sbatch.contains("/opt/hydem run \"scenes/$id.toml\""), "{sbatch}");
+    let list = std::fs::read_to_string(far.join("cases.txt")).unwrap();
+    assert_eq!(list.lines().count(), 2);
+    assert!(far.join("scenes/free-loose-1mpa-small.toml").is_file());
+    let o = hydem(120)
+        .args(["paper", "collect"])
+        .arg(&far)
+        .arg("--from")
+        .arg(dir.join("runs"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert_eq!(stderr.matches("gathered from").count(), 2, "{stderr}");
+    let collected: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(far.join("paper-report.json")).unwrap()).unwrap();
+    let mine = serde_json::to_value(&rep.numbers).unwrap();
+    assert_eq!(collected["numbers"], mine, "the collected report has the same numbers");
+    // A second collect finds nothing new to gather.
+    let o = hydem(120).args(["paper", "collect"]).arg(&far).output().unwrap();
+    assert!(o.status.success());
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("gathered"));
+}
+
+#[test]
+fn paper_refuses_bad_options_with_one_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (args, needle) in [
+        (vec!["paper", "--scale", "huge", "--list"], "--scale"),
+        (vec!["paper", "--only", "no-such-case", "--list"], "--only"),
+    ] {
+        let o = hydem(60)
+            .args(&args)
+            .arg("-o")
+            .arg(tmp.path().join("x"))
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "{args:?}");
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(stderr.contains(needle), "{stderr}");
+        assert_eq!(common::one_line_error_problem(&stderr), None, "{stderr}");
+    }
+    // collect without a manifest names the file.
+    let o = hydem(60).args(["paper", "collect"]).arg(tmp.path()).output().unwrap();
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("manifest.json"), "{stderr}");
+    // A directory of another scale's matrix is refused.
+    let cases = two_cases();
+    let dir = tmp.path().join("m");
+    paper::emit_slurm(Scale::Small, &cases, &dir, "hydem").unwrap();
+    let e = paper::run(Scale::Full, &[], &dir, 1, &|_| {}).unwrap_err().to_string();
+    assert!(e.contains("--scale small") && e.contains("--scale full"), "{e}");
+}
