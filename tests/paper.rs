@@ -106,14 +106,26 @@ fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
     // 3. Past one machine: the Slurm array of the same runs in another directory,
     // then `hydem paper collect` gathers the finished runs from the first.
     let far = tmp.path().join("cluster");
-    let files = paper::emit_slurm(Scale::Small, &cases, &far, "/opt/hydem").unwrap();
+    let bin = std::path::PathBuf::from(env!("CARGO_BIN_EXE_hydem"));
+    let files = paper::emit_slurm(Scale::Small, &cases, &far, &bin.display().to_string()).unwrap();
     assert_eq!(files.len(), 3);
     let sbatch = std::fs::read_to_string(far.join("paper.sbatch")).unwrap();
     assert!(sbatch.contains("#SBATCH --array=0-1"), "{sbatch}");
-    assert!(sbatch.contains("/opt/hydem run \"scenes/$id.toml\""), "{sbatch}");
+    assert!(sbatch.contains("\" run \"scenes/$id.toml\""), "{sbatch}");
     let list = std::fs::read_to_string(far.join("cases.txt")).unwrap();
+    assert_eq!(list.lines().next(), Some("free-dense-1mpa-small -"), "{list}");
     assert_eq!(list.lines().count(), 2);
-    assert!(far.join("scenes/free-loose-1mpa-small.toml").is_file());
+    // Array task 0 as Slurm would start it (on "another machine": this directory).
+    let task = std::process::Command::new("bash")
+        .arg(far.join("paper.sbatch"))
+        .env("SLURM_ARRAY_TASK_ID", "0")
+        .env("SLURM_SUBMIT_DIR", &far)
+        .output()
+        .unwrap();
+    assert!(task.status.success(), "{}", String::from_utf8_lossy(&task.stderr));
+    let dense_hash = cases[0].hash().unwrap();
+    assert!(paper::finished(&far.join("runs/free-dense-1mpa-small"), &dense_hash));
+    assert!(!far.join("runs/free-loose-1mpa-small").exists());
     let o = hydem(120)
         .args(["paper", "collect"])
         .arg(&far)
@@ -123,11 +135,16 @@ fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
-    assert_eq!(stderr.matches("gathered from").count(), 2, "{stderr}");
+    // Only the loose run is missing there: it is gathered, the task's own run is kept.
+    assert_eq!(stderr.matches("gathered from").count(), 1, "{stderr}");
+    assert!(stderr.contains("free-loose-1mpa-small: gathered"), "{stderr}");
     let collected: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(far.join("paper-report.json")).unwrap()).unwrap();
     let mine = serde_json::to_value(&rep.numbers).unwrap();
-    assert_eq!(collected["numbers"], mine, "the collected report has the same numbers");
+    assert_eq!(
+        collected["numbers"], mine,
+        "the collected report (one run made by the Slurm task) has the same numbers"
+    );
     // A second collect finds nothing new to gather.
     let o = hydem(120).args(["paper", "collect"]).arg(&far).output().unwrap();
     assert!(o.status.success());

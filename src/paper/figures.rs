@@ -533,14 +533,11 @@ fn snapshot_near_q(run: &RunData, q: f64) -> Result<(u64, f64), String> {
     let steps = snapshot_steps(run);
     let cols = read_columns(&run.dir.join("series.csv"), &["stage", "step", "q"])?;
     let mut best: Option<(u64, f64)> = None;
-    for i in 0..cols[0].len() {
-        if cols[0][i] != 2.0 {
-            continue;
-        }
-        let s = cols[1][i] as u64;
-        let nearer = best.map_or(true, |(_, b)| (cols[2][i] - q).abs() < (b - q).abs());
-        if steps.binary_search(&s).is_ok() && nearer {
-            best = Some((s, cols[2][i]));
+    for ((&stage, &step), &qi) in cols[0].iter().zip(&cols[1]).zip(&cols[2]) {
+        let s = step as u64;
+        let nearer = best.map_or(true, |(_, b)| (qi - q).abs() < (b - q).abs());
+        if stage == 2.0 && steps.binary_search(&s).is_ok() && nearer {
+            best = Some((s, qi));
         }
     }
     best.ok_or_else(|| {

@@ -622,9 +622,9 @@ pub fn emit_slurm(scale: Scale, cases: &[Case], dir: &Path, hydem: &str) -> Resu
          extra=()\n\
          [ \"$chains\" = chains ] && extra=(--vtk-every 1)\n\
          if [ -f \"runs/$id/{ck}\" ]; then\n  \
-           exec {hydem} resume \"runs/$id\" -j 1 -q\n\
+           exec \"{hydem}\" resume \"runs/$id\" -j 1 -q\n\
          fi\n\
-         exec {hydem} run \"scenes/$id.toml\" -o \"runs/$id\" -j 1 -q --checkpoint-every {every} \"${{extra[@]}}\"\n",
+         exec \"{hydem}\" run \"scenes/$id.toml\" -o \"runs/$id\" -j 1 -q --checkpoint-every {every} ${{extra[@]+\"${{extra[@]}}\"}}\n",
         scale = scale.name(),
         last = n.saturating_sub(1),
         hours = match scale {
