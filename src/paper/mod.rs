@@ -714,9 +714,11 @@ mod tests {
             let expect_n = if c.density == Density::Dense { 0.402 } else { 0.532 };
             assert_eq!(t.porosity, Some(expect_n), "{}", c.id);
         }
-        // The hydrate-free cases are the presets, so `hydem run PRESET` is the same run.
-        let free = cases.iter().find(|c| c.id == "free-dense-1mpa-small").unwrap();
-        let p = presets::find("dense-1mpa-small").unwrap();
+        // At full scale the hydrate-free cases are the presets, so `hydem run PRESET` is
+        // the same run (at small scale their shear rate is the small matrix's).
+        let full = matrix(Scale::Full).unwrap();
+        let free = full.iter().find(|c| c.id == "free-dense-1mpa").unwrap();
+        let p = presets::find("dense-1mpa").unwrap();
         let preset = LoadedScene {
             scene: scene::parse(p.toml, p.name).unwrap(),
             base_dir: ".".into(),
