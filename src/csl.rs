@@ -228,7 +228,7 @@ pub fn csl(run_dirs: &[PathBuf], out: &Path) -> Result<CslReport, CslError> {
 
 /// About 4 significant digits: fixed notation for magnitudes in [1e-3, 1e5),
 /// scientific outside.
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     if !v.is_finite() {
         return format!("{v}");
     }

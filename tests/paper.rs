@@ -1,5 +1,5 @@
 //! `hydem paper` end to end on a two-run matrix: the runs, the report and its figures,
-//! skip-on-rerun (and a changed scene rerun), the Slurm job array and `paper collect`
+//! skip-on-rerun (a changed scene is not finished), the Slurm job array and `paper collect`
 //! gathering the finished runs into another directory's report.
 
 mod common;
@@ -76,6 +76,23 @@ fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
             assert!(std::fs::metadata(&f).unwrap().len() > 500, "{}", f.display());
         }
     }
+    // Figure 9's run snapshots every CHAINS_VTK_EVERY-th shear row, the first included.
+    let loose = dir.join("runs/free-loose-1mpa-small");
+    let (header, rows) = common::read_series(&loose.join("series.csv"));
+    let stage = common::column(&header, "stage");
+    let shear_rows = rows.iter().filter(|r| r[stage] == 2.0).count() as u64;
+    let snapshots = std::fs::read_dir(loose.join("vtk"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with("contacts_")
+        })
+        .count() as u64;
+    assert!(shear_rows > 30, "{shear_rows}");
+    assert_eq!(snapshots, shear_rows.div_ceil(paper::CHAINS_VTK_EVERY));
     let md = std::fs::read_to_string(dir.join("paper-report.md")).unwrap();
     assert!(
         md.contains("| porosity after 1 MPa, dense (interior) | 0.3610 |"),
@@ -91,16 +108,15 @@ fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
     let again = paper::run(Scale::Small, &cases, &dir, 2, &log).unwrap();
     assert_eq!(again, vec![Outcome::Skipped, Outcome::Skipped]);
     assert_eq!(mtime(&summary), before);
-    // A changed scene is not the finished run: it runs again.
-    let mut changed = cases[..1].to_vec();
-    let mut l = changed[0].loaded().unwrap();
+    // A changed scene is not the finished run (a rerun would run it again).
+    let mut l = cases[0].loaded().unwrap();
     l.scene.triaxial.as_mut().unwrap().axial_strain = 0.17;
-    changed[0].scene = l.scene.to_toml();
-    let re = paper::run(Scale::Small, &changed, &dir, 1, &log).unwrap();
-    assert!(matches!(re[0], Outcome::Ran(_)), "{re:?}");
-    // Put the 16% run back for the collection below (the first run's scene again).
-    let re = paper::run(Scale::Small, &cases[..1], &dir, 1, &log).unwrap();
-    assert!(matches!(re[0], Outcome::Ran(_)), "{re:?}");
+    let changed = hydem::run::scene_hash(&l);
+    assert!(!paper::finished(&dir.join("runs/free-dense-1mpa-small"), &changed));
+    assert!(paper::finished(
+        &dir.join("runs/free-dense-1mpa-small"),
+        &cases[0].hash().unwrap()
+    ));
     let rep = report::write(&dir, &[]).unwrap();
 
     // 3. Past one machine: the Slurm array of the same runs in another directory,

@@ -542,7 +542,7 @@ fn snapshot_near_q(run: &RunData, q: f64) -> Result<(u64, f64), String> {
     }
     best.ok_or_else(|| {
         format!(
-            "{}: no snapshot at a shear row (run with --vtk-every 1)",
+            "{}: no snapshot at a shear row (run with --vtk-every)",
             run.dir.display()
         )
     })

@@ -25,6 +25,10 @@ use std::path::{Path, PathBuf};
 /// Steps between two checkpoints of a matrix run (a resumed run loses at most this).
 pub const CHECKPOINT_EVERY: u64 = 200_000;
 
+/// Series rows between two VTK snapshots of a Figure 9 run (every 0.8% of axial strain
+/// with the presets' rows).
+pub const CHAINS_VTK_EVERY: u64 = 2;
+
 /// Format version of `manifest.json`.
 pub const MANIFEST_VERSION: u32 = 1;
 
@@ -152,7 +156,8 @@ pub struct Case {
     pub boundary: Option<Boundary>,
     /// Deviatoric stress at which dissociation starts, Pa.
     pub deviatoric: Option<f64>,
-    /// Whether the run writes VTK snapshots at every series row (Figure 9's force chains).
+    /// Whether the run writes VTK snapshots every [`CHAINS_VTK_EVERY`] series rows
+    /// (Figure 9's force chains).
     pub chains: bool,
     /// The scene, canonical TOML.
     pub scene: String,
@@ -524,7 +529,7 @@ pub fn run_case(case: &Case, runs_dir: &Path) -> Outcome {
                 out_dir: dir.clone(),
                 threads: 1,
                 quiet: true,
-                vtk_every: case.chains.then_some(1),
+                vtk_every: case.chains.then_some(CHAINS_VTK_EVERY),
                 prepared: None,
                 checkpoint_every: Some(CHECKPOINT_EVERY),
             };
@@ -620,7 +625,7 @@ pub fn emit_slurm(scale: Scale, cases: &[Case], dir: &Path, hydem: &str) -> Resu
          read -r id chains < <(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" cases.txt)\n\
          if [ -f \"runs/$id/summary.json\" ]; then echo \"$id: finished before\"; exit 0; fi\n\
          extra=()\n\
-         [ \"$chains\" = chains ] && extra=(--vtk-every 1)\n\
+         [ \"$chains\" = chains ] && extra=(--vtk-every {vtk})\n\
          if [ -f \"runs/$id/{ck}\" ]; then\n  \
            exec \"{hydem}\" resume \"runs/$id\" -j 1 -q\n\
          fi\n\
@@ -633,6 +638,7 @@ pub fn emit_slurm(scale: Scale, cases: &[Case], dir: &Path, hydem: &str) -> Resu
         },
         ck = crate::checkpoint::FILE,
         every = CHECKPOINT_EVERY,
+        vtk = CHAINS_VTK_EVERY,
     );
     let sb = dir.join("paper.sbatch");
     std::fs::write(&sb, script).map_err(io_err(&sb))?;

@@ -9,6 +9,7 @@
 use super::{figures, Case, Density, Group, Manifest, PaperError};
 use crate::analysis::{self, CsPoint, CslFit, TestMetrics};
 use crate::compare::report::{html_escape, html_table, md_table};
+use crate::csl::num as sig;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -315,22 +316,6 @@ pub fn fit_e50(points: &[(f64, f64, f64)]) -> Option<E50Fit> {
         rms_rel: (cost / pts.len() as f64).sqrt(),
         n: pts.len(),
     })
-}
-
-/// About 4 significant digits.
-pub fn sig(v: f64) -> String {
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let mag = v.abs().log10().floor();
-    if (-3.0..6.0).contains(&mag) {
-        format!("{v:.*}", (3.0 - mag).max(0.0) as usize)
-    } else {
-        format!("{v:.3e}")
-    }
 }
 
 /// Finders over the runs.

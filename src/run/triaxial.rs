@@ -709,7 +709,6 @@ fn shear(
         let mut sh = ctx.prog.shear.take().expect("shear started");
         ctx.e.compute_forces();
         ctx.e.world_mut().walls[pr::TOP].velocity = V3::new(0.0, 0.0, -sh.v_platen);
-        let step = ctx.e.world().step;
         let row = match ctx.row(Stage::Shear) {
             Ok(row) => row,
             Err(err) => {
@@ -718,8 +717,9 @@ fn shear(
             }
         };
         if let Some(w) = ctx.vtk.as_mut() {
-            // Snapshots at series rows (after the guards): every `vtk_every` rows.
-            if (step - sh.shear_start) % (sh.steps_per_output * ctx.vtk_every) < sh.steps_per_output / 10 + 1 {
+            // Snapshots at series rows (after the guards): every `vtk_every` shear rows,
+            // counted (the steps between rows change when broken bonds lengthen the step).
+            if sh.curve.eps_a.len() as u64 % ctx.vtk_every == 0 {
                 w.snapshot(ctx.e.as_ref()).map_err(io_err(&ctx.saver.dir))?;
             }
         }
