@@ -553,7 +553,7 @@ pub fn build(scale: super::Scale, runs: &[RunData]) -> PaperReport {
                 ours.map(|o| o * scale_to),
                 unit,
                 None,
-                "fitted to our distributed runs (Sh 0-50%, three stresses); shown, not judged: the four are correlated, the equation is judged below",
+                "fitted to our distributed runs of this porosity (every Sh and stress the matrix has); shown, not judged: the four are correlated, the equation is judged below",
             ));
         }
         // The two equations compared where the matrix has runs.
