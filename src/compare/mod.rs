@@ -169,43 +169,18 @@ pub fn load_run(dir: &Path, options: &analysis::Options) -> Result<RunRecord, Co
 
 /// The shear rows (stage 2) of a `series.csv`, with eps_a strictly increasing.
 pub fn read_shear_curve(path: &Path) -> Result<Curve, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| format!("{}: no column {name}", path.display()))
-    };
-    let (st, ea, ev, p, q, e) = (
-        col("stage")?,
-        col("eps_a")?,
-        col("eps_v")?,
-        col("p")?,
-        col("q")?,
-        col("void_ratio")?,
-    );
+    let cols = crate::io::series::read_columns(path, &["stage", "eps_a", "eps_v", "p", "q", "void_ratio"])?;
     let mut c = Curve::default();
-    for (k, line) in lines.enumerate() {
-        let v: Vec<f64> = line.split(',').map(|x| x.trim().parse().unwrap_or(f64::NAN)).collect();
-        if v.len() != header.len() {
-            return Err(format!(
-                "{}: line {} has {} fields, the header {}",
-                path.display(),
-                k + 2,
-                v.len(),
-                header.len()
-            ));
-        }
-        if v[st] != 2.0 || c.eps_a.last().is_some_and(|&last| v[ea] <= last) {
+    let rows = (0..cols[0].len()).map(|i| [0, 1, 2, 3, 4, 5].map(|k| cols[k][i]));
+    for [stage, ea, ev, p, q, e] in rows {
+        if stage != 2.0 || c.eps_a.last().is_some_and(|&last| ea <= last) {
             continue;
         }
-        c.eps_a.push(v[ea]);
-        c.eps_v.push(v[ev]);
-        c.p.push(v[p]);
-        c.q.push(v[q]);
-        c.e.push(v[e]);
+        c.eps_a.push(ea);
+        c.eps_v.push(ev);
+        c.p.push(p);
+        c.q.push(q);
+        c.e.push(e);
     }
     Ok(c)
 }

@@ -81,3 +81,38 @@ pub fn truncate_to(path: &Path, bytes: u64) -> std::io::Result<File> {
     drop(f);
     std::fs::OpenOptions::new().append(true).open(path)
 }
+
+/// The columns `names` of a `series.csv` (every row, every stage), in that order.
+/// Errors name the file: unreadable, a column missing, or a row whose field count is
+/// not the header's (line number given). Unparsable fields read as NaN.
+pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let idx: Vec<usize> = names
+        .iter()
+        .map(|n| {
+            header
+                .iter()
+                .position(|h| h == n)
+                .ok_or_else(|| format!("{}: no column {n}", path.display()))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut cols = vec![Vec::new(); names.len()];
+    for (k, line) in lines.enumerate() {
+        let v: Vec<&str> = line.split(',').collect();
+        if v.len() != header.len() {
+            return Err(format!(
+                "{}: line {} has {} fields, the header {}",
+                path.display(),
+                k + 2,
+                v.len(),
+                header.len()
+            ));
+        }
+        for (c, &i) in cols.iter_mut().zip(&idx) {
+            c.push(v[i].trim().parse().unwrap_or(f64::NAN));
+        }
+    }
+    Ok(cols)
+}

@@ -5,6 +5,7 @@
 
 use super::report::{csl_of, E50Fit, PaperReport, RunData, Runs};
 use super::{Density, Group};
+use crate::io::series::read_columns;
 use crate::plot::{Chart, Series};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -16,33 +17,6 @@ pub struct Figure {
     pub stem: String,
     /// Caption.
     pub caption: String,
-}
-
-/// Columns of a whole `series.csv` (every stage), by name.
-pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let idx: Vec<usize> = names
-        .iter()
-        .map(|n| {
-            header
-                .iter()
-                .position(|h| h == n)
-                .ok_or_else(|| format!("{}: no column {n}", path.display()))
-        })
-        .collect::<Result<_, _>>()?;
-    let mut cols = vec![Vec::new(); names.len()];
-    for line in lines {
-        let v: Vec<&str> = line.split(',').collect();
-        if v.len() != header.len() {
-            continue;
-        }
-        for (c, &i) in cols.iter_mut().zip(&idx) {
-            c.push(v[i].trim().parse().unwrap_or(f64::NAN));
-        }
-    }
-    Ok(cols)
 }
 
 fn pct(v: f64) -> f64 {
@@ -70,7 +44,10 @@ fn curves(runs: &[(String, &RunData)], title: &str, y: &str) -> Result<(Chart, C
         y_label,
     );
     for (label, r) in runs {
-        let c = crate::compare::read_shear_curve(&r.dir.join("series.csv"))?;
+        let c = r
+            .curve
+            .as_ref()
+            .ok_or_else(|| format!("{}: no shear curve", r.case.id))?;
         let q: Vec<(f64, f64)> = c.eps_a.iter().zip(&c.q).map(|(a, q)| (pct(*a), q / 1e6)).collect();
         let other: Vec<(f64, f64)> = if y == "e" {
             c.eps_a.iter().zip(&c.e).map(|(a, e)| (pct(*a), *e)).collect()
@@ -296,7 +273,7 @@ pub fn all(r: &Runs, rep: &PaperReport, dir: &Path) -> (Vec<Figure>, Vec<String>
 fn fig8(r: &Runs) -> (Result<Chart, String>, Result<Chart, String>) {
     let peak_state = |x: &RunData| -> Option<(f64, f64)> {
         let m = x.m()?;
-        let c = crate::compare::read_shear_curve(&x.dir.join("series.csv")).ok()?;
+        let c = x.curve.as_ref()?;
         let i = c.eps_a.iter().position(|&a| a >= m.eps_a_at_peak)?;
         Some((c.p[i] / 1e6, m.peak_q / 1e6))
     };

@@ -26,6 +26,8 @@ pub struct RunData {
     pub dir: PathBuf,
     /// `summary.json`, when the run finished with its case's scene.
     pub summary: Option<serde_json::Value>,
+    /// The shear curve (stage 2 rows of `series.csv`) of a finished run.
+    pub curve: Option<analysis::Curve>,
     /// Metrics of the shear curve (or why there are none).
     pub metrics: Result<TestMetrics, String>,
 }
@@ -36,9 +38,8 @@ impl RunData {
         self.metrics.as_ref().ok()
     }
 
-    /// A number of `summary.json` by a dotted path (`dissociation.failed` is not a
-    /// number: see [`RunData::flag`]).
-    pub fn num(&self, path: &str) -> Option<f64> {
+    /// A value of `summary.json` by a dotted path (`dissociation.strains.0.1`).
+    fn get(&self, path: &str) -> Option<&serde_json::Value> {
         let mut v = self.summary.as_ref()?;
         for k in path.split('.') {
             v = match k.parse::<usize>() {
@@ -46,16 +47,17 @@ impl RunData {
                 Err(_) => v.get(k)?,
             };
         }
-        v.as_f64()
+        Some(v)
+    }
+
+    /// A number of `summary.json` by a dotted path.
+    pub fn num(&self, path: &str) -> Option<f64> {
+        self.get(path)?.as_f64()
     }
 
     /// A boolean of `summary.json` by a dotted path.
     pub fn flag(&self, path: &str) -> Option<bool> {
-        let mut v = self.summary.as_ref()?;
-        for k in path.split('.') {
-            v = v.get(k)?;
-        }
-        v.as_bool()
+        self.get(path)?.as_bool()
     }
 
     /// Wall time of the run, s.
@@ -80,16 +82,20 @@ pub fn load(dir: &Path) -> Result<(Manifest, Vec<RunData>), PaperError> {
         } else {
             None
         };
-        let metrics = match &summary {
+        let curve = match &summary {
             None if rd.join("summary.json").exists() => Err("its summary.json is of another scene".to_string()),
             None => Err("not run (or not finished)".to_string()),
-            Some(_) => crate::compare::read_shear_curve(&rd.join("series.csv"))
-                .and_then(|curve| analysis::metrics(&curve, &opts).map_err(|e| e.to_string())),
+            Some(_) => crate::compare::read_shear_curve(&rd.join("series.csv")),
         };
+        let metrics = curve
+            .as_ref()
+            .map_err(Clone::clone)
+            .and_then(|c| analysis::metrics(c, &opts).map_err(|e| e.to_string()));
         out.push(RunData {
             case: c.clone(),
             dir: rd,
             summary,
+            curve: curve.ok(),
             metrics,
         });
     }
@@ -753,7 +759,7 @@ pub fn build(scale: super::Scale, runs: &[RunData]) -> PaperReport {
     let loose: Vec<(f64, f64)> = super::STRESSES
         .iter()
         .filter_map(|&s| r.free(Density::Loose, s))
-        .filter_map(|x| crate::compare::read_shear_curve(&x.dir.join("series.csv")).ok())
+        .filter_map(|x| x.curve.as_ref())
         .map(|c| {
             let max = c.eps_v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             (max, c.eps_v.last().copied().unwrap_or(f64::NAN))
