@@ -139,6 +139,11 @@ enum Command {
         /// The hydem binary the Slurm tasks call (default: this one's absolute path).
         #[arg(long)]
         hydem: Option<String>,
+        /// Run the matrix under a reading of the fidelity study (docs/fidelity.md; the
+        /// atoms of `hydem calibrate --readings`, e.g. kn-3e6): the sand, platens and
+        /// membrane take it, hydrate keeps Table 1. Default: the literal reading.
+        #[arg(long)]
+        reading: Option<String>,
         /// Output directory (manifest, runs/, figures/, the report).
         #[arg(short, long, default_value = "hydem-paper")]
         out: PathBuf,
@@ -372,6 +377,7 @@ fn paper(
     list: bool,
     emit_slurm: Option<PathBuf>,
     hydem_bin: Option<String>,
+    reading: Option<&str>,
     out: &std::path::Path,
 ) -> Result<ExitCode> {
     use hydem::paper;
@@ -413,10 +419,22 @@ fn paper(
         return Ok(ExitCode::SUCCESS);
     }
     let scale = paper::Scale::parse(scale)?;
-    let cases = paper::select(paper::matrix(scale)?, only)?;
+    let mut cases = paper::select(paper::matrix(scale)?, only)?;
+    let reading = match reading {
+        Some(r) => {
+            let r = paper::calibrate::Reading::parse(r)?;
+            cases = cases
+                .iter()
+                .map(|c| r.applied(c, c.id.clone(), None))
+                .collect::<Result<_, _>>()?;
+            (!r.atoms.is_empty()).then_some(r.id)
+        }
+        None => None,
+    };
+    let reading = reading.as_deref();
     if list {
-        for c in &cases {
-            println!(
+        print_lines(cases.iter().map(|c| {
+            format!(
                 "{:<34} {:<12} {:<5} sigma'o {:>4.2} MPa  Sh {:>3.0}%{}",
                 c.id,
                 format!("{:?}", c.group).to_lowercase(),
@@ -424,8 +442,8 @@ fn paper(
                 c.confining / 1e6,
                 100.0 * c.saturation,
                 c.clusters.map_or(String::new(), |k| format!("  {k} clusters"))
-            );
-        }
+            )
+        }));
         return Ok(ExitCode::SUCCESS);
     }
     if let Some(dir) = emit_slurm {
@@ -433,7 +451,7 @@ fn paper(
             Some(b) => b,
             None => std::env::current_exe()?.canonicalize()?.display().to_string(),
         };
-        let files = paper::emit_slurm(scale, &cases, &dir, &bin)?;
+        let files = paper::emit_slurm(scale, reading, &cases, &dir, &bin)?;
         println!(
             "{} runs as a Slurm job array: {} (submit from {}; then hydem paper collect {})",
             cases.len(),
@@ -456,7 +474,7 @@ fn paper(
     let log = |l: &str| eprintln!("hydem: {l}");
     // One matrix run per directory at a time.
     let _lock = hydem::run::outdir::DirLock::acquire(out, &command.join(" "))?;
-    let outcomes = paper::run(scale, &cases, out, jobs, &log)?;
+    let outcomes = paper::run(scale, reading, &cases, out, jobs, &log)?;
     let failed: Vec<String> = cases
         .iter()
         .zip(&outcomes)
@@ -511,9 +529,7 @@ fn calibrate(
         let seed_list: Vec<u64> = (1..=seeds).collect();
         let cases = cal::matrix(scale, &parsed, &seed_list, only)?;
         if list {
-            for c in &cases {
-                println!("{:<60} {}", c.case.id, c.reading);
-            }
+            print_lines(cases.iter().map(|c| format!("{:<60} {}", c.case.id, c.reading)));
             return Ok(ExitCode::SUCCESS);
         }
         let todo: Vec<String> = cases.iter().map(|c| c.case.id.clone()).collect();
@@ -547,11 +563,12 @@ fn calibrate(
     let best = cal::ranked(&table);
     if let Some(b) = best.first() {
         println!(
-            "{} readings x {} variants; best by the criterion: {} ({}), {} of {} numbers within tolerance, rms {:.2}; {:.0} s; table in {}",
+            "{} readings x {} variants; best by the criterion: {} ({}{}), {} of {} numbers within tolerance, rms {:.2}; {:.0} s; table in {}",
             table.rows.len() / cal::VARIANTS.len(),
             cal::VARIANTS.len(),
             b.reading,
             b.variant,
+            if b.complete() { "" } else { "; incomplete: no reading has all its runs finished" },
             b.within,
             table.numbers.len(),
             b.rms.unwrap_or(f64::NAN),
@@ -702,8 +719,19 @@ fn real_main() -> Result<ExitCode> {
             list,
             emit_slurm,
             hydem,
+            reading,
             out,
-        } => paper(action, &scale, jobs, &only, list, emit_slurm, hydem, &out),
+        } => paper(
+            action,
+            &scale,
+            jobs,
+            &only,
+            list,
+            emit_slurm,
+            hydem,
+            reading.as_deref(),
+            &out,
+        ),
         Command::Calibrate {
             scale,
             readings,
@@ -717,9 +745,15 @@ fn real_main() -> Result<ExitCode> {
         Command::Scene { action } => {
             match action {
                 SceneAction::List => {
-                    for p in presets::PRESETS {
-                        println!("{:<24} {}", p.name, p.about);
-                    }
+                    let head = format!(
+                        "# Plain names: the paper read literally (Table 1 as written). `paper-` names: the reading \
+                         {} that the fidelity study's criterion chose (docs/fidelity.md), beside them.",
+                        presets::PAPER_READING
+                    );
+                    print_lines(
+                        std::iter::once(head)
+                            .chain(presets::PRESETS.iter().map(|p| format!("{:<24} {}", p.name, p.about))),
+                    );
                 }
                 SceneAction::Show { name } => match presets::find(&name) {
                     Some(p) => print!("{}", p.toml),
@@ -968,6 +1002,17 @@ fn real_main() -> Result<ExitCode> {
                 println!("a run would be refused: it {why}; `hydem run --force` runs it anyway");
             }
             Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+/// Print `lines` to stdout, stopping quietly when the reader has gone (`| head`).
+fn print_lines(lines: impl Iterator<Item = String>) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    for l in lines {
+        if writeln!(out, "{l}").is_err() {
+            return;
         }
     }
 }

@@ -40,18 +40,26 @@ use std::path::{Path, PathBuf};
 /// Version of `calibrate.json`.
 pub const CALIBRATION_VERSION: u32 = 1;
 
-/// The readings run when none are named.
+/// The readings run when none are named: the study of docs/fidelity.md (the stiffness
+/// sweep, the rule, loading, damping, the loose preparation and the combinations the
+/// first sweep called for).
 pub const DEFAULT_READINGS: &[&str] = &[
     "literal",
     "kn-3e6",
     "kn-1e6",
     "kn-3e5",
+    "kn-2e5",
     "kn-1e5",
     "contact-rule",
     "fixed-rate",
     "viscous-0.1",
     "loose-cf0.2",
-    "loose-cf0.1",
+    "kn-1e5+fixed-rate",
+    "kn-3e6+loose-cf0.2",
+    "kn-2e5+dense-cf0.1+loose-cf0.3",
+    "kn-1.5e5+dense-cf0.3+loose-cf0.3",
+    "kn-1e5+dense-cf0.2+loose-cf0.3",
+    "kappa-300",
 ];
 
 /// The measurement variants every reading is read in: the region of e (`whole`,
@@ -189,20 +197,24 @@ impl Reading {
         }
     }
 
-    /// Apply the reading to a hydrate-free scene of `density` at `sigma`.
+    /// Apply the reading to a scene of `density` at `sigma`. The stiffness atoms set
+    /// the sand, platens and membrane; a hydrate material and its bonds keep Table 1's
+    /// values (the paper gives them apart from the sand's).
     pub fn apply(&self, s: &mut Scene, density: Density, sigma: f64) -> Result<(), PaperError> {
         let bad = || PaperError::Invalid(format!("reading `{}`: a scene without [triaxial]", self.id));
         if self.atoms.contains(&Atom::ContactRule) {
             s.contact.stiffness_rule = StiffnessRule::Contact;
         }
+        let hydrate = s.hydrate.as_ref().and_then(|h| h.material.clone());
+        let set_stiffness = |s: &mut Scene, k: f64| {
+            for m in s.materials.iter_mut().filter(|m| Some(&m.name) != hydrate.as_ref()) {
+                m.kn = Some(k);
+                m.ks = Some(k);
+            }
+        };
         for a in &self.atoms {
             match *a {
-                Atom::Stiffness(k) => {
-                    for m in &mut s.materials {
-                        m.kn = Some(k);
-                        m.ks = Some(k);
-                    }
-                }
+                Atom::Stiffness(k) => set_stiffness(s, k),
                 Atom::Kappa(kappa) => {
                     let t = s.triaxial.as_ref().ok_or_else(bad)?;
                     let d = 0.5 * (t.diameter_min + t.diameter_max);
@@ -211,10 +223,7 @@ impl Reading {
                         StiffnessRule::Ball => 2.0 * contact,
                         StiffnessRule::Contact => contact,
                     };
-                    for m in &mut s.materials {
-                        m.kn = Some(k);
-                        m.ks = Some(k);
-                    }
+                    set_stiffness(s, k);
                 }
                 Atom::ContactRule => {}
                 Atom::FixedRate => {
@@ -256,6 +265,23 @@ impl Reading {
             }
         }
         Ok(())
+    }
+}
+
+impl Reading {
+    /// The case `c` of the paper's matrix (any group) under this reading as case `id`
+    /// (the scene's name too), with the specimen seed set to `seed` if given.
+    pub fn applied(&self, c: &Case, id: String, seed: Option<u64>) -> Result<Case, PaperError> {
+        let mut s = crate::scene::parse(&c.scene, &c.id).map_err(|e| PaperError::Scene {
+            id: c.id.clone(),
+            msg: e.to_string(),
+        })?;
+        self.apply(&mut s, c.density, c.confining)?;
+        if let (Some(seed), Some(t)) = (seed, s.triaxial.as_mut()) {
+            t.seed = seed;
+        }
+        let (id, scene) = super::finish(id, s)?;
+        Ok(Case { id, scene, ..c.clone() })
     }
 }
 
@@ -353,20 +379,8 @@ pub fn matrix(scale: Scale, readings: &[Reading], seeds: &[u64], only: &str) -> 
     for r in readings {
         for &seed in seeds {
             for c in &free {
-                let mut s = crate::scene::parse(&c.scene, &c.id).map_err(|e| PaperError::Scene {
-                    id: c.id.clone(),
-                    msg: e.to_string(),
-                })?;
-                r.apply(&mut s, c.density, c.confining)?;
-                if let Some(t) = s.triaxial.as_mut() {
-                    t.seed = seed;
-                }
-                let id = format!("{}--{}-s{seed}", r.id, c.id);
-                let (id, text) = super::finish(id, s)?;
-                let mut case = c.clone();
-                case.id = id;
+                let mut case = r.applied(c, format!("{}--{}-s{seed}", r.id, c.id), Some(seed))?;
                 case.seed = seed;
-                case.scene = text;
                 case.chains = false;
                 out.push(CalCase {
                     reading: r.id.clone(),
@@ -691,12 +705,22 @@ pub fn table(out: &Path) -> Result<Calibration, PaperError> {
     })
 }
 
-/// The rows in the order of the decision criterion of docs/fidelity.md: most numbers
-/// within tolerance first, then the smallest rms of the errors in tolerances.
+impl Row {
+    /// Whether every run of the reading finished: only such a reading can be chosen
+    /// (a run stopped by a guard has no result, and a mean over the seeds that
+    /// survived is biased towards them; docs/fidelity.md, amendment).
+    pub fn complete(&self) -> bool {
+        self.runs[0] > 0 && self.runs[1] == self.runs[0]
+    }
+}
+
+/// The rows in the order of the decision criterion of docs/fidelity.md: the readings
+/// whose runs all finished first, then most numbers within tolerance, then the
+/// smallest rms of the errors in tolerances.
 pub fn ranked(c: &Calibration) -> Vec<&Row> {
     let mut v: Vec<&Row> = c.rows.iter().collect();
     v.sort_by(|a, b| {
-        b.within.cmp(&a.within).then(
+        b.complete().cmp(&a.complete()).then(b.within.cmp(&a.within)).then(
             a.rms
                 .unwrap_or(f64::INFINITY)
                 .total_cmp(&b.rms.unwrap_or(f64::INFINITY)),
@@ -723,8 +747,9 @@ pub fn markdown(c: &Calibration) -> String {
     let mut s = format!(
         "# Calibration study ({} scale, seeds {:?})\n\nEvery published hydrate-free number for every reading \
          of the paper and measurement variant: the mean ± standard deviation over the seeds; ✓ within the paper \
-         report's tolerance. Ranked by the criterion of docs/fidelity.md (numbers within tolerance, then the rms of \
-         the errors in tolerances). Shown: the 20 best rows, and for every reading its best variant and the report's \
+         report's tolerance. Ranked by the criterion of docs/fidelity.md (the readings whose runs all finished, then \
+         the numbers within tolerance, then the rms of the errors in tolerances; a reading with a failed or missing \
+         run is marked *incomplete* and cannot be chosen). Shown: the 20 best rows, and for every reading its best variant and the report's \
          own (whole/origin/raw); calibrate-table.json holds every row.\n\n",
         c.scale.name(),
         c.seeds
@@ -772,7 +797,8 @@ pub fn markdown(c: &Calibration) -> String {
         for cell in &r.cells {
             s += &format!(" {} |", cell_text(cell));
         }
-        s += &format!(" {}/{} | {:.0} |\n", r.runs[1], r.runs[0], r.cost[0]);
+        let incomplete = if r.complete() { "" } else { " incomplete" };
+        s += &format!(" {}/{}{incomplete} | {:.0} |\n", r.runs[1], r.runs[0], r.cost[0]);
     }
     s += "\nReadings:\n\n";
     let mut seen = Vec::new();

@@ -194,17 +194,22 @@ pub struct Manifest {
     pub hydem: String,
     /// Specimen scale.
     pub scale: Scale,
+    /// The reading of the paper the cases are run under (`hydem paper --reading`,
+    /// docs/fidelity.md); none: the literal one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reading: Option<String>,
     /// The runs.
     pub cases: Vec<Case>,
 }
 
 impl Manifest {
-    /// The manifest of `cases` at `scale`.
-    pub fn new(scale: Scale, cases: Vec<Case>) -> Manifest {
+    /// The manifest of `cases` at `scale` under `reading` (none: the literal one).
+    pub fn new(scale: Scale, reading: Option<&str>, cases: Vec<Case>) -> Manifest {
         Manifest {
             version: MANIFEST_VERSION,
             hydem: env!("CARGO_PKG_VERSION").into(),
             scale,
+            reading: reading.map(str::to_string),
             cases,
         }
     }
@@ -546,15 +551,17 @@ pub fn run_case(case: &Case, runs_dir: &Path) -> Outcome {
 
 /// Write the manifest of `cases` into `out` (refusing a directory that holds another
 /// scale's matrix) and run every case not finished, `jobs` at a time, one thread
-/// each; `log` gets one line per case. Returns the outcomes in case order.
+/// each; `log` gets one line per case. Returns the outcomes in case order. `reading`
+/// names the reading the cases were made under (a directory holds one reading's runs).
 pub fn run(
     scale: Scale,
+    reading: Option<&str>,
     cases: &[Case],
     out: &Path,
     jobs: usize,
     log: &(dyn Fn(&str) + Sync),
 ) -> Result<Vec<Outcome>, PaperError> {
-    let merged = merge_manifest(scale, cases, out)?;
+    let merged = merge_manifest(scale, reading, cases, out)?;
     merged.write(out)?;
     let runs = out.join("runs");
     std::fs::create_dir_all(&runs).map_err(io_err(&runs))?;
@@ -573,8 +580,9 @@ pub fn run(
     }))
 }
 
-/// The manifest of `out` with `cases` added (same ids replaced), or a new one.
-fn merge_manifest(scale: Scale, cases: &[Case], out: &Path) -> Result<Manifest, PaperError> {
+/// The manifest of `out` with `cases` added (same ids replaced), or a new one; a
+/// directory of another scale or reading is refused.
+fn merge_manifest(scale: Scale, reading: Option<&str>, cases: &[Case], out: &Path) -> Result<Manifest, PaperError> {
     let mut m = if out.join("manifest.json").exists() {
         let m = Manifest::read(out)?;
         if m.scale != scale {
@@ -585,9 +593,18 @@ fn merge_manifest(scale: Scale, cases: &[Case], out: &Path) -> Result<Manifest, 
                 scale.name()
             )));
         }
+        if m.reading.as_deref() != reading {
+            let name = |r: Option<&str>| r.map_or("the literal reading".to_string(), |r| format!("--reading {r}"));
+            return Err(PaperError::Invalid(format!(
+                "{} holds runs of {}: use another directory for {}",
+                out.display(),
+                name(m.reading.as_deref()),
+                name(reading)
+            )));
+        }
         m
     } else {
-        Manifest::new(scale, Vec::new())
+        Manifest::new(scale, reading, Vec::new())
     };
     for c in cases {
         match m.cases.iter_mut().find(|x| x.id == c.id) {
@@ -602,8 +619,14 @@ fn merge_manifest(scale: Scale, cases: &[Case], out: &Path) -> Result<Manifest, 
 /// `paper.sbatch` (task k runs case k of `cases.txt` with `hydem run`, skipping a
 /// finished one). `hydem` is the binary the tasks call (an absolute path or a name
 /// on the nodes' PATH). Returns the files written.
-pub fn emit_slurm(scale: Scale, cases: &[Case], dir: &Path, hydem: &str) -> Result<Vec<PathBuf>, PaperError> {
-    let m = merge_manifest(scale, cases, dir)?;
+pub fn emit_slurm(
+    scale: Scale,
+    reading: Option<&str>,
+    cases: &[Case],
+    dir: &Path,
+    hydem: &str,
+) -> Result<Vec<PathBuf>, PaperError> {
+    let m = merge_manifest(scale, reading, cases, dir)?;
     m.write(dir)?;
     let list = dir.join("cases.txt");
     let mut text = String::new();

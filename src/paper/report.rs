@@ -1140,8 +1140,12 @@ pub fn write(dir: &Path, meta: &[String]) -> Result<PaperReport, PaperError> {
         "E50 (MPa)",
     ];
     let title = format!(
-        "hydem: Jung, Santamarina & Soga (2012) reproduced ({} scale)",
-        manifest.scale.name()
+        "hydem: Jung, Santamarina & Soga (2012) reproduced ({} scale{})",
+        manifest.scale.name(),
+        manifest
+            .reading
+            .as_ref()
+            .map_or(String::new(), |r| format!(", reading {r} of docs/fidelity.md"))
     );
     let mut md = format!("# {title}\n\n{verdict}\n\n");
     let _ = write!(

@@ -121,3 +121,35 @@ fn unwritable_output_directory_is_a_one_line_error() {
         "a-file",
     );
 }
+
+/// `hydem calibrate --list | head -1` (about 80 KB of lines, more than a pipe holds):
+/// the reader leaves after one line; hydem stops quietly (no "Broken pipe" panic).
+#[test]
+fn a_list_into_a_closed_pipe_stops_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let tmp = tempfile::tempdir().unwrap();
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("hydem"))
+        .args([
+            "calibrate",
+            "--readings",
+            "kn-1e5,kn-2e5,kn-3e5,kn-4e5,kn-5e5,kn-6e5,kn-7e5,kn-8e5,kn-9e5,kn-1e6",
+            "--seeds",
+            "20",
+            "--list",
+            "-o",
+        ])
+        .arg(tmp.path().join("cal"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.contains("kn-1e5--free-"), "{first}");
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && !stderr.contains("panicked"), "{stderr}");
+}

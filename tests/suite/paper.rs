@@ -42,7 +42,7 @@ fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
     let log = |_: &str| {};
 
     // 1. Run: both run, the report and the figures their runs allow are written.
-    let out = paper::run(Scale::Small, &cases, &dir, 2, &log).unwrap();
+    let out = paper::run(Scale::Small, None, &cases, &dir, 2, &log).unwrap();
     assert!(out.iter().all(|o| matches!(o, Outcome::Ran(_))), "{out:?}");
     let rep = report::write(&dir, &["test".into()]).unwrap();
     for f in [
@@ -105,7 +105,7 @@ fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
     // 2. Rerun: nothing runs again, the run files stay as they were.
     let summary = dir.join("runs/free-dense-1mpa-small/summary.json");
     let before = mtime(&summary);
-    let again = paper::run(Scale::Small, &cases, &dir, 2, &log).unwrap();
+    let again = paper::run(Scale::Small, None, &cases, &dir, 2, &log).unwrap();
     assert_eq!(again, vec![Outcome::Skipped, Outcome::Skipped]);
     assert_eq!(mtime(&summary), before);
     // A changed scene is not the finished run (a rerun would run it again).
@@ -123,7 +123,7 @@ fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
     // then `hydem paper collect` gathers the finished runs from the first.
     let far = tmp.path().join("cluster");
     let bin = std::path::PathBuf::from(env!("CARGO_BIN_EXE_hydem"));
-    let files = paper::emit_slurm(Scale::Small, &cases, &far, &bin.display().to_string()).unwrap();
+    let files = paper::emit_slurm(Scale::Small, None, &cases, &far, &bin.display().to_string()).unwrap();
     assert_eq!(files.len(), 3);
     let sbatch = std::fs::read_to_string(far.join("paper.sbatch")).unwrap();
     assert!(sbatch.contains("#SBATCH --array=0-1"), "{sbatch}");
@@ -193,7 +193,92 @@ fn paper_refuses_bad_options_with_one_line() {
     // A directory of another scale's matrix is refused.
     let cases = two_cases();
     let dir = tmp.path().join("m");
-    paper::emit_slurm(Scale::Small, &cases, &dir, "hydem").unwrap();
-    let e = paper::run(Scale::Full, &[], &dir, 1, &|_| {}).unwrap_err().to_string();
+    paper::emit_slurm(Scale::Small, None, &cases, &dir, "hydem").unwrap();
+    let e = paper::run(Scale::Full, None, &[], &dir, 1, &|_| {})
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("--scale small") && e.contains("--scale full"), "{e}");
+    // ... and so is a directory of another reading, before anything runs.
+    let e = paper::run(Scale::Small, Some("kn-3e6"), &[], &dir, 1, &|_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("the literal reading") && e.contains("--reading kn-3e6"),
+        "{e}"
+    );
+    // An unknown reading atom is named.
+    let o = hydem(60)
+        .args(["paper", "--reading", "kn-3e6+stiffer", "--list"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("`stiffer`"), "{stderr}");
+}
+
+/// `hydem paper --reading`: the sand, platens and membrane take the reading's
+/// stiffness, the hydrate material keeps Table 1's; the ids stay the matrix's.
+#[test]
+fn a_reading_sets_the_sand_stiffness_and_leaves_the_hydrate_alone() {
+    let o = hydem(60)
+        .args([
+            "paper",
+            "--reading",
+            "kn-3e6",
+            "--only",
+            "dist-loose-1mpa-sh20-small",
+            "--list",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("dist-loose-1mpa-sh20-small"));
+    let case = paper::select(paper::matrix(Scale::Small).unwrap(), "dist-loose-1mpa-sh20-small")
+        .unwrap()
+        .remove(0);
+    let r = paper::calibrate::Reading::parse("kn-3e6").unwrap();
+    let read = r.applied(&case, case.id.clone(), None).unwrap();
+    assert_eq!(read.id, case.id);
+    let scene = read.loaded().unwrap().scene;
+    let hydrate = scene.hydrate.as_ref().unwrap().material.clone().unwrap();
+    for m in &scene.materials {
+        let want = if m.name == hydrate { 1.54e8 } else { 3e6 };
+        assert_eq!((m.kn, m.ks), (Some(want), Some(want)), "{}", m.name);
+    }
+}
+
+/// The `paper-` presets are their literal presets under the chosen reading, exactly:
+/// the same scene as `hydem paper --reading` builds from the literal one, so the
+/// two cannot drift apart; `hydem scene list` says which is which.
+#[test]
+fn the_paper_presets_are_the_literal_presets_under_the_chosen_reading() {
+    use hydem::scene::presets::{find, PAPER_READING, PRESETS};
+    let reading = paper::calibrate::Reading::parse(PAPER_READING).unwrap();
+    let mut n = 0;
+    for p in PRESETS.iter().filter(|p| p.name.starts_with("paper-")) {
+        let literal = find(&p.name["paper-".len()..]).unwrap_or_else(|| panic!("{}: no literal twin", p.name));
+        let mut want = hydem::scene::parse(literal.toml, literal.name).unwrap();
+        let t = want.triaxial.as_ref().expect("a triaxial preset");
+        let density = if t.porosity.unwrap_or(0.0) > 0.45 {
+            paper::Density::Loose
+        } else {
+            paper::Density::Dense
+        };
+        let sigma = t.confining;
+        reading.apply(&mut want, density, sigma).unwrap();
+        want.name = Some(p.name.to_string());
+        let got = hydem::scene::parse(p.toml, p.name).unwrap();
+        assert_eq!(got, want, "{} is not {} under {PAPER_READING}", p.name, literal.name);
+        assert!(p.about.contains(PAPER_READING), "{}: {}", p.name, p.about);
+        n += 1;
+    }
+    assert!(
+        n >= 12,
+        "the six hydrate-free cases at both scales have paper- presets ({n})"
+    );
+    let o = hydem(30).args(["scene", "list"]).output().unwrap();
+    let list = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        list.contains("paper-dense-1mpa ") && list.contains(PAPER_READING),
+        "{list}"
+    );
 }
