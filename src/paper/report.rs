@@ -371,12 +371,16 @@ impl<'a> Runs<'a> {
     }
 }
 
-/// CSL fit over runs with metrics (at least two).
+/// CSL fit over runs with metrics: at least two, sheared from at least two confining
+/// stresses sigma'o (end states of one sigma'o differ in p' only by the shear, so a
+/// line in e-log p' through them alone is no critical-state line).
 pub fn csl_of(runs: &[&RunData]) -> Option<CslFit> {
-    let pts: Vec<CsPoint> = runs.iter().filter_map(|r| r.m()).map(CsPoint::from).collect();
-    if pts.len() < 2 {
+    let with: Vec<&&RunData> = runs.iter().filter(|r| r.m().is_some()).collect();
+    let first = with.first()?.case.confining;
+    if with.len() < 2 || with.iter().all(|r| (r.case.confining - first).abs() <= 1e-6 * first) {
         return None;
     }
+    let pts: Vec<CsPoint> = with.iter().filter_map(|r| r.m()).map(CsPoint::from).collect();
     analysis::fit_csl(&pts).ok()
 }
 

@@ -67,6 +67,12 @@ fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
     // Rows whose runs are not in this matrix say so and are not judged.
     let patchy = row(&rep, "patchy phi_cs, Sh = 50%");
     assert!(patchy.ours.is_none() && patchy.flag == report::Flag::NotJudged);
+    // Both runs are at 1 MPa: no critical-state line rests on one sigma'o.
+    let lambda = row(&rep, "hydrate-free lambda (log10)");
+    assert!(
+        lambda.ours.is_none() && lambda.flag == report::Flag::NotJudged,
+        "{lambda:?}"
+    );
     let stems: Vec<&str> = rep.figures.iter().map(|f| f.0.as_str()).collect();
     // The loose run writes Figure 9's snapshots; both give peak states (Figure 8a).
     for s in ["fig9a-free-consolidated", "fig9b-free-q", "fig8a-peak-pq", "fig5-q"] {
