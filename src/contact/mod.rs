@@ -13,6 +13,7 @@ pub mod geom;
 pub mod hertz;
 pub mod linear;
 pub mod registry;
+pub mod rolling;
 
 use crate::scene::{ContactCfg, DampingCfg};
 use crate::V3;

@@ -47,6 +47,7 @@ macro_rules! register_laws {
 register_laws! {
     Linear => crate::contact::linear::Linear,
     HertzMindlin => crate::contact::hertz::HertzMindlin,
+    LinearRolling => crate::contact::rolling::LinearRolling,
 }
 
 #[cfg(test)]

@@ -18,6 +18,7 @@
 //! | `loose-cfX` | consolidation friction X for the loose specimens |
 //! | `loose-gfX` | growth friction X for the loose specimens |
 //! | `dense-cfX` | consolidation friction X for the dense specimens (the presets: 0) |
+//! | `rolling-X` | the linear law with rolling resistance, mu_r = X (`linear_rolling`) |
 //!
 //! Each reading's runs are read in *variants* of the measurement, without new runs
 //! ([`VARIANTS`]): the region of e (whole specimen, as the paper report stands, or the
@@ -60,6 +61,9 @@ pub const DEFAULT_READINGS: &[&str] = &[
     "kn-1.5e5+dense-cf0.3+loose-cf0.3",
     "kn-1e5+dense-cf0.2+loose-cf0.3",
     "kappa-300",
+    "kn-1.5e5+dense-cf0.3+loose-cf0.3+rolling-0.1",
+    "kn-1.5e5+dense-cf0.3+loose-cf0.3+rolling-0.25",
+    "kn-2e5+rolling-0.1",
 ];
 
 /// The measurement variants every reading is read in: the region of e (`whole`,
@@ -102,6 +106,8 @@ pub enum Atom {
     LooseGrowthFriction(f64),
     /// Consolidation friction of the dense specimens.
     DenseConsolidationFriction(f64),
+    /// Rolling resistance mu_r (the `linear_rolling` law).
+    Rolling(f64),
 }
 
 /// A named reading: its atoms, in the order written.
@@ -151,10 +157,12 @@ impl Reading {
                     Atom::LooseGrowthFriction(number(v, id, 0.0, 10.0)?)
                 } else if let Some(v) = a.strip_prefix("dense-cf") {
                     Atom::DenseConsolidationFriction(number(v, id, 0.0, 10.0)?)
+                } else if let Some(v) = a.strip_prefix("rolling-") {
+                    Atom::Rolling(number(v, id, 0.0, 1.0)?)
                 } else {
                     return Err(PaperError::Invalid(format!(
                         "reading `{id}`: unknown atom `{a}` (allowed: literal, kn-X, kappa-X, contact-rule, fixed-rate, \
-                         viscous-B, loose-cfX, loose-gfX, dense-cfX, joined by +)"
+                         viscous-B, loose-cfX, loose-gfX, dense-cfX, rolling-X, joined by +)"
                     )));
                 };
                 atoms.push(atom);
@@ -181,6 +189,7 @@ impl Reading {
                 Atom::LooseConsolidationFriction(m) => format!("loose specimens consolidated with friction {m}"),
                 Atom::LooseGrowthFriction(m) => format!("loose specimens grown with friction {m}"),
                 Atom::DenseConsolidationFriction(m) => format!("dense specimens consolidated with friction {m}"),
+                Atom::Rolling(m) => format!("rolling resistance mu_r = {m} (linear_rolling law)"),
             })
             .collect::<Vec<_>>()
             .join("; ")
@@ -258,6 +267,10 @@ impl Reading {
                 }
                 Atom::DenseConsolidationFriction(m) if density == Density::Dense => {
                     s.triaxial.as_mut().ok_or_else(bad)?.consolidation_friction = Some(m);
+                }
+                Atom::Rolling(m) => {
+                    s.contact.law = crate::contact::registry::LawName::LinearRolling;
+                    s.contact.rolling_friction = Some(m);
                 }
                 Atom::LooseConsolidationFriction(_)
                 | Atom::LooseGrowthFriction(_)

@@ -392,6 +392,10 @@ pub struct ContactCfg {
     /// `rotate` (PFC, YADE) or `project` (LIGGGHTS).
     #[serde(default)]
     pub shear_rotation: ShearRotation,
+    /// Rolling friction coefficient mu_r of `law = "linear_rolling"` (dimensionless,
+    /// [0, 1]; the rolling moment is limited to mu_r R* F_n); absent for other laws.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rolling_friction: Option<f64>,
 }
 
 /// `[damping]`.
@@ -689,6 +693,29 @@ fn meaningless(s: &Scene) -> Result<(), SceneError> {
     if let Some(t) = &s.triaxial {
         uniform_std("triaxial", t.distribution, t.diameter_std)?;
     }
+    match (s.contact.law, s.contact.rolling_friction) {
+        (LawName::LinearRolling, None) => {
+            return Err(invalid(
+                "contact.rolling_friction",
+                "absent",
+                "a number in [0, 1] with law = \"linear_rolling\" (the rolling friction coefficient)",
+            ))
+        }
+        (LawName::LinearRolling, Some(m)) if !(0.0..=1.0).contains(&m) => {
+            return Err(invalid("contact.rolling_friction", m, "in [0, 1]"))
+        }
+        (LawName::LinearRolling, _) | (_, None) => {}
+        (law, Some(m)) => {
+            return Err(invalid(
+                "contact.rolling_friction",
+                m,
+                format!(
+                    "absent with law = \"{}\" (only linear_rolling has rolling resistance)",
+                    law.as_str()
+                ),
+            ))
+        }
+    }
     if s.contact.law == LawName::HertzMindlin && s.contact.stiffness_rule != StiffnessRule::default() {
         return Err(invalid(
             "contact.stiffness_rule",
@@ -703,7 +730,7 @@ fn meaningless(s: &Scene) -> Result<(), SceneError> {
 /// meant (printed on stderr, kept in `summary.json`).
 pub fn lint(s: &Scene) -> Vec<String> {
     let mut w = Vec::new();
-    let linear = s.contact.law == LawName::Linear;
+    let linear = matches!(s.contact.law, LawName::Linear | LawName::LinearRolling);
     for (i, m) in s.materials.iter().enumerate() {
         if linear && (m.young.is_some() || m.poisson.is_some()) {
             w.push(format!(

@@ -273,6 +273,7 @@ pub fn normal_impact_spheres_case(law: LawName) -> (Scene, &'static str, f64) {
     let m_star = mass(r) / 2.0;
     let (name, t_expected) = match law {
         LawName::Linear => ("normal impact, two spheres", PI * (m_star / 5e6).sqrt()),
+        LawName::LinearRolling => ("normal impact, linear with rolling", PI * (m_star / 5e6).sqrt()),
         LawName::HertzMindlin => {
             let (e, nu) = (7e10, 0.25);
             let e_star = e / (2.0 * (1.0 - nu * nu));
