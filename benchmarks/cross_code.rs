@@ -9,7 +9,7 @@
 //! constant-stiffness contacts (ball rule, 5e6 N/m between grains), mu = 0.5 and the
 //! six walls at their final positions. hydem runs as `hydem run SCENE` (its
 //! summary's loop time, which includes the first neighbour-list build); LIGGGHTS and
-//! YADE run the decks of `hydem::deck::static_packing` (their loop time after 100
+//! YADE run the decks of `hydem::harness::deck::static_packing` (their loop time after 100
 //! warm-up steps). Peak memory: VmHWM of the process, polled (for mpirun, summed over
 //! its children).
 //!
@@ -18,7 +18,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
-use hydem::deck::{static_packing::static_packing, Code};
+use hydem::harness::deck::{static_packing::static_packing, Code};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -150,11 +150,11 @@ fn main() -> Result<()> {
                 bail!("hydem-bench could not prepare the {n}-grain packing");
             }
         }
-        let mut loaded = hydem::scene::load(&toml)?;
+        let mut loaded = hydem::compile::scene::load(&toml)?;
         let s = &mut loaded.scene;
         s.damping.local = 0.0;
         s.name = Some(format!("crosscode-N{n}"));
-        let e = hydem::contact::registry::build_engine(s, &loaded.base_dir)?;
+        let e = hydem::solver::contact::registry::build_engine(s, &loaded.base_dir)?;
         let dt = e.world().dt;
         let skin = e.world().skin;
         drop(e);
@@ -162,7 +162,7 @@ fn main() -> Result<()> {
         s.simulation.output_interval = args.steps;
         let undamped = cache.join(format!("{stem}-undamped.toml"));
         std::fs::write(&undamped, s.to_toml())?;
-        let rows = hydem::io::packing::read(&cache.join(format!("{stem}.csv")))?;
+        let rows = hydem::compile::packing::read(&cache.join(format!("{stem}.csv")))?;
         let mut runs: Vec<(String, usize)> = Vec::new();
         for c in &args.codes {
             for p in [1, 2] {
@@ -199,7 +199,7 @@ fn main() -> Result<()> {
                         };
                         let deck = static_packing(c, &loaded.scene, &rows, dt, skin, args.steps, 100)?;
                         deck.write(&dir)?;
-                        let (exe, _) = hydem::deck::runner::executable(c);
+                        let (exe, _) = hydem::harness::deck::runner::executable(c);
                         let mut cmd = match (c, procs) {
                             (Code::Liggghts, 1) => {
                                 let mut k = Command::new(&exe);

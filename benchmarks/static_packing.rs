@@ -32,15 +32,15 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
-use hydem::contact::registry::build_engine;
-use hydem::detect::{sphere_pairs, CellGrid};
-use hydem::engine::{Engine, World};
-use hydem::io::packing::{self, PackingRow};
-use hydem::run::with_threads;
-use hydem::scene::{self, DampingCfg, GenerateCfg, PackingCfg, RegionCfg, Scene, SizeDistribution, WallCfg};
-use hydem::verify::{material, plane};
-use hydem::world::generate::{draw_diameter, Rng};
-use hydem::world::WallShape;
+use hydem::compile::generate::{draw_diameter, Rng};
+use hydem::compile::packing::{self, PackingRow};
+use hydem::compile::scene::{self, DampingCfg, GenerateCfg, PackingCfg, RegionCfg, Scene, SizeDistribution, WallCfg};
+use hydem::harness::verify::{material, plane};
+use hydem::solver::contact::registry::build_engine;
+use hydem::solver::detect::{sphere_pairs, CellGrid};
+use hydem::solver::engine::{Engine, World};
+use hydem::solver::world::WallShape;
+use hydem::study::run::with_threads;
 use hydem::V3;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
@@ -173,7 +173,7 @@ fn box_scene(lo: V3, hi: V3) -> Scene {
             ]
         })
         .collect();
-    let mut s = hydem::verify::scene(vec![material("grain", KN, KN, FRICTION)], vec![], walls, 1.0, 1.0);
+    let mut s = hydem::harness::verify::scene(vec![material("grain", KN, KN, FRICTION)], vec![], walls, 1.0, 1.0);
     s.name = Some("static-packing".into());
     s.description =
         Some("hydem-bench: dense confined static packing, d 0.62-0.82 mm, kn = ks = 1e7 N/m, mu = 0.5".into());

@@ -24,27 +24,11 @@
 //! - [`run`]: the run loop and output files; [`io`]: file formats;
 //! - [`verify`]: elementary tests against analytical answers.
 
-pub mod analysis;
-pub mod bond;
-pub mod checkpoint;
-pub mod compare;
-pub mod contact;
-pub mod csl;
-pub mod deck;
-pub mod detect;
-pub mod engine;
-pub mod guard;
-pub mod integrate;
-pub mod io;
-pub mod measure;
-pub mod paper;
-pub mod plot;
-pub mod protocol;
-pub mod run;
-pub mod scene;
-pub mod stability;
-pub mod verify;
-pub mod world;
+pub mod compile;
+pub mod harness;
+pub mod record;
+pub mod solver;
+pub mod study;
 
 /// 3-vector of f64 used throughout.
 pub type V3 = nalgebra::Vector3<f64>;

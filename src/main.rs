@@ -3,7 +3,7 @@
 
 use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
-use hydem::scene::{self, presets, LoadedScene};
+use hydem::compile::scene::{self, presets, LoadedScene};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -301,11 +301,11 @@ enum CodeArg {
     Liggghts,
 }
 
-impl From<CodeArg> for hydem::deck::Code {
+impl From<CodeArg> for hydem::harness::deck::Code {
     fn from(c: CodeArg) -> Self {
         match c {
-            CodeArg::Yade => hydem::deck::Code::Yade,
-            CodeArg::Liggghts => hydem::deck::Code::Liggghts,
+            CodeArg::Yade => hydem::harness::deck::Code::Yade,
+            CodeArg::Liggghts => hydem::harness::deck::Code::Liggghts,
         }
     }
 }
@@ -380,13 +380,13 @@ fn paper(
     reading: Option<&str>,
     out: &std::path::Path,
 ) -> Result<ExitCode> {
-    use hydem::paper;
+    use hydem::harness::paper;
     let command: Vec<String> = std::env::args().collect();
     let meta = |dir: &std::path::Path| {
         vec![
             format!("hydem {}", env!("CARGO_PKG_VERSION")),
             format!("command: {}", command.join(" ")),
-            format!("report written {}", hydem::compare::report::now_utc()),
+            format!("report written {}", hydem::harness::compare::report::now_utc()),
             format!("directory: {}", dir.display()),
             format!(
                 "machine: {} cores available",
@@ -473,7 +473,7 @@ fn paper(
     let t0 = std::time::Instant::now();
     let log = |l: &str| eprintln!("hydem: {l}");
     // One matrix run per directory at a time.
-    let _lock = hydem::run::outdir::DirLock::acquire(out, &command.join(" "))?;
+    let _lock = hydem::study::run::outdir::DirLock::acquire(out, &command.join(" "))?;
     let outcomes = paper::run(scale, reading, &cases, out, jobs, &log)?;
     let failed: Vec<String> = cases
         .iter()
@@ -513,7 +513,7 @@ fn calibrate(
     collect: bool,
     out: &std::path::Path,
 ) -> Result<ExitCode> {
-    use hydem::paper::{self, calibrate as cal};
+    use hydem::harness::paper::{self, calibrate as cal};
     let t0 = std::time::Instant::now();
     if !collect {
         let scale = paper::Scale::parse(scale)?;
@@ -533,7 +533,7 @@ fn calibrate(
             return Ok(ExitCode::SUCCESS);
         }
         let todo: Vec<String> = cases.iter().map(|c| c.case.id.clone()).collect();
-        let _lock = hydem::run::outdir::DirLock::acquire(out, &std::env::args().collect::<Vec<_>>().join(" "))?;
+        let _lock = hydem::study::run::outdir::DirLock::acquire(out, &std::env::args().collect::<Vec<_>>().join(" "))?;
         // Readings added to an earlier study of OUT join it (the table holds them all).
         let m = cal::CalManifest {
             version: cal::CALIBRATION_VERSION,
@@ -599,7 +599,7 @@ fn real_main() -> Result<ExitCode> {
                     "--prepared: the scene {name} has no [triaxial] section to start from a prepared specimen"
                 );
             }
-            let opts = hydem::run::RunOptions {
+            let opts = hydem::study::run::RunOptions {
                 out_dir: out.clone(),
                 threads: threads as usize,
                 quiet,
@@ -610,22 +610,22 @@ fn real_main() -> Result<ExitCode> {
                 force,
             };
             if loaded.scene.triaxial.is_some() {
-                print_triaxial(&hydem::run::run_triaxial(&loaded, &opts)?, &out);
+                print_triaxial(&hydem::study::run::run_triaxial(&loaded, &opts)?, &out);
             } else {
-                print_plain(&hydem::run::run_scene(&loaded, &opts)?, &out);
+                print_plain(&hydem::study::run::run_scene(&loaded, &opts)?, &out);
             }
             Ok(ExitCode::SUCCESS)
         }
         Command::Resume { dir, threads, quiet } => {
-            match hydem::run::resume(&dir, threads as usize, quiet)? {
-                hydem::run::Resumed::Plain(s) => print_plain(&s, &dir),
-                hydem::run::Resumed::Triaxial(t) => print_triaxial(&t, &dir),
+            match hydem::study::run::resume(&dir, threads as usize, quiet)? {
+                hydem::study::run::Resumed::Plain(s) => print_plain(&s, &dir),
+                hydem::study::run::Resumed::Triaxial(t) => print_triaxial(&t, &dir),
             }
             Ok(ExitCode::SUCCESS)
         }
         Command::Stability { out, threads, only } => {
             use rayon::prelude::*;
-            let cases: Vec<_> = hydem::stability::cases()
+            let cases: Vec<_> = hydem::harness::stability::cases()
                 .into_iter()
                 .filter(|c| only.as_ref().is_none_or(|o| c.name.contains(o.as_str())))
                 .collect();
@@ -633,14 +633,14 @@ fn real_main() -> Result<ExitCode> {
                 bail!("--only: no case name contains the text given");
             }
             let t0 = std::time::Instant::now();
-            let rows = hydem::run::with_threads(threads as usize, || {
+            let rows = hydem::study::run::with_threads(threads as usize, || {
                 cases
                     .par_iter()
-                    .map(hydem::stability::run_case)
+                    .map(hydem::harness::stability::run_case)
                     .collect::<Result<Vec<_>, String>>()
             })?
             .map_err(|e| anyhow::anyhow!("stability: {e}"))?;
-            let table = hydem::stability::table(&rows);
+            let table = hydem::harness::stability::table(&rows);
             print!("{table}");
             std::fs::create_dir_all(&out)?;
             let md = format!(
@@ -662,16 +662,17 @@ fn real_main() -> Result<ExitCode> {
         Command::Verify { threads, codes, out } => {
             let mut refs = Vec::new();
             for c in &codes {
-                match (c.as_str(), hydem::deck::Code::parse(c)) {
+                match (c.as_str(), hydem::harness::deck::Code::parse(c)) {
                     ("rust", _) => {}
                     (_, Some(code)) => refs.push(code),
                     _ => bail!("--codes: unknown code `{c}` (allowed: rust, yade, liggghts)"),
                 }
             }
             if !refs.is_empty() {
-                let rows =
-                    hydem::run::with_threads(threads as usize, || hydem::verify::cross::run(&refs, &out, 600.0))??;
-                print!("{}", hydem::verify::cross::table(&rows));
+                let rows = hydem::study::run::with_threads(threads as usize, || {
+                    hydem::harness::verify::cross::run(&refs, &out, 600.0)
+                })??;
+                print!("{}", hydem::harness::verify::cross::table(&rows));
                 let json = out.join("verify.json");
                 std::fs::write(&json, serde_json::to_string_pretty(&rows)? + "\n")?;
                 let failed = rows.iter().filter(|r| !r.pass()).count();
@@ -686,8 +687,8 @@ fn real_main() -> Result<ExitCode> {
                 );
                 return Ok(ExitCode::SUCCESS);
             }
-            let rows = hydem::run::with_threads(threads as usize, hydem::verify::run_all)?;
-            print!("{}", hydem::verify::table(&rows));
+            let rows = hydem::study::run::with_threads(threads as usize, hydem::harness::verify::run_all)?;
+            print!("{}", hydem::harness::verify::table(&rows));
             let failed = rows.iter().filter(|r| !r.pass()).count();
             if failed > 0 {
                 eprintln!("{failed} of {} checks failed", rows.len());
@@ -697,7 +698,7 @@ fn real_main() -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Csl { runs, out } => {
-            let report = hydem::csl::csl(&runs, &out)?;
+            let report = hydem::record::csl::csl(&runs, &out)?;
             let f = &report.fit;
             println!(
                 "CSL over {} runs: M = {:.3} (phi_cs = {:.1} deg), lambda = {:.4}, Gamma = {:.3}; {} skipped; written to {}",
@@ -770,8 +771,13 @@ fn real_main() -> Result<ExitCode> {
             threads,
         } => {
             let loaded = resolve(&scene)?;
-            let (deck, p, _) =
-                hydem::deck::reference::write_deck(code.into(), &loaded, &out, prepared.as_deref(), threads as usize)?;
+            let (deck, p, _) = hydem::harness::deck::reference::write_deck(
+                code.into(),
+                &loaded,
+                &out,
+                prepared.as_deref(),
+                threads as usize,
+            )?;
             println!(
                 "{} deck of {} ({} grains, porosity {:.4}) written to {}: {}",
                 deck.code,
@@ -798,7 +804,7 @@ fn real_main() -> Result<ExitCode> {
                 bail!("--timeout = {timeout}: must be a number of seconds > 0");
             }
             let loaded = resolve(&scene)?;
-            let s = hydem::deck::reference::run(
+            let s = hydem::harness::deck::reference::run(
                 code.into(),
                 &loaded,
                 &out,
@@ -836,7 +842,7 @@ fn real_main() -> Result<ExitCode> {
                     }
                 })
                 .collect();
-            let n = hydem::deck::convert::side_by_side(&runs, step, &out)?;
+            let n = hydem::harness::deck::convert::side_by_side(&runs, step, &out)?;
             println!("{n} rows of {} runs written to {}", runs.len(), out.display());
             Ok(ExitCode::SUCCESS)
         }
@@ -853,7 +859,7 @@ fn real_main() -> Result<ExitCode> {
             timeout,
             out,
         } => {
-            use hydem::compare::{self, Solver};
+            use hydem::harness::compare::{self, Solver};
             if print_tolerances {
                 print!("{}", compare::tolerances::DEFAULT_TEXT);
                 return Ok(ExitCode::SUCCESS);
@@ -893,7 +899,8 @@ fn real_main() -> Result<ExitCode> {
                 loaded.push(l);
             }
             let log = |m: &str| eprintln!("hydem compare: {m}");
-            let _lock = hydem::run::outdir::DirLock::acquire(&out, &std::env::args().collect::<Vec<_>>().join(" "))?;
+            let _lock =
+                hydem::study::run::outdir::DirLock::acquire(&out, &std::env::args().collect::<Vec<_>>().join(" "))?;
             let plan = compare::Plan {
                 scenes: loaded,
                 solvers,
@@ -955,7 +962,7 @@ fn real_main() -> Result<ExitCode> {
             timeout,
             out,
         } => {
-            use hydem::compare::{self, Solver};
+            use hydem::harness::compare::{self, Solver};
             if !(timeout.is_finite() && timeout > 0.0) {
                 bail!("--timeout = {timeout}: must be a positive number of seconds");
             }
@@ -972,7 +979,8 @@ fn real_main() -> Result<ExitCode> {
                 bail!("{scene}: not a triaxial scene (no [triaxial] section)");
             }
             let log = |m: &str| eprintln!("hydem sweep: {m}");
-            let _lock = hydem::run::outdir::DirLock::acquire(&out, &std::env::args().collect::<Vec<_>>().join(" "))?;
+            let _lock =
+                hydem::study::run::outdir::DirLock::acquire(&out, &std::env::args().collect::<Vec<_>>().join(" "))?;
             let settings = compare::sweep::default_settings();
             let smooth = compare::Tolerances::default().smooth_window;
             let how = compare::sweep::How {
@@ -987,7 +995,7 @@ fn real_main() -> Result<ExitCode> {
         }
         Command::Check { scene, threads } => {
             let loaded = resolve(&scene)?;
-            let c = hydem::run::check(&loaded, threads as usize)?;
+            let c = hydem::study::run::check(&loaded, threads as usize)?;
             if c.walls > 0 || c.refusal.is_none() {
                 println!(
                     "ok: {} particles, {} walls, law {}, dt {:.3e} s (critical {:.3e} s)",
@@ -1030,7 +1038,7 @@ fn main() -> ExitCode {
 }
 
 /// The one-line result of a triaxial run.
-fn print_triaxial(t: &hydem::run::TriaxialSummary, out: &std::path::Path) {
+fn print_triaxial(t: &hydem::study::run::TriaxialSummary, out: &std::path::Path) {
     let m = t.metrics.as_ref();
     println!(
         "{}: {} grains, porosity {:.4} prepared, {:.4} consolidated; shear at I = {:.1e}; peak q {:.3} MPa at eps_a {:.3}, E50 {:.1} MPa; {} steps in {:.1} s wall; output in {}",
@@ -1049,7 +1057,7 @@ fn print_triaxial(t: &hydem::run::TriaxialSummary, out: &std::path::Path) {
 }
 
 /// The one-line result of a plain run.
-fn print_plain(s: &hydem::run::Summary, out: &std::path::Path) {
+fn print_plain(s: &hydem::study::run::Summary, out: &std::path::Path) {
     println!(
         "{}: {} particles, {} steps of {:.3e} s (critical {:.3e} s) in {:.2} s wall, {:.3e} particle-steps/s on {} threads; output in {}",
         s.scene,

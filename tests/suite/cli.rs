@@ -80,7 +80,7 @@ fn scene_list_and_show() {
     let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
     let value: toml::Value = toml::from_str(&text).expect("`scene show` prints TOML");
     assert_eq!(value["name"].as_str(), Some("settle-small"));
-    hydem::scene::parse(&text, "scene show settle-small").expect("a valid scene");
+    hydem::compile::scene::parse(&text, "scene show settle-small").expect("a valid scene");
 }
 
 /// A failure that must be a one-line message containing `needle`.

@@ -270,7 +270,7 @@ fn every_other_small_hydrate_preset_runs() {
         "dissociation-cs-low-small",
         "dissociation-cs-high-small",
     ];
-    for p in hydem::scene::presets::PRESETS {
+    for p in hydem::compile::scene::presets::PRESETS {
         let hydrate = p.name.starts_with("hydrate-") || p.name.starts_with("dissociation-");
         if !hydrate || !p.name.ends_with("-small") || covered.contains(&p.name) {
             continue;
@@ -306,18 +306,18 @@ fn every_other_small_hydrate_preset_runs() {
 
 #[test]
 fn a_scene_without_hydrate_pays_nothing_for_it() {
-    use hydem::scene::presets::find;
-    let base = hydem::scene::parse(find("dense-1mpa-small").unwrap().toml, "x").unwrap();
+    use hydem::compile::scene::presets::find;
+    let base = hydem::compile::scene::parse(find("dense-1mpa-small").unwrap().toml, "x").unwrap();
     let with_hydrate_material = {
         let text = find("dense-1mpa-small").unwrap().toml.replace(
             "[triaxial]",
             "[[materials]]\nname = \"hydrate\"\ndensity = 2650.0\nkn = 1.54e8\nfriction = 0.5\n\n[triaxial]",
         );
-        hydem::scene::parse(&text, "y").unwrap()
+        hydem::compile::scene::parse(&text, "y").unwrap()
     };
     let t = base.triaxial.clone().unwrap();
-    let (a, _) = hydem::protocol::build(&base, &t).unwrap();
-    let (b, _) = hydem::protocol::build(&with_hydrate_material, &t).unwrap();
+    let (a, _) = hydem::study::protocol::build(&base, &t).unwrap();
+    let (b, _) = hydem::study::protocol::build(&with_hydrate_material, &t).unwrap();
     // No hydrate particle: the hydrate species is not in the time-step bound, and there
     // are no bonds (the bond pass never runs).
     assert_eq!(a.critical_dt(), b.critical_dt());
@@ -328,7 +328,7 @@ fn a_scene_without_hydrate_pays_nothing_for_it() {
 
 #[test]
 fn hydrate_runs_are_deterministic_across_thread_counts() {
-    let text = hydem::scene::presets::find("hydrate-dist-sh05-small")
+    let text = hydem::compile::scene::presets::find("hydrate-dist-sh05-small")
         .unwrap()
         .toml
         .replace("axial_strain = 0.2", "axial_strain = 0.01");
@@ -354,8 +354,8 @@ fn hydrate_runs_are_deterministic_across_thread_counts() {
 
 #[test]
 fn a_bond_in_the_engine_breaks_at_its_strength_and_is_logged() {
-    use hydem::bond::{section, BondSpec, BreakMode};
-    use hydem::scene::BondLaw;
+    use hydem::compile::scene::BondLaw;
+    use hydem::solver::bond::{section, BondSpec, BreakMode};
     // Two touching spheres, B fixed and pulled away along x at 1 mm/s.
     let text = r#"
 [simulation]
@@ -380,8 +380,8 @@ material = "m"
 fixed = true
 velocity = [1e-3, 0.0, 0.0]
 "#;
-    let scene = hydem::scene::parse(text, "pair").unwrap();
-    let mut e = hydem::contact::registry::build_engine(&scene, std::path::Path::new(".")).unwrap();
+    let scene = hydem::compile::scene::parse(text, "pair").unwrap();
+    let mut e = hydem::solver::contact::registry::build_engine(&scene, std::path::Path::new(".")).unwrap();
     let spec = BondSpec {
         law: BondLaw::Parallel,
         kn: 1e14,

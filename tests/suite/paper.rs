@@ -5,7 +5,7 @@
 use crate::common;
 
 use common::hydem;
-use hydem::paper::{self, report, Outcome, Scale};
+use hydem::harness::paper::{self, report, Outcome, Scale};
 
 /// The two hydrate-free 1 MPa cases of the small matrix, sheared to 16% (the
 /// critical-state window starts at 15%) at twice the rate (test time: the small runs
@@ -117,7 +117,7 @@ fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
     // A changed scene is not the finished run (a rerun would run it again).
     let mut l = cases[0].loaded().unwrap();
     l.scene.triaxial.as_mut().unwrap().axial_strain = 0.17;
-    let changed = hydem::run::scene_hash(&l);
+    let changed = hydem::study::run::scene_hash(&l);
     assert!(!paper::finished(&dir.join("runs/free-dense-1mpa-small"), &changed));
     assert!(paper::finished(
         &dir.join("runs/free-dense-1mpa-small"),
@@ -257,12 +257,12 @@ fn a_reading_sets_the_sand_stiffness_and_leaves_the_hydrate_alone() {
 /// two cannot drift apart; `hydem scene list` says which is which.
 #[test]
 fn the_paper_presets_are_the_literal_presets_under_the_chosen_reading() {
-    use hydem::scene::presets::{find, PAPER_READING, PRESETS};
+    use hydem::compile::scene::presets::{find, PAPER_READING, PRESETS};
     let reading = paper::calibrate::Reading::parse(PAPER_READING).unwrap();
     let mut n = 0;
     for p in PRESETS.iter().filter(|p| p.name.starts_with("paper-")) {
         let literal = find(&p.name["paper-".len()..]).unwrap_or_else(|| panic!("{}: no literal twin", p.name));
-        let mut want = hydem::scene::parse(literal.toml, literal.name).unwrap();
+        let mut want = hydem::compile::scene::parse(literal.toml, literal.name).unwrap();
         let t = want.triaxial.as_ref().expect("a triaxial preset");
         let density = if t.porosity.unwrap_or(0.0) > 0.45 {
             paper::Density::Loose
@@ -272,7 +272,7 @@ fn the_paper_presets_are_the_literal_presets_under_the_chosen_reading() {
         let sigma = t.confining;
         reading.apply(&mut want, density, sigma).unwrap();
         want.name = Some(p.name.to_string());
-        let got = hydem::scene::parse(p.toml, p.name).unwrap();
+        let got = hydem::compile::scene::parse(p.toml, p.name).unwrap();
         assert_eq!(got, want, "{} is not {} under {PAPER_READING}", p.name, literal.name);
         assert!(p.about.contains(PAPER_READING), "{}: {}", p.name, p.about);
         n += 1;

@@ -6,9 +6,9 @@
 //! `HYDEM_KEEP_PLOTS=DIR cargo test --release --test plots` writes the run directories
 //! and the plots under DIR instead of a temporary directory, to look at them.
 
-use hydem::csl::{csl, CslError};
-use hydem::plot::{triaxial_plots, Chart, PlotError, Series, DEFAULT_HEIGHT, DEFAULT_WIDTH};
-use hydem::run::TRIAXIAL_COLUMNS;
+use hydem::record::csl::{csl, CslError};
+use hydem::record::plot::{triaxial_plots, Chart, PlotError, Series, DEFAULT_HEIGHT, DEFAULT_WIDTH};
+use hydem::study::run::TRIAXIAL_COLUMNS;
 use resvg::tiny_skia::Pixmap;
 use resvg::usvg::roxmltree;
 use std::path::{Path, PathBuf};
@@ -185,7 +185,7 @@ fn triaxial_plots_of_a_run() {
             (DEFAULT_WIDTH, DEFAULT_HEIGHT)
         );
     }
-    eprintln!("PNG text font: {:?}", hydem::plot::font_family());
+    eprintln!("PNG text font: {:?}", hydem::record::plot::font_family());
 }
 
 #[test]
@@ -290,7 +290,7 @@ fn csl_recovers_an_exact_line() {
     assert_eq!(report.points.len(), 4);
     assert_eq!(report.skipped.len(), 1);
     // (serde_json parses floats to within an ulp, not always exactly: compare to 1e-14.)
-    let back: hydem::csl::CslReport = serde_json::from_value(v.clone()).unwrap();
+    let back: hydem::record::csl::CslReport = serde_json::from_value(v.clone()).unwrap();
     assert_eq!(back.skipped, report.skipped);
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-14 * a.abs().max(b.abs());
     for (a, b) in back.points.iter().zip(&report.points) {

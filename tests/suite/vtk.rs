@@ -1,9 +1,9 @@
 //! VTK snapshots: files, counts, exact values, collections and XML well-formedness.
 
-use hydem::contact::registry::build_engine;
-use hydem::engine::Engine;
-use hydem::io::vtk::VtkWriter;
-use hydem::verify::{material, plane, scene, sphere};
+use hydem::harness::verify::{material, plane, scene, sphere};
+use hydem::record::vtk::VtkWriter;
+use hydem::solver::contact::registry::build_engine;
+use hydem::solver::engine::Engine;
 use std::path::Path;
 
 /// Four spheres of radius 0.5 mm in a row, each pressed slightly into the next,
@@ -28,7 +28,7 @@ fn engine() -> Box<dyn Engine> {
         1.0,
     );
     s.simulation.gravity = [0.0, 0.0, -9.81];
-    hydem::scene::validate(&s).expect("valid scene");
+    hydem::compile::scene::validate(&s).expect("valid scene");
     build_engine(&s, Path::new(".")).expect("engine builds")
 }
 

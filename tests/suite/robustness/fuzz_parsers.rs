@@ -126,10 +126,10 @@ fn check_scene(bytes: &[u8]) -> usize {
     let Ok(text) = std::str::from_utf8(bytes) else {
         return 0;
     };
-    let Ok(scene) = hydem::scene::parse(text, "fuzz") else {
+    let Ok(scene) = hydem::compile::scene::parse(text, "fuzz") else {
         return 0;
     };
-    if hydem::scene::validate(&scene).is_err() {
+    if hydem::compile::scene::validate(&scene).is_err() {
         return 1;
     }
     let small = scene.triaxial.is_none()
@@ -137,7 +137,7 @@ fn check_scene(bytes: &[u8]) -> usize {
         && scene.generate.as_ref().is_none_or(|g| g.count <= 2000)
         && scene.particles.len() <= 2000;
     if small {
-        let _ = hydem::contact::registry::build_engine(&scene, std::path::Path::new("."));
+        let _ = hydem::solver::contact::registry::build_engine(&scene, std::path::Path::new("."));
         return 3;
     }
     2
@@ -204,7 +204,7 @@ fn no_packing_input_makes_the_parser_panic() {
     }
     s.push(gen.into_bytes());
     let depth = fuzz("packing", &s, 100_000, 0x5eed_0002, |b| {
-        usize::from(hydem::io::packing::parse(b).is_ok())
+        usize::from(hydem::compile::packing::parse(b).is_ok())
     });
     println!("packing inputs refused, read: {:?}", &depth[..2]);
     assert!(depth[1] > 5000, "too few mutated packings still read: {depth:?}");

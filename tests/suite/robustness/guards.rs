@@ -93,39 +93,40 @@ fn a_nan_in_the_state_stops_the_run_at_the_next_row() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     let path = crate::common::root().join("scenes").join("settle-small.toml");
-    let mut loaded = hydem::scene::load(&path).unwrap();
+    let mut loaded = hydem::compile::scene::load(&path).unwrap();
     loaded.scene.simulation.output_interval = 50;
-    let mut e = hydem::contact::registry::build_engine(&loaded.scene, &loaded.base_dir).unwrap();
+    let mut e = hydem::solver::contact::registry::build_engine(&loaded.scene, &loaded.base_dir).unwrap();
     for _ in 0..100 {
         e.step();
     }
     let victim = 17;
     e.world_mut().particles.vel[victim].y = f64::NAN;
     let id = e.world().particles.id[victim];
-    let header = hydem::run::series_header(e.as_ref());
-    let series = hydem::io::series::SeriesWriter::create(&dir.join("series.csv"), &header).unwrap();
+    let header = hydem::study::run::series_header(e.as_ref());
+    let series = hydem::record::series::SeriesWriter::create(&dir.join("series.csv"), &header).unwrap();
     // The run record the checkpoint is bound to.
-    let record = hydem::run::outdir::RunRecord::new("settle-small", &hydem::run::scene_hash(&loaded), None);
+    let record =
+        hydem::study::run::outdir::RunRecord::new("settle-small", &hydem::study::run::scene_hash(&loaded), None);
     record.write(dir).unwrap();
-    let cp = hydem::checkpoint::Checkpoint {
+    let cp = hydem::study::checkpoint::Checkpoint {
         version: env!("CARGO_PKG_VERSION").to_string(),
         scene_text: loaded.scene.to_toml(),
         base_dir: loaded.base_dir.clone(),
-        scene_hash: hydem::run::scene_hash(&loaded),
+        scene_hash: hydem::study::run::scene_hash(&loaded),
         run_id: record.run_id.clone(),
         dir: dir.to_path_buf(),
         every: 0,
         vtk_every: None,
         vtk_entries: Vec::new(),
-        files: vec![hydem::checkpoint::FileMark::of(dir, "series.csv", series.bytes()).unwrap()],
-        run: hydem::run::RunState::Plain {
+        files: vec![hydem::study::checkpoint::FileMark::of(dir, "series.csv", series.bytes()).unwrap()],
+        run: hydem::study::run::RunState::Plain {
             next: 100,
             wall_before: 0.0,
         },
         engine: e.save_state(),
         stopped: None,
     };
-    hydem::checkpoint::write(dir, hydem::checkpoint::FILE, &cp).unwrap();
+    hydem::study::checkpoint::write(dir, hydem::study::checkpoint::FILE, &cp).unwrap();
     let o = hydem(60)
         .args(["resume", dir.to_str().unwrap(), "-q"])
         .output()

@@ -1,0 +1,1224 @@
+//! Scenes: what to simulate, as TOML (serde, unknown keys rejected), with validation
+//! errors that name the field, the value and the allowed range.
+//!
+//! Every field, its unit, default and range is documented in `docs/scenes.md`.
+
+pub mod hydrate;
+pub mod presets;
+
+pub use hydrate::{BondCfg, BondLaw, Boundary, DissociationCfg, Habit, HydrateCfg, PoreVolume};
+
+use crate::solver::contact::registry::LawName;
+use crate::solver::contact::ShearRotation;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Errors in reading or validating a scene. Each renders as one line.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("cannot read scene file {path}: {err}")]
+    Io {
+        /// File path.
+        path: String,
+        /// OS error.
+        err: std::io::Error,
+    },
+    /// The file is not UTF-8 text.
+    #[error("scene file {path} is not UTF-8 text (is it a binary file?)")]
+    NotText {
+        /// File path.
+        path: String,
+    },
+    /// TOML syntax or type error.
+    #[error("scene {path}: {msg}")]
+    Parse {
+        /// File path.
+        path: String,
+        /// Message with line and column.
+        msg: String,
+    },
+    /// A field has a value outside its allowed range.
+    #[error("scene field `{field}` = {value}: must be {allowed}")]
+    Invalid {
+        /// Dotted path of the field, e.g. `materials[0].kn`.
+        field: String,
+        /// The offending value.
+        value: String,
+        /// The allowed range, with unit.
+        allowed: String,
+    },
+    /// The packing file is missing or malformed.
+    #[error("packing file {path}: {msg}")]
+    Packing {
+        /// File path.
+        path: String,
+        /// What is wrong, with the line number.
+        msg: String,
+    },
+}
+
+/// Shorthand for an [`SceneError::Invalid`].
+pub fn invalid(field: impl Into<String>, value: impl std::fmt::Display, allowed: impl Into<String>) -> SceneError {
+    SceneError::Invalid {
+        field: field.into(),
+        value: short_number(value.to_string()),
+        allowed: allowed.into(),
+    }
+}
+
+/// A number as written in messages: `1e300`, not 301 digits; other text unchanged.
+pub fn short_number(text: String) -> String {
+    match text.parse::<f64>() {
+        Ok(x) if x.is_finite() && text.len() > 6 => {
+            let e = format!("{x:e}");
+            if e.len() < text.len() {
+                e
+            } else {
+                text
+            }
+        }
+        _ => text,
+    }
+}
+
+/// An f64 bound in messages.
+fn bound(x: f64) -> String {
+    if x.is_infinite() {
+        if x > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        }
+    } else {
+        short_number(x.to_string())
+    }
+}
+
+/// A whole scene.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Short name, shown in logs and reports.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Free text.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Time stepping and output.
+    pub simulation: SimulationCfg,
+    /// Contact law and its options.
+    #[serde(default)]
+    pub contact: ContactCfg,
+    /// Damping (local and viscous).
+    #[serde(default)]
+    pub damping: DampingCfg,
+    /// Materials, referred to by name.
+    pub materials: Vec<MaterialCfg>,
+    /// Particles given inline.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub particles: Vec<ParticleCfg>,
+    /// Particles read from a packing file (CSV `x,y,z,r[,material]`, metres).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub packing: Option<PackingCfg>,
+    /// Particles placed at random (seeded), without overlap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generate: Option<GenerateCfg>,
+    /// Walls.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub walls: Vec<WallCfg>,
+    /// A triaxial test: specimen preparation, consolidation and shear. The protocol
+    /// creates the grains and the walls; `[[particles]]`, `[packing]`, `[generate]`
+    /// and `[[walls]]` must then be absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub triaxial: Option<TriaxialCfg>,
+    /// Hydrate placed after the consolidation of a triaxial specimen.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hydrate: Option<HydrateCfg>,
+    /// Hydrate dissociation instead of a shear to the end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dissociation: Option<DissociationCfg>,
+    /// Limits of the run guards (see [`crate::solver::guard`]).
+    #[serde(default, skip_serializing_if = "crate::solver::guard::GuardCfg::is_default")]
+    pub guards: crate::solver::guard::GuardCfg,
+}
+
+/// `[triaxial]`: the study's triaxial test on a cylindrical specimen.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TriaxialCfg {
+    /// Specimen diameter, m.
+    pub diameter: f64,
+    /// Specimen height, m.
+    pub height: f64,
+    /// Number of grains. Give this or `porosity`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub count: Option<usize>,
+    /// Target porosity of the prepared specimen (whole cylinder): grains are drawn
+    /// from the size distribution until their volume reaches (1 - n) V. Give this or
+    /// `count`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub porosity: Option<f64>,
+    /// Grain material.
+    pub material: String,
+    /// Platen material (frictionless platens: friction 0).
+    pub platen_material: String,
+    /// Cylinder material.
+    pub wall_material: String,
+    /// Random seed of the placement.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Smallest grain diameter, m.
+    pub diameter_min: f64,
+    /// Largest grain diameter, m.
+    pub diameter_max: f64,
+    /// `gaussian` (default) or `uniform`, truncated to [min, max].
+    #[serde(default)]
+    pub distribution: SizeDistribution,
+    /// Standard deviation of the Gaussian, m. Default (max - min) / 4.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diameter_std: Option<f64>,
+    /// Size at placement as a fraction of the final size, (0, 1].
+    #[serde(default = "half")]
+    pub initial_scale: f64,
+    /// Steps over which the radii grow to full size.
+    #[serde(default = "default_growth_steps")]
+    pub growth_steps: u64,
+    /// Grain friction during growth (lower gives denser packings).
+    #[serde(default)]
+    pub growth_friction: f64,
+    /// Largest wall stress during growth and relaxation, Pa (independent of
+    /// `confining`, so one specimen serves every consolidation stress). The walls stay
+    /// fixed below it, so the specimen ends at the target porosity; the stresses of
+    /// growth are mostly dynamic (grains pushed at the growth speed) and relax while the
+    /// growth pauses above half of it. Only when the target is denser than the grains
+    /// can pack (narrow specimens jam early) does a wall stress reach this cap; the
+    /// walls then give way to hold it and the porosity reached is reported, above the
+    /// target.
+    #[serde(default = "default_growth_stress")]
+    pub growth_stress: f64,
+    /// Grain friction during consolidation (default: the material's). Lower gives a
+    /// denser specimen; the material's friction is restored for the shear.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub consolidation_friction: Option<f64>,
+    /// Isotropic confining stress sigma'o, Pa.
+    pub confining: f64,
+    /// Servo gain alpha, (0, 1).
+    #[serde(default = "half")]
+    pub servo_gain: f64,
+    /// Integral gain kappa of the servo, per step, [0, 0.1]: 0 is PFC's proportional
+    /// servo; kappa > 0 removes its steady lag (see `protocol::Servo`).
+    #[serde(default)]
+    pub servo_integral: f64,
+    /// Steps between two servo updates, [1, 10000] (1: every step, PFC). The velocity is
+    /// held in between; the gain uses the update period (see `protocol::Servo`).
+    #[serde(default = "one")]
+    pub servo_interval: u64,
+    /// Servo velocity cap, m/s.
+    #[serde(default = "default_servo_cap")]
+    pub servo_max_velocity: f64,
+    /// Consolidation ends when both stresses are within this fraction of the target...
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// ... and the unbalanced force ratio is below this.
+    #[serde(default = "default_unbalanced")]
+    pub unbalanced: f64,
+    /// Target inertial number of the shear, I = rate d sqrt(rho / sigma'o).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertial_number: Option<f64>,
+    /// Axial strain rate of the shear, 1/s (instead of `inertial_number`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strain_rate: Option<f64>,
+    /// Final axial strain.
+    #[serde(default = "default_axial_strain")]
+    pub axial_strain: f64,
+    /// Axial strain between two rows of the series during shear.
+    #[serde(default = "default_output_strain")]
+    pub output_strain: f64,
+}
+
+fn one() -> u64 {
+    1
+}
+fn half() -> f64 {
+    0.5
+}
+fn default_growth_stress() -> f64 {
+    2.0e7
+}
+fn default_growth_steps() -> u64 {
+    20_000
+}
+fn default_servo_cap() -> f64 {
+    1.0
+}
+fn default_tolerance() -> f64 {
+    0.01
+}
+fn default_unbalanced() -> f64 {
+    0.01
+}
+fn default_axial_strain() -> f64 {
+    0.2
+}
+fn default_output_strain() -> f64 {
+    0.002
+}
+
+/// Size distribution of generated particles.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SizeDistribution {
+    /// Uniform in [min, max].
+    Uniform,
+    /// Gaussian of mean (min + max) / 2, truncated to [min, max].
+    #[default]
+    Gaussian,
+}
+
+/// `[generate]`: random, seeded, non-overlapping placement.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GenerateCfg {
+    /// Number of particles.
+    pub count: usize,
+    /// Material name.
+    pub material: String,
+    /// Random seed.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Smallest diameter, m.
+    pub diameter_min: f64,
+    /// Largest diameter, m.
+    pub diameter_max: f64,
+    /// `gaussian` (default) or `uniform`.
+    #[serde(default)]
+    pub distribution: SizeDistribution,
+    /// Standard deviation of a Gaussian, m. Default (max - min) / 4.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diameter_std: Option<f64>,
+    /// Largest initial speed, m/s (random direction, magnitude uniform in [0, speed]).
+    #[serde(default)]
+    pub speed: f64,
+    /// Placement attempts per particle before giving up.
+    #[serde(default = "default_attempts")]
+    pub max_attempts: usize,
+    /// Where to place them.
+    pub region: RegionCfg,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+fn default_attempts() -> usize {
+    100_000
+}
+
+/// A region for placement.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RegionCfg {
+    /// Axis-aligned box.
+    Box {
+        /// Lower corner, m.
+        lo: [f64; 3],
+        /// Upper corner, m.
+        hi: [f64; 3],
+    },
+    /// Cylinder along z.
+    Cylinder {
+        /// Axis point (x, y used), m.
+        center: [f64; 3],
+        /// Radius, m.
+        radius: f64,
+        /// Lower end, m.
+        z_min: f64,
+        /// Upper end, m.
+        z_max: f64,
+    },
+}
+
+/// `[simulation]`: time stepping and output.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationCfg {
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Time step, s. When absent, `dt_factor` times the critical step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// Safety factor on the critical time step, (0, 1].
+    #[serde(default = "default_dt_factor")]
+    pub dt_factor: f64,
+    /// Steps between two rows of `series.csv`.
+    #[serde(default = "default_output_interval")]
+    pub output_interval: u64,
+    /// Gravity, m/s^2.
+    #[serde(default)]
+    pub gravity: [f64; 3],
+    /// Verlet skin, m. Default: 0.025 of the mean particle radius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skin: Option<f64>,
+}
+
+fn default_dt_factor() -> f64 {
+    0.5
+}
+fn default_output_interval() -> u64 {
+    1000
+}
+
+/// How contact stiffnesses are read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum StiffnessRule {
+    /// Body stiffnesses in series: `kA kB / (kA + kB)` (PFC3D, YADE ViscElMat).
+    #[default]
+    Ball,
+    /// The value is the contact stiffness, used as given (LIGGGHTS hooke/stiffness).
+    Contact,
+}
+
+/// `[contact]`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ContactCfg {
+    /// Contact law: `linear` or `hertz_mindlin`.
+    #[serde(default)]
+    pub law: LawName,
+    /// `ball` (series rule) or `contact` (value used as is).
+    #[serde(default)]
+    pub stiffness_rule: StiffnessRule,
+    /// `rotate` (PFC, YADE) or `project` (LIGGGHTS).
+    #[serde(default)]
+    pub shear_rotation: ShearRotation,
+    /// Rolling friction coefficient mu_r of `law = "linear_rolling"` (dimensionless,
+    /// [0, 1]; the rolling moment is limited to mu_r R* F_n); absent for other laws.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rolling_friction: Option<f64>,
+}
+
+/// `[damping]`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DampingCfg {
+    /// Cundall local (non-viscous) damping coefficient, [0, 1).
+    #[serde(default)]
+    pub local: f64,
+    /// Normal viscous damping ratio (fraction of critical), [0, 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_ratio: Option<f64>,
+    /// Shear viscous damping ratio, [0, 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shear_ratio: Option<f64>,
+    /// Normal coefficient of restitution, (0, 1]; sets `normal_ratio`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restitution: Option<f64>,
+    /// Normal dashpot per unit effective mass, 1/s: `cn = gamma_n m*` (LIGGGHTS's
+    /// `gamman`, YADE ViscElMat with `cn = gamma m` per sphere); [0, 1e9].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_gamma: Option<f64>,
+    /// Shear dashpot per unit effective mass, 1/s: `cs = gamma_s m*`; [0, 1e9].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shear_gamma: Option<f64>,
+    /// Clip the normal force at zero (no tension from the dashpot).
+    #[serde(default = "yes")]
+    pub no_tension: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for DampingCfg {
+    fn default() -> Self {
+        DampingCfg {
+            local: 0.0,
+            normal_ratio: None,
+            shear_ratio: None,
+            restitution: None,
+            normal_gamma: None,
+            shear_gamma: None,
+            no_tension: true,
+        }
+    }
+}
+
+impl DampingCfg {
+    /// The normal damping ratio, from `normal_ratio` or `restitution`.
+    pub fn normal_ratio(&self) -> f64 {
+        match (self.normal_ratio, self.restitution) {
+            (Some(b), _) => b,
+            (None, Some(e)) => crate::solver::contact::damping_ratio_from_restitution(e),
+            (None, None) => 0.0,
+        }
+    }
+}
+
+/// `[[materials]]`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialCfg {
+    /// Unique name.
+    pub name: String,
+    /// Density, kg/m^3 (ignored for walls).
+    #[serde(default = "default_density")]
+    pub density: f64,
+    /// Normal stiffness, N/m (linear law).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kn: Option<f64>,
+    /// Shear stiffness, N/m (linear law). Default: equal to `kn`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ks: Option<f64>,
+    /// Coulomb friction coefficient, [0, 10].
+    #[serde(default)]
+    pub friction: f64,
+    /// Young's modulus, Pa (Hertz-Mindlin).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub young: Option<f64>,
+    /// Poisson's ratio (Hertz-Mindlin).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poisson: Option<f64>,
+}
+
+fn default_density() -> f64 {
+    2650.0
+}
+
+/// `[[particles]]`: one sphere.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleCfg {
+    /// Centre, m.
+    pub position: [f64; 3],
+    /// Radius, m.
+    pub radius: f64,
+    /// Material name.
+    pub material: String,
+    /// Velocity, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Angular velocity, rad/s.
+    #[serde(default)]
+    pub angular_velocity: [f64; 3],
+    /// Fixed: moves at its given velocity whatever the forces.
+    #[serde(default)]
+    pub fixed: bool,
+}
+
+/// `[packing]`: particles from a CSV file.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PackingCfg {
+    /// Path to the CSV file, relative to the scene file.
+    pub file: PathBuf,
+    /// Material of rows without a `material` column.
+    pub material: String,
+}
+
+/// `[[walls]]`: a plane or an inner cylinder.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum WallCfg {
+    /// Infinite plane.
+    Plane(PlaneCfg),
+    /// Cylinder holding particles inside.
+    Cylinder(CylinderCfg),
+}
+
+/// An infinite plane wall.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneCfg {
+    /// Name used in output columns. Default `wall<index>`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// A point on the plane, m.
+    pub point: [f64; 3],
+    /// Normal pointing towards the particles (normalised on load).
+    pub normal: [f64; 3],
+    /// Velocity, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Material name.
+    pub material: String,
+}
+
+/// A cylindrical wall, particles inside.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderCfg {
+    /// Name used in output columns. Default `wall<index>`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// A point on the axis, m.
+    pub center: [f64; 3],
+    /// Axis direction (normalised on load).
+    #[serde(default = "z_axis")]
+    pub axis: [f64; 3],
+    /// Radius, m.
+    pub radius: f64,
+    /// Radial velocity, m/s (positive outwards).
+    #[serde(default)]
+    pub radial_velocity: f64,
+    /// Material name.
+    pub material: String,
+}
+
+fn z_axis() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+
+/// A scene read from disk, with the directory its relative paths refer to.
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    /// The scene.
+    pub scene: Scene,
+    /// Directory of the scene file (for the packing path).
+    pub base_dir: PathBuf,
+    /// The text it was read from.
+    pub text: String,
+    /// The scene file, when read from one (an input a run must never overwrite).
+    pub source: Option<PathBuf>,
+}
+
+/// Parse a scene from TOML text; `origin` names the source in errors.
+pub fn parse(text: &str, origin: &str) -> Result<Scene, SceneError> {
+    let table = toml::from_str::<toml::Table>(text).ok();
+    if let Some(t) = &table {
+        shape(t, origin)?;
+    }
+    let scene: Scene = toml::from_str(text).map_err(|e| SceneError::Parse {
+        path: origin.to_string(),
+        msg: toml_message(text, &e),
+    })?;
+    validate(&scene)?;
+    meaningless(&scene)?;
+    Ok(scene)
+}
+
+/// The tables of a scene written as arrays of tables or the other way round: serde's
+/// own message ("invalid type: map, expected f64") would name neither.
+fn shape(t: &toml::Table, origin: &str) -> Result<(), SceneError> {
+    const SINGLE: &[&str] = &[
+        "simulation",
+        "contact",
+        "damping",
+        "packing",
+        "generate",
+        "triaxial",
+        "hydrate",
+        "dissociation",
+        "guards",
+    ];
+    const ARRAYS: &[&str] = &["materials", "particles", "walls"];
+    let err = |msg: String| SceneError::Parse {
+        path: origin.to_string(),
+        msg,
+    };
+    for (k, v) in t {
+        let single = SINGLE.contains(&k.as_str());
+        let array = ARRAYS.contains(&k.as_str());
+        match v {
+            toml::Value::Array(_) if single => {
+                return Err(err(format!(
+                    "`{k}` is written as an array of tables ([[{k}]]); it is one table: write [{k}]"
+                )))
+            }
+            toml::Value::Table(_) if array => {
+                return Err(err(format!(
+                    "`{k}` is written as one table ([{k}]); it is a list: write each entry as [[{k}]]"
+                )))
+            }
+            v if single && !v.is_table() => {
+                return Err(err(format!("`{k}` = {v}: must be a table, written [{k}]")));
+            }
+            v if array && !v.as_array().is_some_and(|a| a.iter().all(|x| x.is_table())) => {
+                return Err(err(format!("`{k}`: must be a list of tables, each written [[{k}]]")));
+            }
+            _ => {}
+        }
+    }
+    if let Some(h) = t.get("hydrate").and_then(|h| h.as_table()) {
+        if let Some(b) = h.get("bond") {
+            if !b.is_table() {
+                return Err(err("`hydrate.bond`: must be one table, written [hydrate.bond]".into()));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Settings that the rest of the scene makes meaningless, set to other than their
+/// defaults (a default left in place is what a canonical TOML writes, so it passes).
+fn meaningless(s: &Scene) -> Result<(), SceneError> {
+    if let Some(h) = &s.hydrate {
+        if h.habit == Habit::Patchy {
+            let d = hydrate::distributed_defaults();
+            for (k, given, default) in [
+                ("diameter", h.diameter, d.diameter),
+                ("initial_scale", h.initial_scale, d.initial_scale),
+                ("growth_steps", h.growth_steps as f64, d.growth_steps as f64),
+                ("relax_steps", h.relax_steps as f64, d.relax_steps as f64),
+                ("density_scale", h.density_scale, d.density_scale),
+            ] {
+                if given != default {
+                    return Err(invalid(
+                        format!("hydrate.{k}"),
+                        given,
+                        "absent for patchy hydrate (it places no hydrate particles: its clusters are grains)",
+                    ));
+                }
+            }
+            if h.pore_volume != PoreVolume::default() {
+                return Err(invalid(
+                    "hydrate.pore_volume",
+                    format!("{:?}", h.pore_volume).to_lowercase(),
+                    "absent for patchy hydrate (its saturation is the fraction of the grains in clusters)",
+                ));
+            }
+        }
+    }
+    let uniform_std = |name: &str, dist: SizeDistribution, std: Option<f64>| match (dist, std) {
+        (SizeDistribution::Uniform, Some(sd)) => Err(invalid(
+            format!("{name}.diameter_std"),
+            sd,
+            "absent for distribution = \"uniform\" (a standard deviation is of the gaussian)",
+        )),
+        _ => Ok(()),
+    };
+    if let Some(g) = &s.generate {
+        uniform_std("generate", g.distribution, g.diameter_std)?;
+    }
+    if let Some(t) = &s.triaxial {
+        uniform_std("triaxial", t.distribution, t.diameter_std)?;
+    }
+    match (s.contact.law, s.contact.rolling_friction) {
+        (LawName::LinearRolling, None) => {
+            return Err(invalid(
+                "contact.rolling_friction",
+                "absent",
+                "a number in [0, 1] with law = \"linear_rolling\" (the rolling friction coefficient)",
+            ))
+        }
+        (LawName::LinearRolling, Some(m)) if !(0.0..=1.0).contains(&m) => {
+            return Err(invalid("contact.rolling_friction", m, "in [0, 1]"))
+        }
+        (LawName::LinearRolling, _) | (_, None) => {}
+        (law, Some(m)) => {
+            return Err(invalid(
+                "contact.rolling_friction",
+                m,
+                format!(
+                    "absent with law = \"{}\" (only linear_rolling has rolling resistance)",
+                    law.as_str()
+                ),
+            ))
+        }
+    }
+    if s.contact.law == LawName::HertzMindlin && s.contact.stiffness_rule != StiffnessRule::default() {
+        return Err(invalid(
+            "contact.stiffness_rule",
+            format!("{:?}", s.contact.stiffness_rule).to_lowercase(),
+            "absent with law = \"hertz_mindlin\" (its stiffness follows from young and poisson)",
+        ));
+    }
+    Ok(())
+}
+
+/// Loud warnings about a valid scene: settings that are accepted but probably not
+/// meant (printed on stderr, kept in `summary.json`).
+pub fn lint(s: &Scene) -> Vec<String> {
+    let mut w = Vec::new();
+    let linear = matches!(s.contact.law, LawName::Linear | LawName::LinearRolling);
+    for (i, m) in s.materials.iter().enumerate() {
+        if linear && (m.young.is_some() || m.poisson.is_some()) {
+            w.push(format!(
+                "materials[{i}] ({}): young and poisson are ignored by the linear law (it uses kn and ks)",
+                m.name
+            ));
+        }
+    }
+    if let Some(t) = &s.triaxial {
+        if let Some(i) = t.inertial_number.filter(|&i| i > 1e-2) {
+            w.push(format!(
+                "triaxial.inertial_number = {i}: above 1e-2 the shear is not quasi-static (the study asks for well \
+                 below 1e-3)"
+            ));
+        }
+    }
+    w
+}
+
+/// Read and validate a scene file.
+pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
+    let bytes = std::fs::read(path).map_err(|err| SceneError::Io {
+        path: path.display().to_string(),
+        err,
+    })?;
+    let text = String::from_utf8(bytes).map_err(|_| SceneError::NotText {
+        path: path.display().to_string(),
+    })?;
+    if text.contains('\0') {
+        return Err(SceneError::NotText {
+            path: path.display().to_string(),
+        });
+    }
+    let scene = parse(&text, &path.display().to_string())?;
+    let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    Ok(LoadedScene {
+        scene,
+        base_dir,
+        text,
+        source: Some(path.to_path_buf()),
+    })
+}
+
+/// One-line TOML error: message plus line and column.
+fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let upto = &text[..span.start.min(text.len())];
+            let line = upto.matches('\n').count() + 1;
+            let col = upto.len() - upto.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
+            match field_at(text, line) {
+                Some(field) => format!("`{field}`: {msg} (line {line}, column {col})"),
+                None => format!("{msg} (line {line}, column {col})"),
+            }
+        }
+        None => msg,
+    }
+}
+
+/// The field a `key = value` line sets, with its table (`materials[1].kn`), from the
+/// table headers above it; `None` when the line is not such a line.
+fn field_at(text: &str, line: usize) -> Option<String> {
+    let lines: Vec<&str> = text.lines().collect();
+    let here = lines.get(line.checked_sub(1)?)?;
+    let key = here.split('=').next().filter(|_| here.contains('='))?.trim();
+    if key.is_empty() || key.starts_with('[') || key.starts_with('#') {
+        return None;
+    }
+    let mut table = String::new();
+    for (k, l) in lines[..line - 1].iter().enumerate().rev() {
+        let l = l.trim();
+        if let Some(name) = l.strip_prefix("[[").and_then(|s| s.split("]]").next()) {
+            let name = name.trim();
+            let index = lines[..k]
+                .iter()
+                .filter(|o| {
+                    o.trim()
+                        .strip_prefix("[[")
+                        .and_then(|s| s.split("]]").next())
+                        .map(str::trim)
+                        == Some(name)
+                })
+                .count();
+            table = format!("{name}[{index}].");
+            break;
+        }
+        if let Some(name) = l.strip_prefix('[').and_then(|s| s.split(']').next()) {
+            table = format!("{}.", name.trim());
+            break;
+        }
+    }
+    Some(format!("{table}{key}"))
+}
+
+fn finite3(field: &str, v: &[f64; 3]) -> Result<(), SceneError> {
+    for (k, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(invalid(format!("{field}[{k}]"), x, "a finite number"));
+        }
+    }
+    Ok(())
+}
+
+fn unit3(field: &str, v: &[f64; 3]) -> Result<(), SceneError> {
+    finite3(field, v)?;
+    let n2: f64 = v.iter().map(|x| x * x).sum();
+    if n2 == 0.0 {
+        return Err(invalid(field, format!("{v:?}"), "a non-zero vector"));
+    }
+    Ok(())
+}
+
+fn range(field: &str, x: f64, lo: f64, hi: f64, lo_open: bool, hi_open: bool, unit: &str) -> Result<(), SceneError> {
+    let ok_lo = if lo_open { x > lo } else { x >= lo };
+    let ok_hi = if hi_open { x < hi } else { x <= hi };
+    if x.is_finite() && ok_lo && ok_hi {
+        return Ok(());
+    }
+    let (l, h) = (if lo_open { "(" } else { "[" }, if hi_open { ")" } else { "]" });
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    Err(invalid(
+        field,
+        x,
+        format!("in {l}{}, {}{h}{unit}", bound(lo), bound(hi)),
+    ))
+}
+
+/// Check every field of a scene that does not depend on the particles' data.
+pub fn validate(s: &Scene) -> Result<(), SceneError> {
+    let sim = &s.simulation;
+    range("simulation.duration", sim.duration, 0.0, 1e6, true, false, "s")?;
+    if let Some(dt) = sim.dt {
+        range("simulation.dt", dt, 0.0, 1.0, true, false, "s")?;
+    }
+    range("simulation.dt_factor", sim.dt_factor, 0.0, 1.0, true, false, "")?;
+    if sim.output_interval == 0 {
+        return Err(invalid("simulation.output_interval", 0, "at least 1 step"));
+    }
+    finite3("simulation.gravity", &sim.gravity)?;
+    if let Some(skin) = sim.skin {
+        range("simulation.skin", skin, 0.0, 1.0, true, false, "m")?;
+    }
+    let d = &s.damping;
+    range("damping.local", d.local, 0.0, 1.0, false, true, "")?;
+    if let Some(b) = d.normal_ratio {
+        range("damping.normal_ratio", b, 0.0, 1.0, false, true, "")?;
+    }
+    if let Some(b) = d.shear_ratio {
+        range("damping.shear_ratio", b, 0.0, 1.0, false, true, "")?;
+    }
+    for (field, g, other) in [
+        ("damping.normal_gamma", d.normal_gamma, d.normal_ratio.or(d.restitution)),
+        ("damping.shear_gamma", d.shear_gamma, d.shear_ratio),
+    ] {
+        if let Some(g) = g {
+            range(field, g, 0.0, 1e9, false, false, "1/s")?;
+            if other.is_some() {
+                return Err(invalid(
+                    field,
+                    g,
+                    "absent when the damping ratio (or restitution) of the same direction is given",
+                ));
+            }
+        }
+    }
+    if let Some(e) = d.restitution {
+        range("damping.restitution", e, 0.0, 1.0, true, false, "")?;
+        if d.normal_ratio.is_some() {
+            return Err(invalid(
+                "damping.restitution",
+                e,
+                "absent when damping.normal_ratio is given (give one of the two)",
+            ));
+        }
+    }
+    if s.materials.is_empty() {
+        return Err(invalid("materials", "[]", "at least one [[materials]] entry"));
+    }
+    for (i, m) in s.materials.iter().enumerate() {
+        let f = |k: &str| format!("materials[{i}].{k}");
+        if m.name.is_empty() {
+            return Err(invalid(f("name"), "\"\"", "a non-empty name"));
+        }
+        if s.materials[..i].iter().any(|o| o.name == m.name) {
+            return Err(invalid(f("name"), &m.name, "unique among materials"));
+        }
+        range(&f("density"), m.density, 0.0, 1e6, true, false, "kg/m^3")?;
+        range(&f("friction"), m.friction, 0.0, 10.0, false, false, "")?;
+        if let Some(k) = m.kn {
+            range(&f("kn"), k, 0.0, 1e15, true, false, "N/m")?;
+        }
+        if let Some(k) = m.ks {
+            range(&f("ks"), k, 0.0, 1e15, false, false, "N/m")?;
+        }
+        if let Some(y) = m.young {
+            range(&f("young"), y, 0.0, 1e15, true, false, "Pa")?;
+        }
+        if let Some(nu) = m.poisson {
+            range(&f("poisson"), nu, -1.0, 0.5, true, true, "")?;
+        }
+    }
+    let has_material = |name: &str| s.materials.iter().any(|m| m.name == name);
+    let names = || {
+        s.materials
+            .iter()
+            .map(|m| m.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    for (i, p) in s.particles.iter().enumerate() {
+        finite3(&format!("particles[{i}].position"), &p.position)?;
+        finite3(&format!("particles[{i}].velocity"), &p.velocity)?;
+        finite3(&format!("particles[{i}].angular_velocity"), &p.angular_velocity)?;
+        range(&format!("particles[{i}].radius"), p.radius, 0.0, 1.0, true, false, "m")?;
+        if !has_material(&p.material) {
+            return Err(invalid(
+                format!("particles[{i}].material"),
+                &p.material,
+                format!("one of: {}", names()),
+            ));
+        }
+    }
+    if let Some(p) = &s.packing {
+        if !has_material(&p.material) {
+            return Err(invalid("packing.material", &p.material, format!("one of: {}", names())));
+        }
+    }
+    if let Some(g) = &s.generate {
+        if g.count == 0 || g.count > 100_000_000 {
+            return Err(invalid("generate.count", g.count, "in [1, 100000000]"));
+        }
+        if !has_material(&g.material) {
+            return Err(invalid(
+                "generate.material",
+                &g.material,
+                format!("one of: {}", names()),
+            ));
+        }
+        range("generate.diameter_min", g.diameter_min, 0.0, 1.0, true, false, "m")?;
+        range(
+            "generate.diameter_max",
+            g.diameter_max,
+            g.diameter_min,
+            1.0,
+            false,
+            false,
+            "m",
+        )?;
+        if let Some(sd) = g.diameter_std {
+            range("generate.diameter_std", sd, 0.0, 1.0, true, false, "m")?;
+        }
+        range("generate.speed", g.speed, 0.0, 1e3, false, false, "m/s")?;
+        if g.max_attempts == 0 {
+            return Err(invalid("generate.max_attempts", 0, "at least 1"));
+        }
+        match &g.region {
+            RegionCfg::Box { lo, hi } => {
+                finite3("generate.region.lo", lo)?;
+                finite3("generate.region.hi", hi)?;
+                for k in 0..3 {
+                    if hi[k] <= lo[k] {
+                        return Err(invalid(
+                            format!("generate.region.hi[{k}]"),
+                            hi[k],
+                            format!("> lo[{k}] = {}", lo[k]),
+                        ));
+                    }
+                }
+            }
+            RegionCfg::Cylinder {
+                center,
+                radius,
+                z_min,
+                z_max,
+            } => {
+                finite3("generate.region.center", center)?;
+                range("generate.region.radius", *radius, 0.0, 1e3, true, false, "m")?;
+                range("generate.region.z_min", *z_min, -1e3, 1e3, false, false, "m")?;
+                range("generate.region.z_max", *z_max, *z_min, 1e3, true, false, "m")?;
+            }
+        }
+    }
+    if let Some(t) = &s.triaxial {
+        if !s.particles.is_empty() || s.packing.is_some() || s.generate.is_some() || !s.walls.is_empty() {
+            return Err(invalid(
+                "triaxial",
+                "given with particles or walls",
+                "alone: the protocol creates the grains and the walls (remove [[particles]], [packing], [generate], [[walls]])",
+            ));
+        }
+        range("triaxial.diameter", t.diameter, 0.0, 10.0, true, false, "m")?;
+        range("triaxial.height", t.height, 0.0, 10.0, true, false, "m")?;
+        match (t.count, t.porosity) {
+            (Some(c), None) => {
+                if c == 0 || c > 100_000_000 {
+                    return Err(invalid("triaxial.count", c, "in [1, 100000000]"));
+                }
+            }
+            (None, Some(n)) => range("triaxial.porosity", n, 0.26, 1.0, false, true, "")?,
+            _ => {
+                return Err(invalid(
+                    "triaxial.count",
+                    match (t.count, t.porosity) {
+                        (Some(c), Some(n)) => format!("{c} with porosity = {n}"),
+                        _ => "missing, with porosity missing too".into(),
+                    },
+                    "exactly one of count and porosity",
+                ))
+            }
+        }
+        for (f, m) in [
+            ("material", &t.material),
+            ("platen_material", &t.platen_material),
+            ("wall_material", &t.wall_material),
+        ] {
+            if !has_material(m) {
+                return Err(invalid(format!("triaxial.{f}"), m, format!("one of: {}", names())));
+            }
+        }
+        range(
+            "triaxial.diameter_min",
+            t.diameter_min,
+            0.0,
+            t.diameter,
+            true,
+            false,
+            "m",
+        )?;
+        range(
+            "triaxial.diameter_max",
+            t.diameter_max,
+            t.diameter_min,
+            t.diameter,
+            false,
+            false,
+            "m",
+        )?;
+        range("triaxial.initial_scale", t.initial_scale, 0.0, 1.0, true, false, "")?;
+        range(
+            "triaxial.growth_friction",
+            t.growth_friction,
+            0.0,
+            10.0,
+            false,
+            false,
+            "",
+        )?;
+        range("triaxial.confining", t.confining, 0.0, 1e10, true, false, "Pa")?;
+        range(
+            "triaxial.servo_interval",
+            t.servo_interval as f64,
+            1.0,
+            1e4,
+            false,
+            false,
+            "steps",
+        )?;
+        range("triaxial.servo_integral", t.servo_integral, 0.0, 0.1, false, false, "")?;
+        range("triaxial.growth_stress", t.growth_stress, 0.0, 1e10, true, false, "Pa")?;
+        if let Some(mu) = t.consolidation_friction {
+            range("triaxial.consolidation_friction", mu, 0.0, 10.0, false, false, "")?;
+        }
+        range("triaxial.servo_gain", t.servo_gain, 0.0, 1.0, true, true, "")?;
+        range(
+            "triaxial.servo_max_velocity",
+            t.servo_max_velocity,
+            0.0,
+            1e3,
+            true,
+            false,
+            "m/s",
+        )?;
+        range("triaxial.tolerance", t.tolerance, 0.0, 1.0, true, true, "")?;
+        range("triaxial.unbalanced", t.unbalanced, 0.0, 1.0, true, true, "")?;
+        range("triaxial.axial_strain", t.axial_strain, 0.0, 0.9, true, false, "")?;
+        range(
+            "triaxial.output_strain",
+            t.output_strain,
+            0.0,
+            t.axial_strain,
+            true,
+            false,
+            "",
+        )?;
+        match (t.inertial_number, t.strain_rate) {
+            (Some(i), None) => range("triaxial.inertial_number", i, 0.0, 1.0, true, false, "")?,
+            (None, Some(r)) => range("triaxial.strain_rate", r, 0.0, 1e6, true, false, "1/s")?,
+            _ => {
+                return Err(invalid(
+                    "triaxial.inertial_number",
+                    match (t.inertial_number, t.strain_rate) {
+                        (Some(i), Some(r)) => format!("{i} with strain_rate = {r}"),
+                        _ => "missing, with strain_rate missing too".into(),
+                    },
+                    "exactly one of inertial_number and strain_rate",
+                ))
+            }
+        }
+    }
+    range(
+        "guards.overlap",
+        s.guards.overlap,
+        0.0,
+        2.0,
+        true,
+        false,
+        "(fraction of the smaller radius)",
+    )?;
+    range(
+        "guards.motion",
+        s.guards.motion,
+        0.0,
+        1.0,
+        true,
+        false,
+        "(fraction of the radius per step)",
+    )?;
+    let material_names: Vec<&str> = s.materials.iter().map(|m| m.name.as_str()).collect();
+    hydrate::validate(
+        s.hydrate.as_ref(),
+        s.dissociation.as_ref(),
+        &material_names,
+        s.triaxial.is_some(),
+    )?;
+    if s.particles.is_empty() && s.packing.is_none() && s.generate.is_none() && s.triaxial.is_none() {
+        return Err(invalid(
+            "particles",
+            "[]",
+            "at least one particle ([[particles]], [packing] or [generate])",
+        ));
+    }
+    for (i, w) in s.walls.iter().enumerate() {
+        let (name, material) = match w {
+            WallCfg::Plane(p) => {
+                finite3(&format!("walls[{i}].point"), &p.point)?;
+                unit3(&format!("walls[{i}].normal"), &p.normal)?;
+                finite3(&format!("walls[{i}].velocity"), &p.velocity)?;
+                (&p.name, &p.material)
+            }
+            WallCfg::Cylinder(c) => {
+                finite3(&format!("walls[{i}].center"), &c.center)?;
+                unit3(&format!("walls[{i}].axis"), &c.axis)?;
+                range(&format!("walls[{i}].radius"), c.radius, 0.0, 1e3, true, false, "m")?;
+                range(
+                    &format!("walls[{i}].radial_velocity"),
+                    c.radial_velocity,
+                    -1e3,
+                    1e3,
+                    false,
+                    false,
+                    "m/s",
+                )?;
+                (&c.name, &c.material)
+            }
+        };
+        if !has_material(material) {
+            return Err(invalid(
+                format!("walls[{i}].material"),
+                material,
+                format!("one of: {}", names()),
+            ));
+        }
+        if let Some(n) = name {
+            if n.is_empty() || !n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+                return Err(invalid(
+                    format!("walls[{i}].name"),
+                    n,
+                    "a non-empty name of letters, digits, _ and -",
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+impl Scene {
+    /// The `[[materials]]` entry of this name.
+    pub fn material(&self, name: &str) -> Option<&MaterialCfg> {
+        self.materials.iter().find(|m| m.name == name)
+    }
+
+    /// Canonical TOML of the scene (used for hashing and `scene show`).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+}

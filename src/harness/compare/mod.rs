@@ -1,0 +1,854 @@
+//! The cross-code comparator (`hydem compare`): the same triaxial scenes run in the
+//! Rust solver, YADE and LIGGGHTS from the same specimens, the same metrics read from
+//! every run, each code's own spread measured on replicas, and every metric judged
+//! across codes against a tolerance and that spread.
+//!
+//! Replicas: replica 0 is the prepared specimen as the Rust preparation left it;
+//! replica k >= 1 moves every grain centre by a deterministic pseudo-random offset of
+//! at most `perturbation` (default 1e-12 m) per coordinate. Every code runs every
+//! replica from the same file, grains at rest, so a difference between codes is a
+//! difference of the codes and the spread within one code is the chaos of granular
+//! shear that a difference must be judged against.
+//!
+//! Pass rule for a metric and a pair of codes a, b (means over replicas, sd their
+//! standard deviations, n their counts):
+//! `|mean_b - mean_a| <= tolerance + spread_factor * sqrt(sd_a^2 / n_a + sd_b^2 / n_b)`.
+
+pub mod report;
+pub mod sweep;
+pub mod tolerances;
+
+use crate::compile::scene::LoadedScene;
+use crate::harness::deck::Code;
+use crate::record::analysis::{self, Curve, TestMetrics};
+use crate::study::run::{Prepared, RunOptions};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+pub use tolerances::Tolerances;
+
+/// A solver the comparator runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Solver {
+    /// The native solver.
+    Rust,
+    /// YADE (through a generated deck).
+    Yade,
+    /// LIGGGHTS (through a generated deck).
+    Liggghts,
+}
+
+impl Solver {
+    /// Name as on the command line and in summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Solver::Rust => "rust",
+            Solver::Yade => "yade",
+            Solver::Liggghts => "liggghts",
+        }
+    }
+
+    /// Parse a command-line name.
+    pub fn parse(s: &str) -> Option<Solver> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "rust" | "hydem" => Some(Solver::Rust),
+            "yade" => Some(Solver::Yade),
+            "liggghts" => Some(Solver::Liggghts),
+            _ => None,
+        }
+    }
+
+    /// The reference code behind it, if it is one.
+    pub fn code(self) -> Option<Code> {
+        match self {
+            Solver::Rust => None,
+            Solver::Yade => Some(Code::Yade),
+            Solver::Liggghts => Some(Code::Liggghts),
+        }
+    }
+}
+
+/// Errors of the comparator that stop it before a report. Each renders as one line.
+#[derive(Debug, thiserror::Error)]
+pub enum CompareError {
+    /// A run directory cannot be read.
+    #[error("run {dir}: {msg}")]
+    Run {
+        /// Directory.
+        dir: String,
+        /// Why.
+        msg: String,
+    },
+    /// Bad arguments.
+    #[error("{0}")]
+    Usage(String),
+    /// Output could not be written.
+    #[error("cannot write {path}: {msg}")]
+    Write {
+        /// File.
+        path: String,
+        /// Why.
+        msg: String,
+    },
+}
+
+/// One finished run as the comparator reads it (`summary.json`, `series.csv`).
+#[derive(Clone, Debug, Serialize)]
+pub struct RunRecord {
+    /// Its directory.
+    pub dir: PathBuf,
+    /// Which code ran it.
+    pub solver: Solver,
+    /// Scene name.
+    pub scene: String,
+    /// Scene hash (SHA-256 of the canonical scene).
+    pub scene_hash: String,
+    /// Replica index (0: the specimen as prepared), when the comparator made it.
+    pub replica: Option<usize>,
+    /// The code's version line, if known.
+    pub code_version: Option<String>,
+    /// Grains.
+    pub particles: usize,
+    /// Time step, s.
+    pub dt: f64,
+    /// Steps run.
+    pub steps: u64,
+    /// Wall time, s.
+    pub wall_time_s: f64,
+    /// Axial strain rate of the shear, 1/s.
+    pub strain_rate: f64,
+    /// Inertial number of the shear, when the run recorded it.
+    pub inertial_number: Option<f64>,
+    /// The shear curve.
+    #[serde(skip)]
+    pub curve: Curve,
+    /// Metrics of the smoothed curve, or why they could not be computed.
+    pub metrics: Result<TestMetrics, String>,
+}
+
+/// Read a finished run directory (Rust or converted reference run) and compute its
+/// metrics with `options`.
+pub fn load_run(dir: &Path, options: &analysis::Options) -> Result<RunRecord, CompareError> {
+    let fail = |msg: String| CompareError::Run {
+        dir: dir.display().to_string(),
+        msg,
+    };
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| fail(format!("cannot read {}: {e}", path.display())))?;
+    let s: serde_json::Value = serde_json::from_str(&text).map_err(|e| fail(format!("{}: {e}", path.display())))?;
+    let solver = match s.get("code").and_then(|c| c.as_str()) {
+        None => Solver::Rust,
+        Some(c) => Solver::parse(c).ok_or_else(|| fail(format!("unknown code {c:?} in summary.json")))?,
+    };
+    let str_of = |k: &str| s.get(k).and_then(|v| v.as_str()).map(str::to_string);
+    let num = |k: &str| s.get(k).and_then(|v| v.as_f64());
+    let scene = str_of("scene").ok_or_else(|| fail("summary.json has no scene".into()))?;
+    let curve = read_shear_curve(&dir.join("series.csv")).map_err(fail)?;
+    let metrics = analysis::metrics(&curve, options).map_err(|e| e.to_string());
+    let replica = std::fs::read_to_string(dir.join("replica"))
+        .ok()
+        .and_then(|t| t.trim().parse().ok());
+    Ok(RunRecord {
+        dir: dir.to_path_buf(),
+        solver,
+        scene,
+        scene_hash: str_of("scene_hash").unwrap_or_default(),
+        replica,
+        code_version: str_of("code_version").or_else(|| str_of("version").map(|v| format!("hydem {v}"))),
+        particles: num("particles").unwrap_or(0.0) as usize,
+        dt: num("dt").unwrap_or(f64::NAN),
+        steps: num("steps").unwrap_or(0.0) as u64,
+        wall_time_s: num("wall_time_s").unwrap_or(f64::NAN),
+        strain_rate: num("strain_rate").unwrap_or(f64::NAN),
+        inertial_number: num("inertial_number"),
+        curve,
+        metrics,
+    })
+}
+
+/// The shear rows (stage 2) of a `series.csv`, with eps_a strictly increasing.
+pub fn read_shear_curve(path: &Path) -> Result<Curve, String> {
+    let cols = crate::record::series::read_columns(path, &["stage", "eps_a", "eps_v", "p", "q", "void_ratio"])?;
+    let mut c = Curve::default();
+    let rows = (0..cols[0].len()).map(|i| [0, 1, 2, 3, 4, 5].map(|k| cols[k][i]));
+    for [stage, ea, ev, p, q, e] in rows {
+        if stage != 2.0 || c.eps_a.last().is_some_and(|&last| ea <= last) {
+            continue;
+        }
+        c.eps_a.push(ea);
+        c.eps_v.push(ev);
+        c.p.push(p);
+        c.q.push(q);
+        c.e.push(e);
+    }
+    Ok(c)
+}
+
+/// Mean, standard deviation and count of one metric over a code's replicas.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Stat {
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation (n - 1); 0 for one value.
+    pub sd: f64,
+    /// Values.
+    pub n: usize,
+}
+
+impl Stat {
+    /// Of a non-empty list of finite values.
+    pub fn of(values: &[f64]) -> Option<Stat> {
+        let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+        if v.is_empty() {
+            return None;
+        }
+        let n = v.len();
+        let mean = v.iter().sum::<f64>() / n as f64;
+        let sd = if n > 1 {
+            (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+        } else {
+            0.0
+        };
+        Some(Stat { mean, sd, n })
+    }
+}
+
+/// One metric of one scene (or of the CSL) for a pair of codes.
+#[derive(Clone, Debug, Serialize)]
+pub struct Check {
+    /// Scene name, or `CSL` for the critical-state line over the scenes.
+    pub scope: String,
+    /// Metric (a key of [`tolerances::METRICS`]).
+    pub metric: String,
+    /// First code (the reference of a relative tolerance).
+    pub a: Solver,
+    /// Second code.
+    pub b: Solver,
+    /// Over a's replicas.
+    pub a_stat: Stat,
+    /// Over b's replicas.
+    pub b_stat: Stat,
+    /// mean_b - mean_a.
+    pub difference: f64,
+    /// The tolerance in the metric's unit.
+    pub tolerance: f64,
+    /// spread_factor times the standard error of the difference.
+    pub spread: f64,
+    /// Whether |difference| <= tolerance + spread.
+    pub pass: bool,
+    /// Whether the spread term exceeds the tolerance (the replicas cannot resolve a
+    /// difference of the tolerance's size).
+    pub spread_limited: bool,
+}
+
+/// Something the comparator could not compute or run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Problem {
+    /// Scene, code or CSL it concerns.
+    pub what: String,
+    /// Why.
+    pub why: String,
+}
+
+/// The critical-state line of one code over the scenes, per replica index.
+#[derive(Clone, Debug, Serialize)]
+pub struct CodeCsl {
+    /// The code.
+    pub solver: Solver,
+    /// One fit per replica index present in every scene.
+    pub fits: Vec<analysis::CslSlopes>,
+    /// Whether lambda and Gamma are judged (p' span at least `csl_min_p_ratio`).
+    pub slopes_judged: bool,
+}
+
+/// The comparison: the runs, the checks and what could not be done.
+#[derive(Clone, Debug, Serialize)]
+pub struct Comparison {
+    /// The runs, in scene, code, replica order.
+    pub runs: Vec<RunRecord>,
+    /// The checks, in scene, metric, pair order.
+    pub checks: Vec<Check>,
+    /// CSL per code.
+    pub csl: Vec<CodeCsl>,
+    /// Runs or metrics that failed.
+    pub problems: Vec<Problem>,
+    /// Tolerances used.
+    pub tolerances: Tolerances,
+}
+
+impl Comparison {
+    /// Whether every check passed.
+    pub fn all_pass(&self) -> bool {
+        self.checks.iter().all(|c| c.pass)
+    }
+
+    /// 0 when every check passes and nothing failed to run, 1 when a check fails,
+    /// 2 when something could not run or be computed.
+    pub fn exit_code(&self) -> i32 {
+        if !self.problems.is_empty() {
+            2
+        } else if !self.all_pass() {
+            1
+        } else {
+            0
+        }
+    }
+}
+
+/// The value of metric `name` of a run's metrics (None for the CSL metrics).
+fn metric_value(m: &TestMetrics, name: &str) -> Option<f64> {
+    Some(match name {
+        "peak_q" => m.peak_q,
+        "eps_a_at_peak" => m.eps_a_at_peak,
+        "q_cs" => m.q_cs,
+        "p_cs" => m.p_cs,
+        "e_cs" => m.e_cs,
+        "e50" => m.e50,
+        "max_dilatancy" => m.max_dilatancy,
+        "dilation_angle_deg" => m.dilation_angle_deg,
+        _ => return None,
+    })
+}
+
+fn csl_value(f: &analysis::CslSlopes, name: &str) -> Option<f64> {
+    Some(match name {
+        "csl_m" => f.m,
+        "phi_cs_deg" => f.phi_cs_deg,
+        "lambda" => f.lambda,
+        "gamma" => f.gamma,
+        _ => return None,
+    })
+}
+
+fn judge(scope: &str, metric: &str, a: Solver, b: Solver, va: &[f64], vb: &[f64], t: &Tolerances) -> Option<Check> {
+    let (sa, sb) = (Stat::of(va)?, Stat::of(vb)?);
+    let tol = t.metrics.get(metric)?.absolute(sa.mean);
+    let se = (sa.sd * sa.sd / sa.n as f64 + sb.sd * sb.sd / sb.n as f64).sqrt();
+    let spread = t.spread_factor * se;
+    let difference = sb.mean - sa.mean;
+    Some(Check {
+        scope: scope.into(),
+        metric: metric.into(),
+        a,
+        b,
+        a_stat: sa,
+        b_stat: sb,
+        difference,
+        tolerance: tol,
+        spread,
+        pass: difference.abs() <= tol + spread,
+        spread_limited: spread > tol,
+    })
+}
+
+/// Runs grouped by scene, then by code (each code's replicas in their order).
+pub(crate) fn by_scene(runs: &[RunRecord]) -> BTreeMap<&str, BTreeMap<Solver, Vec<&RunRecord>>> {
+    let mut out: BTreeMap<&str, BTreeMap<Solver, Vec<&RunRecord>>> = BTreeMap::new();
+    for r in runs {
+        out.entry(r.scene.as_str())
+            .or_default()
+            .entry(r.solver)
+            .or_default()
+            .push(r);
+    }
+    out
+}
+
+/// Judge finished runs: metrics per scene and code, the CSL per code over the scenes,
+/// every pair of codes present. `problems` carries what already failed to run.
+pub fn judge_runs(mut runs: Vec<RunRecord>, tolerances: Tolerances, mut problems: Vec<Problem>) -> Comparison {
+    runs.sort_by(|x, y| (&x.scene, x.solver, x.replica, &x.dir).cmp(&(&y.scene, y.solver, y.replica, &y.dir)));
+    for r in &runs {
+        if let Err(why) = &r.metrics {
+            problems.push(Problem {
+                what: format!("{} {} ({})", r.scene, r.solver.name(), r.dir.display()),
+                why: why.clone(),
+            });
+        }
+    }
+    let by_scene = by_scene(&runs);
+    let solvers: Vec<Solver> = {
+        let mut s: Vec<Solver> = runs.iter().map(|r| r.solver).collect();
+        s.sort();
+        s.dedup();
+        s
+    };
+    let pairs: Vec<(Solver, Solver)> = solvers
+        .iter()
+        .enumerate()
+        .flat_map(|(i, &a)| solvers[i + 1..].iter().map(move |&b| (a, b)))
+        .collect();
+    let mut checks = Vec::new();
+    for (scene, codes) in &by_scene {
+        let values = |s: Solver, metric: &str| -> Vec<f64> {
+            codes.get(&s).map_or(Vec::new(), |rs| {
+                rs.iter()
+                    .filter_map(|r| r.metrics.as_ref().ok().and_then(|m| metric_value(m, metric)))
+                    .collect()
+            })
+        };
+        for metric in tolerances::METRICS.iter().take(8) {
+            for &(a, b) in &pairs {
+                if let Some(c) = judge(scene, metric, a, b, &values(a, metric), &values(b, metric), &tolerances) {
+                    checks.push(c);
+                }
+            }
+        }
+        for &s in &solvers {
+            if !codes.contains_key(&s) {
+                problems.push(Problem {
+                    what: format!("{scene} {}", s.name()),
+                    why: "no run of this scene".into(),
+                });
+            }
+        }
+    }
+    // CSL per code and replica index: one fit per index present in every scene.
+    let mut csl = Vec::new();
+    if by_scene.len() >= 2 {
+        for &s in &solvers {
+            let mut fits = Vec::new();
+            let mut p_range = (f64::INFINITY, 0.0f64);
+            for k in 0.. {
+                let mut points = Vec::new();
+                for codes in by_scene.values() {
+                    let run = codes
+                        .get(&s)
+                        .and_then(|rs| rs.iter().find(|r| r.replica.unwrap_or(0) == k));
+                    if let Some(m) = run.and_then(|r| r.metrics.as_ref().ok()) {
+                        points.push(analysis::CsPoint::from(m));
+                    }
+                }
+                if points.len() < by_scene.len() {
+                    break;
+                }
+                for p in &points {
+                    p_range = (p_range.0.min(p.p), p_range.1.max(p.p));
+                }
+                match analysis::fit_csl_slopes(&points) {
+                    Ok(f) => fits.push(f),
+                    Err(e) => {
+                        problems.push(Problem {
+                            what: format!("CSL {} replica {k}", s.name()),
+                            why: e.to_string(),
+                        });
+                        break;
+                    }
+                }
+            }
+            let slopes_judged = p_range.1 >= tolerances.csl_min_p_ratio * p_range.0;
+            csl.push(CodeCsl {
+                solver: s,
+                fits,
+                slopes_judged,
+            });
+        }
+        for &(a, b) in &pairs {
+            let (Some(ca), Some(cb)) = (csl.iter().find(|c| c.solver == a), csl.iter().find(|c| c.solver == b)) else {
+                continue;
+            };
+            for metric in &tolerances::METRICS[8..] {
+                let slope = matches!(*metric, "lambda" | "gamma");
+                if slope && !(ca.slopes_judged && cb.slopes_judged) {
+                    continue;
+                }
+                let v = |c: &CodeCsl| c.fits.iter().filter_map(|f| csl_value(f, metric)).collect::<Vec<_>>();
+                if let Some(c) = judge("CSL", metric, a, b, &v(ca), &v(cb), &tolerances) {
+                    checks.push(c);
+                }
+            }
+        }
+    }
+    Comparison {
+        runs,
+        checks,
+        csl,
+        problems,
+        tolerances,
+    }
+}
+
+/// What `hydem compare` runs.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// Scenes to run (triaxial).
+    pub scenes: Vec<LoadedScene>,
+    /// Codes, each runs every scene and replica.
+    pub solvers: Vec<Solver>,
+    /// Replicas per scene and code (>= 1).
+    pub replicas: usize,
+    /// Largest displacement of a grain centre per coordinate in a replica, m.
+    pub perturbation: f64,
+    /// Replicas from seeds instead: replica k is the scene with `seed + k`, a specimen
+    /// of its own prepared by the Rust solver (all codes still share each specimen).
+    /// Samples the variability of the specimen, which 1e-12 m moves do not reach in the
+    /// Rust consolidation (its replicas end in nearly the same contact network).
+    pub seeds: bool,
+    /// Runs at once (each on one thread).
+    pub jobs: usize,
+    /// Timeout of one reference run, s.
+    pub timeout_s: f64,
+    /// Output directory (runs under `runs/`).
+    pub out: PathBuf,
+}
+
+/// The scene of replica `k`: the scene itself, or with `seed + k` when replicas are seeds.
+pub fn replica_scene(plan: &Plan, loaded: &LoadedScene, k: usize) -> LoadedScene {
+    let mut l = loaded.clone();
+    if plan.seeds {
+        if let Some(t) = l.scene.triaxial.as_mut() {
+            t.seed = t.seed.wrapping_add(k as u64);
+        }
+    }
+    l
+}
+
+/// Directory of a run of the plan.
+pub fn run_dir(out: &Path, scene: &str, solver: Solver, replica: usize) -> PathBuf {
+    out.join("runs")
+        .join(scene)
+        .join(format!("{}-r{replica}", solver.name()))
+}
+
+/// Write replica `k` of a prepared specimen into `dir`: grain centres moved by
+/// deterministic offsets in [-delta, delta] per coordinate (none for k = 0).
+pub fn write_replica(prepared_dir: &Path, dir: &Path, k: usize, delta: f64) -> Result<(), String> {
+    let (p, mut rows) = crate::study::run::read_prepared(prepared_dir).map_err(|e| e.to_string())?;
+    if k > 0 {
+        let mut rng = crate::compile::generate::Rng::new(0x5eed_0000 + k as u64);
+        for r in rows.iter_mut() {
+            for c in 0..3 {
+                r.pos[c] += delta * rng.range(-1.0, 1.0);
+            }
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    crate::compile::packing::write(&dir.join("prepared.csv"), &rows).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let json = serde_json::to_string_pretty(&p).expect("plain data serialises");
+    std::fs::write(dir.join("prepared.json"), json + "\n").map_err(|e| format!("{}: {e}", dir.display()))
+}
+
+/// Whether `dir` holds a finished run of the scene with this hash.
+pub(crate) fn finished(dir: &Path, hash: &str) -> bool {
+    let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) else {
+        return false;
+    };
+    serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v.get("scene_hash").and_then(|h| h.as_str()).map(|h| h == hash))
+        .unwrap_or(false)
+}
+
+/// Run `tasks` on `jobs` threads; results in task order.
+pub fn parallel<T: Send, R: Send>(tasks: Vec<T>, jobs: usize, f: impl Fn(T) -> R + Sync) -> Vec<R> {
+    use std::sync::Mutex;
+    let n = tasks.len();
+    let queue = Mutex::new(tasks.into_iter().enumerate().collect::<Vec<_>>().into_iter());
+    let results = Mutex::new((0..n).map(|_| None).collect::<Vec<Option<R>>>());
+    std::thread::scope(|s| {
+        for _ in 0..jobs.clamp(1, n.max(1)) {
+            s.spawn(|| loop {
+                let next = queue.lock().expect("no panics while held").next();
+                let Some((i, task)) = next else { break };
+                let r = f(task);
+                results.lock().expect("no panics while held")[i] = Some(r);
+            });
+        }
+    });
+    results
+        .into_inner()
+        .expect("no panics while held")
+        .into_iter()
+        .map(|r| r.expect("every task ran"))
+        .collect()
+}
+
+/// Run one replica of one scene in one code (Rust from the replica's specimen, a
+/// reference code from the Rust run's directory), unless already finished.
+fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Solver, k: usize) -> Result<PathBuf, String> {
+    let replica = replica_scene(plan, loaded, k);
+    let loaded = &replica;
+    let name = loaded.scene.name.clone().unwrap_or_default();
+    let hash = crate::study::run::scene_hash(loaded);
+    let dir = run_dir(&plan.out, &name, solver, k);
+    if finished(&dir, &hash) {
+        return Ok(dir);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    match solver.code() {
+        None => {
+            let specimen = plan.out.join("runs").join(&name).join(format!("specimen-r{k}"));
+            let opts = RunOptions {
+                out_dir: dir.clone(),
+                threads: 1,
+                quiet: true,
+                vtk_every: None,
+                prepared: Some(specimen),
+                checkpoint_every: None,
+                replace: true,
+                force: false,
+            };
+            crate::study::run::run_triaxial(loaded, &opts).map_err(|e| e.to_string())?;
+        }
+        Some(code) => {
+            let rust = run_dir(&plan.out, &name, Solver::Rust, k);
+            crate::harness::deck::reference::run(code, loaded, &dir, Some(&rust), 1, plan.timeout_s)
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    std::fs::write(dir.join("replica"), format!("{k}\n")).map_err(|e| e.to_string())?;
+    Ok(dir)
+}
+
+/// Run the plan (skipping finished runs), then read every run. Returns the run
+/// directories that finished and the problems of those that did not.
+pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<Problem>) {
+    let mut problems = Vec::new();
+    // 1. One Rust preparation per scene, and its replicas' specimens.
+    let prepared: Vec<Result<(), String>> = parallel(plan.scenes.iter().collect(), plan.jobs, |loaded| {
+        let name = loaded.scene.name.clone().unwrap_or_default();
+        let base = plan.out.join("runs").join(&name);
+        // One preparation, or one per replica when the replicas are seeds.
+        let preparations = if plan.seeds { plan.replicas } else { 1 };
+        for j in 0..preparations {
+            let l = replica_scene(plan, loaded, j);
+            let prep = base.join(if plan.seeds {
+                format!("prepare-r{j}")
+            } else {
+                "prepare".into()
+            });
+            let hash = crate::study::run::scene_hash(&l);
+            let ready = crate::study::run::read_prepared(&prep).is_ok_and(|(p, _): (Prepared, _)| p.scene_hash == hash);
+            if !ready {
+                log(&format!(
+                    "{name}: preparing the specimen{}",
+                    if plan.seeds {
+                        format!(" of replica {j}")
+                    } else {
+                        String::new()
+                    }
+                ));
+                let opts = RunOptions {
+                    out_dir: prep.clone(),
+                    threads: 1,
+                    quiet: true,
+                    vtk_every: None,
+                    prepared: None,
+                    checkpoint_every: None,
+                    replace: true,
+                    force: false,
+                };
+                crate::study::run::prepare_triaxial(&l, &opts).map_err(|e| e.to_string())?;
+            }
+        }
+        for k in 0..plan.replicas {
+            let specimen = base.join(format!("specimen-r{k}"));
+            if plan.seeds {
+                write_replica(&base.join(format!("prepare-r{k}")), &specimen, 0, 0.0)?;
+            } else {
+                write_replica(&base.join("prepare"), &specimen, k, plan.perturbation)?;
+            }
+        }
+        Ok(())
+    });
+    let mut ok_scenes = Vec::new();
+    for (loaded, r) in plan.scenes.iter().zip(prepared) {
+        let name = loaded.scene.name.clone().unwrap_or_default();
+        match r {
+            Ok(()) => ok_scenes.push(loaded),
+            Err(why) => problems.push(Problem {
+                what: format!("{name} preparation"),
+                why,
+            }),
+        }
+    }
+    // 2. The Rust runs (the reference decks start from their directories), then the
+    // reference runs.
+    let mut dirs = Vec::new();
+    let mut rust_ok = std::collections::HashSet::new();
+    for phase in [true, false] {
+        let tasks: Vec<(&LoadedScene, Solver, usize)> = ok_scenes
+            .iter()
+            .flat_map(|&l| {
+                plan.solvers
+                    .iter()
+                    .filter(move |s| (**s == Solver::Rust) == phase)
+                    .flat_map(move |&s| (0..plan.replicas).map(move |k| (l, s, k)))
+            })
+            .filter(|(l, s, k)| phase || *s == Solver::Rust || rust_ok.contains(&(l.scene.name.clone(), *k)))
+            .collect();
+        let results = parallel(tasks.clone(), plan.jobs, |(l, s, k)| {
+            let name = l.scene.name.clone().unwrap_or_default();
+            let t0 = std::time::Instant::now();
+            let r = run_one(plan, l, s, k);
+            log(&format!(
+                "{name} {} replica {k}: {} ({:.0} s)",
+                s.name(),
+                if r.is_ok() { "done" } else { "failed" },
+                t0.elapsed().as_secs_f64()
+            ));
+            r
+        });
+        for ((l, s, k), r) in tasks.into_iter().zip(results) {
+            let name = l.scene.name.clone().unwrap_or_default();
+            match r {
+                Ok(d) => {
+                    if s == Solver::Rust {
+                        rust_ok.insert((l.scene.name.clone(), k));
+                    }
+                    dirs.push(d)
+                }
+                Err(why) => problems.push(Problem {
+                    what: format!("{name} {} replica {k}", s.name()),
+                    why,
+                }),
+            }
+        }
+        if !phase {
+            // Reference runs whose Rust run failed never started: say so.
+            for &l in &ok_scenes {
+                for &s in plan.solvers.iter().filter(|s| **s != Solver::Rust) {
+                    for k in 0..plan.replicas {
+                        if !rust_ok.contains(&(l.scene.name.clone(), k)) {
+                            problems.push(Problem {
+                                what: format!("{} {} replica {k}", l.scene.name.clone().unwrap_or_default(), s.name()),
+                                why: "not run: the Rust run of this replica (its starting point) failed".into(),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+    (dirs, problems)
+}
+
+/// The run directories in `dir`: itself if it holds a `summary.json`, else the run
+/// directories of an earlier compare under `dir/runs/<scene>/<code>-r<k>`.
+pub fn run_dirs_in(dir: &Path) -> Vec<PathBuf> {
+    if dir.join("summary.json").is_file() {
+        return vec![dir.to_path_buf()];
+    }
+    let mut out = Vec::new();
+    let Ok(scenes) = std::fs::read_dir(dir.join("runs")) else {
+        // Not a run: load_run reports it.
+        return vec![dir.to_path_buf()];
+    };
+    let mut scenes: Vec<PathBuf> = scenes.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    scenes.sort();
+    for s in scenes {
+        let Ok(entries) = std::fs::read_dir(&s) else { continue };
+        let mut runs: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.join("summary.json").is_file() && p.join("replica").is_file())
+            .collect();
+        runs.sort();
+        out.extend(runs);
+    }
+    out
+}
+
+/// Read run directories into records; unreadable ones become problems.
+pub fn load_runs(dirs: &[PathBuf], tolerances: &Tolerances) -> (Vec<RunRecord>, Vec<Problem>) {
+    let options = analysis::Options {
+        smooth_window: tolerances.smooth_window,
+        ..analysis::Options::default()
+    };
+    let mut runs = Vec::new();
+    let mut problems = Vec::new();
+    for d in dirs {
+        match load_run(d, &options) {
+            Ok(r) => runs.push(r),
+            Err(e) => problems.push(Problem {
+                what: d.display().to_string(),
+                why: e.to_string(),
+            }),
+        }
+    }
+    (runs, problems)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(solver: Solver, scene: &str, k: usize, q_scale: f64) -> RunRecord {
+        let n = 200;
+        let mut c = Curve::default();
+        for i in 0..n {
+            let x = 0.2 * (i + 1) as f64 / n as f64;
+            c.eps_a.push(x);
+            let q = q_scale * 1e6 * (1.0 - (-x / 0.01).exp());
+            c.q.push(q);
+            c.p.push(1e6 + q / 3.0);
+            c.eps_v.push(0.1 * x);
+            c.e.push(0.8 - 0.1 * x);
+        }
+        let metrics = analysis::metrics(&c, &analysis::Options::default()).map_err(|e| e.to_string());
+        RunRecord {
+            dir: PathBuf::from(format!("{scene}/{}-r{k}", solver.name())),
+            solver,
+            scene: scene.into(),
+            scene_hash: String::new(),
+            replica: Some(k),
+            code_version: None,
+            particles: 1,
+            dt: 1.0,
+            steps: 1,
+            wall_time_s: 1.0,
+            strain_rate: 1.0,
+            inertial_number: None,
+            curve: c,
+            metrics,
+        }
+    }
+
+    #[test]
+    fn the_rule_uses_tolerance_plus_spread() {
+        let t = Tolerances::default();
+        // peak q: 5% tolerance. Equal means pass; 10% apart without spread fails.
+        let c = judge("s", "peak_q", Solver::Rust, Solver::Yade, &[1.0], &[1.04], &t).unwrap();
+        assert!(c.pass && !c.spread_limited);
+        let c = judge("s", "peak_q", Solver::Rust, Solver::Yade, &[1.0], &[1.10], &t).unwrap();
+        assert!(!c.pass);
+        // The same 10% with a replica spread of 0.1 in each code (n = 3): 2 * 0.0816
+        // = 0.163 of spread, so it passes and is marked as limited by the spread.
+        let c = judge(
+            "s",
+            "peak_q",
+            Solver::Rust,
+            Solver::Yade,
+            &[0.9, 1.0, 1.1],
+            &[1.0, 1.1, 1.2],
+            &t,
+        )
+        .unwrap();
+        assert!((c.spread - 2.0 * (2.0f64 * 0.01 / 3.0).sqrt()).abs() < 1e-12);
+        assert!(c.pass && c.spread_limited);
+    }
+
+    #[test]
+    fn a_weaker_code_fails_on_peak_q_and_is_named() {
+        let runs = vec![
+            record(Solver::Rust, "a", 0, 1.0),
+            record(Solver::Rust, "a", 1, 1.01),
+            record(Solver::Liggghts, "a", 0, 0.8),
+            record(Solver::Liggghts, "a", 1, 0.81),
+        ];
+        let cmp = judge_runs(runs, Tolerances::default(), Vec::new());
+        assert_eq!(cmp.exit_code(), 1);
+        let failed: Vec<&Check> = cmp.checks.iter().filter(|c| !c.pass).collect();
+        assert!(failed
+            .iter()
+            .any(|c| c.metric == "peak_q" && c.a == Solver::Rust && c.b == Solver::Liggghts));
+        // e, p' and the strain at the peak are the same: they pass.
+        assert!(cmp.checks.iter().any(|c| c.metric == "e_cs" && c.pass));
+    }
+
+    #[test]
+    fn parallel_keeps_task_order() {
+        let out = parallel((0..50).collect(), 3, |i: usize| i * i);
+        assert_eq!(out, (0..50).map(|i| i * i).collect::<Vec<_>>());
+    }
+}

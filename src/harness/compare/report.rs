@@ -1,0 +1,588 @@
+//! The comparison report: `report.json` (everything), `report.md` (for CI logs and
+//! pull requests), `report.html` (one self-contained page, the plots inline as SVG),
+//! and the plots as SVG and PNG files.
+
+use super::{Check, CompareError, Comparison, RunRecord, Solver};
+use crate::record::plot::{Chart, Series};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Metadata of the report.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Meta {
+    /// hydem version.
+    pub hydem: String,
+    /// The command line, as given.
+    pub command: String,
+    /// UTC date and time of the report (RFC 3339).
+    pub date: String,
+    /// Replicas per code and scene, and their perturbation (m; 0 when the replicas are
+    /// seeds), when the comparator ran them.
+    pub replicas: Option<(usize, f64)>,
+    /// Seed of each scene the comparator ran (its specimen's placement).
+    pub seeds: BTreeMap<String, u64>,
+}
+
+/// The current UTC time as RFC 3339 (`2026-12-13T14:05:09Z`), from the system clock.
+pub fn now_utc() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs()) as i64;
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (proleptic Gregorian calendar).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+/// A chart and its file stem.
+struct Figure {
+    stem: String,
+    caption: String,
+    chart: Chart,
+}
+
+/// How a metric is shown: scale, unit, decimals.
+fn unit(metric: &str) -> (f64, &'static str, usize) {
+    match metric {
+        "peak_q" | "q_cs" | "p_cs" => (1e-6, "MPa", 4),
+        "e50" => (1e-6, "MPa", 1),
+        "eps_a_at_peak" => (100.0, "%", 2),
+        "e_cs" => (1.0, "", 4),
+        "max_dilatancy" | "csl_m" | "lambda" | "gamma" => (1.0, "", 4),
+        "dilation_angle_deg" | "phi_cs_deg" => (1.0, "deg", 2),
+        _ => (1.0, "", 4),
+    }
+}
+
+fn show(metric: &str, v: f64) -> String {
+    let (scale, _, d) = unit(metric);
+    format!("{:.*}", d, v * scale)
+}
+
+fn label(metric: &str) -> String {
+    let (_, u, _) = unit(metric);
+    if u.is_empty() {
+        metric.to_string()
+    } else {
+        format!("{metric} ({u})")
+    }
+}
+
+/// Mean curve of a code's replicas on a common grid of eps_a (step 0.002) up to the
+/// shortest replica's end: (eps_a, q MPa, e).
+fn mean_curve(runs: &[&RunRecord]) -> Vec<(f64, f64, f64)> {
+    let end = runs
+        .iter()
+        .filter_map(|r| r.curve.eps_a.last().copied())
+        .fold(f64::INFINITY, f64::min);
+    if !end.is_finite() || runs.is_empty() {
+        return Vec::new();
+    }
+    let n = (end / 0.002).floor() as usize;
+    (0..=n)
+        .map(|i| {
+            let x = (i as f64 * 0.002).min(end);
+            let (mut q, mut e) = (0.0, 0.0);
+            for r in runs {
+                q += interpolate(&r.curve.eps_a, &r.curve.q, x);
+                e += interpolate(&r.curve.eps_a, &r.curve.e, x);
+            }
+            (x, q / runs.len() as f64 / 1e6, e / runs.len() as f64)
+        })
+        .collect()
+}
+
+fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+    let i = xs.partition_point(|&v| v < x);
+    if i == 0 {
+        return ys.first().copied().unwrap_or(f64::NAN);
+    }
+    if i >= xs.len() {
+        return ys.last().copied().unwrap_or(f64::NAN);
+    }
+    let t = (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
+    ys[i - 1] + t * (ys[i] - ys[i - 1])
+}
+
+fn figures(c: &Comparison) -> Vec<Figure> {
+    let by_scene = super::by_scene(&c.runs);
+    let mut out = Vec::new();
+    for (scene, codes) in &by_scene {
+        let mut q = Chart::new(format!("{scene}: q against axial strain"), "eps_a (%)", "q (MPa)");
+        let mut e = Chart::new(format!("{scene}: void ratio against axial strain"), "eps_a (%)", "e");
+        for (s, runs) in codes {
+            let m = mean_curve(runs);
+            let name = format!("{} (mean of {})", s.name(), runs.len());
+            let color = *s as usize;
+            let points = m.iter().map(|p| (100.0 * p.0, p.1)).collect();
+            q = q.with(Series::line(name.clone(), points).colored(color));
+            let points = m.iter().map(|p| (100.0 * p.0, p.2)).collect();
+            e = e.with(Series::line(name, points).colored(color));
+        }
+        out.push(Figure {
+            stem: format!("{scene}-q"),
+            caption: format!("{scene}: q against eps_a, each code's mean curve over its replicas"),
+            chart: q,
+        });
+        out.push(Figure {
+            stem: format!("{scene}-e"),
+            caption: format!("{scene}: void ratio against eps_a, each code's mean curve over its replicas"),
+            chart: e,
+        });
+    }
+    if !c.csl.is_empty() {
+        let mut pq = Chart::new("Critical states: q against p'", "p' (MPa)", "q (MPa)");
+        let mut ep = Chart::new("Critical states: e against log10(p' / 1 kPa)", "log10(p' / 1 kPa)", "e");
+        for csl in &c.csl {
+            let pts: Vec<(f64, f64, f64)> = c
+                .runs
+                .iter()
+                .filter(|r| r.solver == csl.solver)
+                .filter_map(|r| r.metrics.as_ref().ok())
+                .map(|m| (m.p_cs, m.q_cs, m.e_cs))
+                .collect();
+            let color = csl.solver as usize;
+            let points = pts.iter().map(|p| (p.0 / 1e6, p.1 / 1e6)).collect();
+            pq = pq.with(Series::markers(csl.solver.name(), points).colored(color));
+            let points = pts.iter().map(|p| ((p.0 / 1e3).log10(), p.2)).collect();
+            ep = ep.with(Series::markers(csl.solver.name(), points).colored(color));
+            if let Some(m) = super::Stat::of(&csl.fits.iter().map(|f| f.m).collect::<Vec<_>>()) {
+                let top = pts.iter().map(|p| p.0).fold(0.0, f64::max) * 1.1 / 1e6;
+                pq = pq.with(
+                    Series::dashed(
+                        format!("{} M = {:.3}", csl.solver.name(), m.mean),
+                        vec![(0.0, 0.0), (top, m.mean * top)],
+                    )
+                    .colored(color),
+                );
+            }
+        }
+        out.push(Figure {
+            stem: "csl-pq".into(),
+            caption: "Critical states of every run (mean over 15-20% strain) and each code's CSL q = M p'".into(),
+            chart: pq,
+        });
+        out.push(Figure {
+            stem: "csl-elogp".into(),
+            caption: "Critical states of every run in the e - log p' plane".into(),
+            chart: ep,
+        });
+    }
+    out
+}
+
+fn verdict(c: &Comparison) -> String {
+    let failed = c.checks.iter().filter(|k| !k.pass).count();
+    match c.exit_code() {
+        0 => format!("PASS: all {} checks hold", c.checks.len()),
+        1 => format!("FAIL: {failed} of {} checks fail", c.checks.len()),
+        _ => format!(
+            "INCOMPLETE: {} problem(s); {failed} of {} checks fail",
+            c.problems.len(),
+            c.checks.len()
+        ),
+    }
+}
+
+/// The failed checks as one line each (for the terminal and CI logs).
+pub fn failures(c: &Comparison) -> Vec<String> {
+    c.checks
+        .iter()
+        .filter(|k| !k.pass)
+        .map(|k| {
+            format!(
+                "{}: {} differs between {} and {}: {} against {} (difference {}, allowed {} = tolerance {} + spread {})",
+                k.scope,
+                k.metric,
+                k.a.name(),
+                k.b.name(),
+                show(&k.metric, k.a_stat.mean),
+                show(&k.metric, k.b_stat.mean),
+                show(&k.metric, k.difference),
+                show(&k.metric, k.tolerance + k.spread),
+                show(&k.metric, k.tolerance),
+                show(&k.metric, k.spread),
+            )
+        })
+        .collect()
+}
+
+fn check_row(k: &Check) -> [String; 9] {
+    let stat = |s: &super::Stat| format!("{} ± {} ({})", show(&k.metric, s.mean), show(&k.metric, s.sd), s.n);
+    [
+        k.scope.clone(),
+        label(&k.metric),
+        format!("{} / {}", k.a.name(), k.b.name()),
+        stat(&k.a_stat),
+        stat(&k.b_stat),
+        show(&k.metric, k.difference),
+        show(&k.metric, k.tolerance),
+        show(&k.metric, k.spread),
+        format!(
+            "{}{}",
+            if k.pass { "pass" } else { "FAIL" },
+            if k.spread_limited { " (spread-limited)" } else { "" }
+        ),
+    ]
+}
+
+const CHECK_HEADER: [&str; 9] = [
+    "scope",
+    "metric",
+    "codes a / b",
+    "a: mean ± sd (n)",
+    "b: mean ± sd (n)",
+    "b - a",
+    "tolerance",
+    "2 SE (spread)",
+    "verdict",
+];
+
+const RUN_HEADER: [&str; 11] = [
+    "scene",
+    "code",
+    "replica",
+    "grains",
+    "dt (s)",
+    "I",
+    "steps",
+    "wall (s)",
+    "particle-steps/s",
+    "peak q (MPa)",
+    "peak q vs rust mean",
+];
+
+fn run_rows(c: &Comparison) -> Vec<[String; 11]> {
+    let rust_mean = |scene: &str| {
+        super::Stat::of(
+            &c.runs
+                .iter()
+                .filter(|r| r.scene == scene && r.solver == Solver::Rust)
+                .filter_map(|r| r.metrics.as_ref().ok().map(|m| m.peak_q))
+                .collect::<Vec<_>>(),
+        )
+        .map(|s| s.mean)
+    };
+    let inertial = |scene: &str| {
+        c.runs
+            .iter()
+            .filter(|r| r.scene == scene)
+            .find_map(|r| r.inertial_number)
+    };
+    c.runs
+        .iter()
+        .map(|r| {
+            let peak = r.metrics.as_ref().ok().map(|m| m.peak_q);
+            [
+                r.scene.clone(),
+                r.solver.name().into(),
+                r.replica.map_or("-".into(), |k| k.to_string()),
+                r.particles.to_string(),
+                format!("{:.3e}", r.dt),
+                inertial(&r.scene).map_or("-".into(), |i| format!("{i:.1e}")),
+                r.steps.to_string(),
+                format!("{:.1}", r.wall_time_s),
+                format!("{:.3e}", r.particles as f64 * r.steps as f64 / r.wall_time_s),
+                peak.map_or("-".into(), |p| format!("{:.4}", p / 1e6)),
+                match (peak, rust_mean(&r.scene)) {
+                    (Some(p), Some(m)) => format!("{:+.2}%", 100.0 * (p / m - 1.0)),
+                    _ => "-".into(),
+                },
+            ]
+        })
+        .collect()
+}
+
+pub(crate) fn md_table<const N: usize>(header: [&str; N], rows: &[[String; N]]) -> String {
+    let mut s = format!("| {} |\n|{}\n", header.join(" | "), "---|".repeat(N));
+    for r in rows {
+        let _ = writeln!(s, "| {} |", r.join(" | "));
+    }
+    s
+}
+
+pub(crate) fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+pub(crate) fn html_table<const N: usize>(header: [&str; N], rows: &[[String; N]]) -> String {
+    let mut s = String::from("<table>\n<tr>");
+    for h in header {
+        let _ = write!(s, "<th>{}</th>", html_escape(h));
+    }
+    s.push_str("</tr>\n");
+    for r in rows {
+        let fail = r.iter().any(|c| c.starts_with("FAIL"));
+        s.push_str(if fail { "<tr class=\"fail\">" } else { "<tr>" });
+        for c in r {
+            let _ = write!(s, "<td>{}</td>", html_escape(c));
+        }
+        s.push_str("</tr>\n");
+    }
+    s.push_str("</table>\n");
+    s
+}
+
+fn csl_rows(c: &Comparison) -> Vec<[String; 6]> {
+    c.csl
+        .iter()
+        .map(|k| {
+            let stat = |f: &dyn Fn(&crate::record::analysis::CslSlopes) -> f64, metric: &str| {
+                super::Stat::of(&k.fits.iter().map(f).collect::<Vec<_>>()).map_or("-".into(), |s| {
+                    format!("{} ± {}", show(metric, s.mean), show(metric, s.sd))
+                })
+            };
+            [
+                k.solver.name().into(),
+                k.fits.len().to_string(),
+                stat(&|f| f.m, "csl_m"),
+                stat(&|f| f.phi_cs_deg, "phi_cs_deg"),
+                stat(&|f| f.lambda, "lambda") + if k.slopes_judged { "" } else { " (not judged)" },
+                stat(&|f| f.gamma, "gamma") + if k.slopes_judged { "" } else { " (not judged)" },
+            ]
+        })
+        .collect()
+}
+
+const CSL_HEADER: [&str; 6] = ["code", "fits (replicas)", "M", "phi_cs (deg)", "lambda", "Gamma"];
+
+fn tolerance_rows(c: &Comparison) -> Vec<[String; 3]> {
+    super::tolerances::METRICS
+        .iter()
+        .filter_map(|m| c.tolerances.metrics.get(*m).map(|t| (m, t)))
+        .map(|(m, t)| {
+            let v = match t.kind {
+                super::tolerances::Kind::Rel => format!("{}%", 100.0 * t.value),
+                super::tolerances::Kind::Abs => format!("{} {}", t.value, unit(m).1).trim().to_string(),
+            };
+            [m.to_string(), v, t.reason.clone()]
+        })
+        .collect()
+}
+
+fn rule(c: &Comparison) -> String {
+    format!(
+        "A metric passes for codes a and b when |mean_b - mean_a| <= tolerance + {} x sqrt(sd_a^2/n_a + sd_b^2/n_b) \
+         (means and standard deviations over each code's replicas; the root is the standard error of the difference). \
+         Metrics are read from curves smoothed over {} of axial strain; critical state over eps_a >= 0.15, e of the whole \
+         specimen (the decks record no interior region); lambda and Gamma are judged only when the critical-state p' span a ratio of {} or more.",
+        c.tolerances.spread_factor, c.tolerances.smooth_window, c.tolerances.csl_min_p_ratio
+    )
+}
+
+/// Write the report files into `dir`; returns the paths written.
+pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, CompareError> {
+    let werr = |p: &Path, e: String| CompareError::Write {
+        path: p.display().to_string(),
+        msg: e,
+    };
+    std::fs::create_dir_all(dir).map_err(|e| werr(dir, e.to_string()))?;
+    let mut written = Vec::new();
+    let figs = figures(c);
+    for f in &figs {
+        match f.chart.save(&dir.join(&f.stem)) {
+            Ok(p) => written.extend(p),
+            Err(e) => eprintln!("hydem: warning: plot {} not written: {e}", f.stem),
+        }
+    }
+    // JSON.
+    let json_path = dir.join("report.json");
+    let json = serde_json::json!({
+        "meta": meta,
+        "verdict": verdict(c),
+        "exit_code": c.exit_code(),
+        "rule": rule(c),
+        "comparison": c,
+    });
+    std::fs::write(
+        &json_path,
+        serde_json::to_string_pretty(&json).unwrap_or_default() + "\n",
+    )
+    .map_err(|e| werr(&json_path, e.to_string()))?;
+    written.push(json_path);
+
+    let checks: Vec<[String; 9]> = c.checks.iter().map(check_row).collect();
+    let runs = run_rows(c);
+    let versions: BTreeMap<&str, String> = c
+        .runs
+        .iter()
+        .map(|r| {
+            (
+                r.solver.name(),
+                r.code_version.clone().unwrap_or_else(|| "unknown".into()),
+            )
+        })
+        .collect();
+    let hashes: BTreeMap<&str, &str> = c
+        .runs
+        .iter()
+        .map(|r| (r.scene.as_str(), r.scene_hash.as_str()))
+        .collect();
+    let mut meta_lines = vec![format!("hydem {}", meta.hydem), format!("command: `{}`", meta.command)];
+    meta_lines.push(format!("date: {}", meta.date));
+    match meta.replicas {
+        Some((n, d)) if d > 0.0 => meta_lines.push(format!(
+            "replicas: {n} per code and scene (replica 0 as prepared, k >= 1 with grain centres moved by up to {d:e} m, offsets from the generator seeded 0x5eed0000 + k)"
+        )),
+        Some((n, _)) => meta_lines.push(format!(
+            "replicas: {n} per code and scene, from seeds (replica k: the scene's seed + k, its own specimen, shared by all codes)"
+        )),
+        None => {}
+    }
+    for (code, v) in &versions {
+        meta_lines.push(format!("{code}: {v}"));
+    }
+    for (scene, h) in &hashes {
+        let seed = meta.seeds.get(*scene).map_or(String::new(), |s| format!("seed {s}, "));
+        meta_lines.push(format!("scene {scene}: {seed}sha256 {h}"));
+    }
+
+    // Markdown.
+    let mut md = format!("# hydem cross-code comparison\n\n**{}**\n\n{}\n\n", verdict(c), rule(c));
+    let fails = failures(c);
+    if !fails.is_empty() {
+        md.push_str("## Failed checks\n\n");
+        for f in &fails {
+            let _ = writeln!(md, "- {f}");
+        }
+        md.push('\n');
+    }
+    if !c.problems.is_empty() {
+        md.push_str("## Could not run or compute\n\n");
+        for p in &c.problems {
+            let _ = writeln!(md, "- {}: {}", p.what, p.why);
+        }
+        md.push('\n');
+    }
+    let _ = write!(md, "## Checks\n\n{}\n", md_table(CHECK_HEADER, &checks));
+    if !c.csl.is_empty() {
+        let _ = write!(
+            md,
+            "## Critical-state line per code\n\n{}\n",
+            md_table(CSL_HEADER, &csl_rows(c))
+        );
+    }
+    let _ = write!(
+        md,
+        "## Runs: cost and error against run time\n\nWall time of each run beside its peak q and that value's difference from the Rust solver's mean over its replicas.\n\n{}\n",
+        md_table(RUN_HEADER, &runs)
+    );
+    md.push_str("## Curves\n\n");
+    for f in &figs {
+        let _ = writeln!(md, "![{}]({}.svg)\n", f.caption, f.stem);
+    }
+    let _ = write!(
+        md,
+        "## Tolerances\n\n{}\n",
+        md_table(["metric", "tolerance", "reason"], &tolerance_rows(c))
+    );
+    md.push_str("## Metadata\n\n");
+    for l in &meta_lines {
+        let _ = writeln!(md, "- {l}");
+    }
+    let md_path = dir.join("report.md");
+    std::fs::write(&md_path, md).map_err(|e| werr(&md_path, e.to_string()))?;
+    written.push(md_path);
+
+    // HTML, self-contained.
+    let mut h = String::from(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>hydem cross-code comparison</title>\n<style>\n\
+         body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}\n\
+         table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #bbb;padding:3px 6px;text-align:left}\n\
+         th{background:#eee}tr.fail td{background:#fdd}.pass{color:#060}.fail{color:#a00}\n\
+         figure{display:inline-block;margin:0.5em}figcaption{font-size:0.85em;max-width:640px}\n\
+         </style></head><body>\n<h1>hydem cross-code comparison</h1>\n",
+    );
+    let cls = if c.exit_code() == 0 { "pass" } else { "fail" };
+    let _ = writeln!(
+        h,
+        "<p class=\"{cls}\"><strong>{}</strong></p>",
+        html_escape(&verdict(c))
+    );
+    let _ = writeln!(h, "<p>{}</p>", html_escape(&rule(c)));
+    if !fails.is_empty() {
+        h.push_str("<h2>Failed checks</h2><ul>\n");
+        for f in &fails {
+            let _ = writeln!(h, "<li>{}</li>", html_escape(f));
+        }
+        h.push_str("</ul>\n");
+    }
+    if !c.problems.is_empty() {
+        h.push_str("<h2>Could not run or compute</h2><ul>\n");
+        for p in &c.problems {
+            let _ = writeln!(h, "<li>{}: {}</li>", html_escape(&p.what), html_escape(&p.why));
+        }
+        h.push_str("</ul>\n");
+    }
+    h.push_str("<h2>Curves</h2>\n");
+    for f in &figs {
+        let svg = f
+            .chart
+            .to_svg(crate::record::plot::DEFAULT_WIDTH, crate::record::plot::DEFAULT_HEIGHT);
+        let svg = svg.trim_start_matches(|ch| ch != '<');
+        let svg = svg
+            .strip_prefix("<?xml")
+            .map_or(svg, |rest| rest.split_once("?>").map_or(rest, |(_, s)| s));
+        let _ = writeln!(
+            h,
+            "<figure>{svg}<figcaption>{}</figcaption></figure>",
+            html_escape(&f.caption)
+        );
+    }
+    let _ = write!(h, "<h2>Checks</h2>\n{}", html_table(CHECK_HEADER, &checks));
+    if !c.csl.is_empty() {
+        let _ = write!(
+            h,
+            "<h2>Critical-state line per code</h2>\n{}",
+            html_table(CSL_HEADER, &csl_rows(c))
+        );
+    }
+    let _ = write!(
+        h,
+        "<h2>Runs: cost and error against run time</h2>\n{}",
+        html_table(RUN_HEADER, &runs)
+    );
+    let _ = write!(
+        h,
+        "<h2>Tolerances</h2>\n{}",
+        html_table(["metric", "tolerance", "reason"], &tolerance_rows(c))
+    );
+    h.push_str("<h2>Metadata</h2><ul>\n");
+    for l in &meta_lines {
+        let _ = writeln!(h, "<li>{}</li>", html_escape(&l.replace('`', "")));
+    }
+    h.push_str("</ul>\n</body></html>\n");
+    let html_path = dir.join("report.html");
+    std::fs::write(&html_path, h).map_err(|e| werr(&html_path, e.to_string()))?;
+    written.push(html_path);
+    Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn now_is_a_plausible_rfc3339_time() {
+        let t = super::now_utc();
+        assert_eq!(t.len(), 20, "{t}");
+        let year: i32 = t[..4].parse().unwrap();
+        assert!((2024..2200).contains(&year), "{t}");
+        assert!(t.ends_with('Z') && &t[4..5] == "-" && &t[10..11] == "T", "{t}");
+    }
+}

@@ -1,0 +1,632 @@
+//! Input decks for the reference codes, YADE and LIGGGHTS, generated from the same
+//! scene structs the Rust solver runs.
+//!
+//! A deck is a template of `reference-scripts/` (embedded at build time) rendered with
+//! MiniJinja from a context built here; the fields of each context are documented in
+//! `reference-scripts/CONTEXT.md`. What a code cannot express is refused with
+//! [`DeckError::Unsupported`] naming the feature, never approximated silently. The
+//! capability matrix is in the README.
+
+pub mod convert;
+pub mod reference;
+pub mod runner;
+pub mod static_packing;
+
+use crate::compile::packing::PackingRow;
+use crate::compile::scene::{MaterialCfg, Scene, StiffnessRule, TriaxialCfg, WallCfg};
+use crate::solver::contact::linear::combine;
+use crate::solver::contact::registry::LawName;
+use crate::study::run::Prepared;
+use serde::Serialize;
+use std::path::Path;
+
+/// A reference code.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Code {
+    /// YADE 2023.02a (`yade -n -x deck.py`).
+    Yade,
+    /// LIGGGHTS-PUBLIC 3.8.0 (`liggghts -in in.deck`).
+    Liggghts,
+}
+
+impl Code {
+    /// Lower-case name, as on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Code::Yade => "yade",
+            Code::Liggghts => "liggghts",
+        }
+    }
+
+    /// Parse a name as on the command line.
+    pub fn parse(s: &str) -> Option<Code> {
+        match s {
+            "yade" => Some(Code::Yade),
+            "liggghts" => Some(Code::Liggghts),
+            _ => None,
+        }
+    }
+
+    /// The deck's main file name.
+    pub fn deck_file(self) -> &'static str {
+        match self {
+            Code::Yade => "deck.py",
+            Code::Liggghts => "in.deck",
+        }
+    }
+}
+
+impl std::fmt::Display for Code {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Why a deck could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum DeckError {
+    /// The scene uses something the code cannot express.
+    #[error("{code} cannot express {feature}")]
+    Unsupported {
+        /// The code.
+        code: Code,
+        /// What the scene uses, with the field that asks for it.
+        feature: String,
+    },
+    /// The template failed to render (a bug in a template).
+    #[error("{code} template {template}: {msg}")]
+    Template {
+        /// The code.
+        code: Code,
+        /// Template file.
+        template: &'static str,
+        /// MiniJinja's message.
+        msg: String,
+    },
+    /// Writing the deck failed.
+    #[error("cannot write {path}: {msg}")]
+    Io {
+        /// File.
+        path: String,
+        /// Cause.
+        msg: String,
+    },
+}
+
+/// A rendered deck: file names (relative to the deck's folder) and contents.
+#[derive(Clone, Debug)]
+pub struct Deck {
+    /// The code.
+    pub code: Code,
+    /// Files, the main deck first.
+    pub files: Vec<(String, String)>,
+}
+
+impl Deck {
+    /// Write every file into `dir` (created).
+    pub fn write(&self, dir: &Path) -> Result<(), DeckError> {
+        let io = |p: &Path, e: std::io::Error| DeckError::Io {
+            path: p.display().to_string(),
+            msg: e.to_string(),
+        };
+        std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+        for (name, text) in &self.files {
+            let p = dir.join(name);
+            std::fs::write(&p, text).map_err(|e| io(&p, e))?;
+        }
+        Ok(())
+    }
+}
+
+const YADE_ELEMENTARY: &str = include_str!("../../../reference-scripts/yade/elementary.py.j2");
+const YADE_TRIAXIAL: &str = include_str!("../../../reference-scripts/yade/triaxial.py.j2");
+const LIGGGHTS_ELEMENTARY: &str = include_str!("../../../reference-scripts/liggghts/in.elementary.j2");
+const LIGGGHTS_TRIAXIAL: &str = include_str!("../../../reference-scripts/liggghts/in.triaxial.j2");
+
+fn render(code: Code, template: &'static str, source: &str, ctx: &impl Serialize) -> Result<String, DeckError> {
+    let err = |e: minijinja::Error| DeckError::Template {
+        code,
+        template,
+        msg: format!("{e:#}"),
+    };
+    let mut env = minijinja::Environment::new();
+    env.set_keep_trailing_newline(true);
+    env.add_template(template, source).map_err(err)?;
+    let t = env.get_template(template).map_err(err)?;
+    t.render(minijinja::Value::from_serialize(ctx)).map_err(err)
+}
+
+fn unsupported(code: Code, feature: impl Into<String>) -> DeckError {
+    DeckError::Unsupported {
+        code,
+        feature: feature.into(),
+    }
+}
+
+/// What every deck refuses: the decks implement the linear law with constant
+/// stiffness, viscous damping per unit effective mass, and (YADE only) Cundall local
+/// damping.
+fn check_common(code: Code, scene: &Scene) -> Result<(), DeckError> {
+    if scene.contact.law != LawName::Linear {
+        return Err(unsupported(
+            code,
+            "contact.law other than \"linear\" (the decks implement the linear law)",
+        ));
+    }
+    let d = &scene.damping;
+    if d.normal_ratio.unwrap_or(0.0) > 0.0
+        || d.restitution.is_some_and(|e| e < 1.0)
+        || d.shear_ratio.unwrap_or(0.0) > 0.0
+    {
+        return Err(unsupported(
+            code,
+            "viscous damping given as a ratio (damping.normal_ratio, restitution, shear_ratio): a ratio of \
+             critical damping per contact; give damping.normal_gamma / shear_gamma (per unit effective mass) instead",
+        ));
+    }
+    if code == Code::Liggghts && d.local > 0.0 {
+        return Err(unsupported(
+            code,
+            "Cundall local damping (damping.local): LIGGGHTS has only viscous damping",
+        ));
+    }
+    if code == Code::Yade && scene.contact.stiffness_rule == StiffnessRule::Contact {
+        return Err(unsupported(
+            code,
+            "contact.stiffness_rule = \"contact\": ViscElMat always applies the series (ball) rule",
+        ));
+    }
+    if scene.simulation.gravity.iter().any(|g| *g != 0.0) {
+        return Err(unsupported(code, "simulation.gravity (the decks have no gravity)"));
+    }
+    if scene.hydrate.is_some() || scene.dissociation.is_some() {
+        return Err(unsupported(
+            code,
+            "[hydrate] and [dissociation]: the decks do not yet place hydrate, bond or dissociate (docs/hydrate.md)",
+        ));
+    }
+    Ok(())
+}
+
+fn material<'a>(scene: &'a Scene, name: &str) -> &'a MaterialCfg {
+    scene.material(name).expect("validated scene: materials exist")
+}
+
+fn kn(m: &MaterialCfg) -> f64 {
+    m.kn.unwrap_or(f64::NAN)
+}
+
+fn ks(m: &MaterialCfg) -> f64 {
+    m.ks.or(m.kn).unwrap_or(f64::NAN)
+}
+
+// ------------------------------------------------------------------ elementary
+
+#[derive(Serialize)]
+struct ElemMaterial {
+    index: usize,
+    name: String,
+    density: f64,
+    kn: f64,
+    ks: f64,
+    friction: f64,
+}
+
+#[derive(Serialize)]
+struct ElemPair {
+    i: usize,
+    j: usize,
+    kn: f64,
+    ks: f64,
+    friction: f64,
+}
+
+#[derive(Serialize)]
+struct ElemSphere {
+    id: usize,
+    x: f64,
+    y: f64,
+    z: f64,
+    r: f64,
+    vx: f64,
+    vy: f64,
+    vz: f64,
+    wx: f64,
+    wy: f64,
+    wz: f64,
+    material: usize,
+    fixed: bool,
+}
+
+#[derive(Serialize)]
+struct ElemPlane {
+    id: usize,
+    position: f64,
+    normal: i32,
+    material: usize,
+}
+
+#[derive(Serialize)]
+struct ElementaryCtx {
+    title: String,
+    dt: f64,
+    steps: u64,
+    output_every: u64,
+    materials: Vec<ElemMaterial>,
+    pairs: Vec<ElemPair>,
+    spheres: Vec<ElemSphere>,
+    planes: Vec<ElemPlane>,
+}
+
+/// The deck of a few-body scene (the elementary checks of `hydem verify`): explicit
+/// spheres and planes normal to z, run for `steps` steps of the scene's `dt`, writing
+/// `trajectory.csv` every `output_every` steps.
+pub fn elementary(code: Code, title: &str, scene: &Scene, steps: u64, output_every: u64) -> Result<Deck, DeckError> {
+    check_common(code, scene)?;
+    if scene.damping.local > 0.0 || scene.damping.normal_gamma.is_some() || scene.damping.shear_gamma.is_some() {
+        return Err(unsupported(
+            code,
+            "damping in a few-body deck (the elementary decks are undamped)",
+        ));
+    }
+    if scene.generate.is_some() || scene.packing.is_some() || scene.triaxial.is_some() {
+        return Err(unsupported(
+            code,
+            "generate, packing or triaxial in a few-body deck (explicit [[particles]] only)",
+        ));
+    }
+    let dt = scene
+        .simulation
+        .dt
+        .ok_or_else(|| unsupported(code, "simulation.dt absent (a few-body deck needs an explicit step)"))?;
+    let index = |name: &str| scene.materials.iter().position(|m| m.name == name).map_or(0, |i| i + 1);
+    let wall_materials: Vec<&str> = scene
+        .walls
+        .iter()
+        .map(|w| match w {
+            WallCfg::Plane(p) => p.material.as_str(),
+            WallCfg::Cylinder(c) => c.material.as_str(),
+        })
+        .collect();
+    let is_wall = |m: &MaterialCfg| wall_materials.contains(&m.name.as_str());
+    let materials = scene
+        .materials
+        .iter()
+        .enumerate()
+        .map(|(i, m)| ElemMaterial {
+            index: i + 1,
+            name: m.name.clone(),
+            density: m.density,
+            kn: kn(m),
+            ks: ks(m),
+            friction: m.friction,
+        })
+        .collect();
+    let mut pairs = Vec::new();
+    for (i, a) in scene.materials.iter().enumerate() {
+        for (j, b) in scene.materials.iter().enumerate().skip(i) {
+            let rule = scene.contact.stiffness_rule;
+            pairs.push(ElemPair {
+                i: i + 1,
+                j: j + 1,
+                kn: combine(rule, kn(a), kn(b), is_wall(a), is_wall(b)),
+                ks: combine(rule, ks(a), ks(b), is_wall(a), is_wall(b)),
+                friction: a.friction.min(b.friction),
+            });
+        }
+    }
+    let spheres = scene
+        .particles
+        .iter()
+        .enumerate()
+        .map(|(i, p)| ElemSphere {
+            id: i + 1,
+            x: p.position[0],
+            y: p.position[1],
+            z: p.position[2],
+            r: p.radius,
+            vx: p.velocity[0],
+            vy: p.velocity[1],
+            vz: p.velocity[2],
+            wx: p.angular_velocity[0],
+            wy: p.angular_velocity[1],
+            wz: p.angular_velocity[2],
+            material: index(&p.material),
+            fixed: p.fixed,
+        })
+        .collect();
+    let mut planes = Vec::new();
+    for (i, w) in scene.walls.iter().enumerate() {
+        match w {
+            WallCfg::Plane(p) if p.normal[0] == 0.0 && p.normal[1] == 0.0 && p.velocity == [0.0; 3] => {
+                planes.push(ElemPlane {
+                    id: i + 1,
+                    position: p.point[2],
+                    normal: if p.normal[2] > 0.0 { 1 } else { -1 },
+                    material: index(&p.material),
+                })
+            }
+            WallCfg::Plane(_) => {
+                return Err(unsupported(
+                    code,
+                    format!("walls[{i}]: a moving plane or one not normal to z in a few-body deck"),
+                ))
+            }
+            WallCfg::Cylinder(_) => {
+                return Err(unsupported(code, format!("walls[{i}]: a cylinder in a few-body deck")));
+            }
+        }
+    }
+    let ctx = ElementaryCtx {
+        title: title.into(),
+        dt,
+        steps,
+        output_every: output_every.max(1),
+        materials,
+        pairs,
+        spheres,
+        planes,
+    };
+    let text = match code {
+        Code::Yade => render(code, "yade/elementary.py.j2", YADE_ELEMENTARY, &ctx)?,
+        Code::Liggghts => render(code, "liggghts/in.elementary.j2", LIGGGHTS_ELEMENTARY, &ctx)?,
+    };
+    Ok(Deck {
+        code,
+        files: vec![(code.deck_file().into(), text)],
+    })
+}
+
+// ------------------------------------------------------------------ triaxial
+
+#[derive(Serialize)]
+struct WallCtx {
+    kn: f64,
+    ks: f64,
+    kn_contact: f64,
+    ks_contact: f64,
+    friction: f64,
+}
+
+#[derive(Serialize)]
+struct DampingCtx {
+    local: Option<f64>,
+    gamma_n: Option<f64>,
+    gamma_t: Option<f64>,
+    no_tension: bool,
+}
+
+#[derive(Serialize)]
+struct ServoCtx {
+    alpha: f64,
+    max_velocity: f64,
+    k_contact: f64,
+    integral: f64,
+    interval: u64,
+}
+
+#[derive(Serialize)]
+struct BoxCtx {
+    xlo: f64,
+    xhi: f64,
+    ylo: f64,
+    yhi: f64,
+    zlo: f64,
+    zhi: f64,
+}
+
+/// The context of the triaxial decks (`reference-scripts/CONTEXT.md`).
+#[derive(Serialize)]
+pub struct TriaxialCtx {
+    kind: &'static str,
+    scene: String,
+    count: usize,
+    packing_text: &'static str,
+    packing_data: &'static str,
+    density: f64,
+    kn: f64,
+    ks: f64,
+    kn_contact: f64,
+    ks_contact: f64,
+    friction: f64,
+    consolidation_friction: f64,
+    wall: WallCtx,
+    damping: DampingCtx,
+    dt: f64,
+    height: f64,
+    radius: f64,
+    #[serde(rename = "box")]
+    bounds: BoxCtx,
+    confining: f64,
+    servo: ServoCtx,
+    tolerance: f64,
+    unbalanced: f64,
+    check_every: u64,
+    max_consolidation_steps: u64,
+    /// Axial strain rate of the shear, 1/s.
+    pub strain_rate: f64,
+    axial_strain: f64,
+    output_every: u64,
+    output_every_early: u64,
+    cylinder_segments: u32,
+    skin: f64,
+}
+
+/// Steps between two consolidation checks (as in the Rust run).
+pub const CHECK_EVERY: u64 = 200;
+
+/// The triaxial deck of `code` for a scene with a `[triaxial]` section, starting from
+/// the prepared specimen `rows` with its walls `prepared` (a Rust preparation): the
+/// deck itself consolidates and shears. Writes the deck, `packing.txt` (YADE) or
+/// `packing.data` (LIGGGHTS), and `context.json` (the rendering context).
+pub fn triaxial(code: Code, scene: &Scene, prepared: &Prepared, rows: &[PackingRow]) -> Result<Deck, DeckError> {
+    check_common(code, scene)?;
+    let t = scene
+        .triaxial
+        .as_ref()
+        .ok_or_else(|| unsupported(code, "a scene without [triaxial] in a triaxial deck"))?;
+    let ctx = triaxial_context(code, scene, t, prepared, rows)?;
+    let context_json = serde_json::to_string_pretty(&ctx).expect("plain data serialises") + "\n";
+    let mut files = Vec::new();
+    match code {
+        Code::Yade => {
+            files.push((
+                code.deck_file().into(),
+                render(code, "yade/triaxial.py.j2", YADE_TRIAXIAL, &ctx)?,
+            ));
+            files.push((ctx.packing_text.into(), packing_text(rows)));
+        }
+        Code::Liggghts => {
+            files.push((
+                code.deck_file().into(),
+                render(code, "liggghts/in.triaxial.j2", LIGGGHTS_TRIAXIAL, &ctx)?,
+            ));
+            files.push((
+                ctx.packing_data.into(),
+                packing_data(
+                    &format!("the prepared specimen of {}", ctx.scene),
+                    &ctx.bounds,
+                    material(scene, &t.material).density,
+                    rows,
+                ),
+            ));
+        }
+    }
+    files.push(("context.json".into(), context_json));
+    Ok(Deck { code, files })
+}
+
+fn triaxial_context(
+    code: Code,
+    scene: &Scene,
+    t: &TriaxialCfg,
+    prepared: &Prepared,
+    rows: &[PackingRow],
+) -> Result<TriaxialCtx, DeckError> {
+    let grain = material(scene, &t.material);
+    let platen = material(scene, &t.platen_material);
+    let wall = material(scene, &t.wall_material);
+    if (kn(platen), ks(platen), platen.friction) != (kn(wall), ks(wall), wall.friction) {
+        return Err(unsupported(
+            code,
+            "triaxial.platen_material and wall_material with different kn, ks or friction (the decks take one wall \
+             material)",
+        ));
+    }
+    if wall.friction != 0.0 {
+        return Err(unsupported(
+            code,
+            "a cylinder with friction (triaxial.wall_material.friction > 0): the LIGGGHTS cylinder is re-created at \
+             each servo update and would lose its contact history; the decks take frictionless walls",
+        ));
+    }
+    let rule = scene.contact.stiffness_rule;
+    let d = &scene.damping;
+    let radii: Vec<f64> = rows.iter().map(|r| r.r).collect();
+    let (rate, _) = crate::study::protocol::shear_rate(scene, t, &radii);
+    let dt = prepared.dt;
+    let r_mean = radii.iter().sum::<f64>() / radii.len().max(1) as f64;
+    let k_contact = crate::study::protocol::wall_contact_stiffness(scene, &t.material, &t.wall_material)
+        .map_err(|e| unsupported(code, e.to_string()))?;
+    let (h, r) = (prepared.height, prepared.radius);
+    Ok(TriaxialCtx {
+        kind: "triaxial",
+        scene: prepared.scene.clone(),
+        count: rows.len(),
+        packing_text: "packing.txt",
+        packing_data: "packing.data",
+        density: grain.density,
+        kn: kn(grain),
+        ks: ks(grain),
+        kn_contact: combine(rule, kn(grain), kn(grain), false, false),
+        ks_contact: combine(rule, ks(grain), ks(grain), false, false),
+        friction: grain.friction,
+        consolidation_friction: t.consolidation_friction.unwrap_or(grain.friction),
+        wall: WallCtx {
+            kn: kn(wall),
+            ks: ks(wall),
+            kn_contact: combine(rule, kn(grain), kn(wall), false, true),
+            ks_contact: combine(rule, ks(grain), ks(wall), false, true),
+            friction: wall.friction,
+        },
+        damping: DampingCtx {
+            local: (d.local > 0.0).then_some(d.local),
+            gamma_n: d.normal_gamma.filter(|g| *g > 0.0),
+            gamma_t: d.shear_gamma.filter(|g| *g > 0.0),
+            no_tension: d.no_tension,
+        },
+        dt,
+        height: h,
+        radius: r,
+        bounds: BoxCtx {
+            xlo: -1.5 * r,
+            xhi: 1.5 * r,
+            ylo: -1.5 * r,
+            yhi: 1.5 * r,
+            zlo: -0.1 * h,
+            zhi: 1.3 * h,
+        },
+        confining: t.confining,
+        servo: ServoCtx {
+            alpha: t.servo_gain,
+            max_velocity: t.servo_max_velocity,
+            k_contact,
+            integral: t.servo_integral,
+            interval: t.servo_interval,
+        },
+        tolerance: t.tolerance,
+        unbalanced: t.unbalanced,
+        check_every: CHECK_EVERY,
+        max_consolidation_steps: (scene.simulation.duration / dt).ceil() as u64,
+        strain_rate: rate,
+        axial_strain: t.axial_strain,
+        output_every: ((t.output_strain / rate) / dt).round().max(1.0) as u64,
+        // As the Rust run: rows ten times finer while eps_a < 1%, where E50 is read.
+        output_every_early: (((t.output_strain / rate) / dt).round().max(1.0) as u64 / 10).max(1),
+        cylinder_segments: 360,
+        skin: scene
+            .simulation
+            .skin
+            .unwrap_or(crate::solver::engine::DEFAULT_SKIN * r_mean),
+    })
+}
+
+/// `x y z r` lines with 17 significant digits (YADE's `ymport.text`).
+fn packing_text(rows: &[PackingRow]) -> String {
+    let mut s = String::from("# x y z r (m): the prepared specimen, 17 significant digits (hydem)\n");
+    for r in rows {
+        s += &format!("{:.16e} {:.16e} {:.16e} {:.16e}\n", r.pos.x, r.pos.y, r.pos.z, r.r);
+    }
+    s
+}
+
+/// A LIGGGHTS `read_data` file (`atom_style granular`: id type diameter density x y z)
+/// of grains of density `rho` (kg/m^3) in the simulation box `b`; `what` goes in its
+/// title line.
+fn packing_data(what: &str, b: &BoxCtx, rho: f64, rows: &[PackingRow]) -> String {
+    let mut s = format!(
+        "LIGGGHTS data file: {} (hydem, 17 significant digits)\n\n{} atoms\n1 atom \
+         types\n\n{:.16e} {:.16e} xlo xhi\n{:.16e} {:.16e} ylo yhi\n{:.16e} {:.16e} zlo zhi\n\nAtoms\n\n",
+        what,
+        rows.len(),
+        b.xlo,
+        b.xhi,
+        b.ylo,
+        b.yhi,
+        b.zlo,
+        b.zhi
+    );
+    for (i, r) in rows.iter().enumerate() {
+        s += &format!(
+            "{} 1 {:.16e} {:.16e} {:.16e} {:.16e} {:.16e}\n",
+            i + 1,
+            2.0 * r.r,
+            rho,
+            r.pos.x,
+            r.pos.y,
+            r.pos.z
+        );
+    }
+    s
+}

@@ -1,0 +1,8 @@
+//! What a run leaves: the incremental series, VTK snapshots, the analysis of a
+//! triaxial test read from its rows, the critical state line over runs, and plots.
+
+pub mod analysis;
+pub mod csl;
+pub mod plot;
+pub mod series;
+pub mod vtk;

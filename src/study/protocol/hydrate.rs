@@ -1,0 +1,593 @@
+//! Hydrate in a consolidated triaxial specimen: distributed particles bonded to what
+//! they touch [7], patchy clusters of bonded grains [8], and dissociation [26].
+//!
+//! Distributed: `count = Sh Vv / (pi d^3 / 6)` particles (Vv the pore volume chosen by
+//! `hydrate.pore_volume`), placed one after the other at random points of the cylinder:
+//! at full size where the particle fits in a pore (inside the walls, clear of grains and
+//! of the hydrate placed so far), else, after 1000 misses in a row, at `initial_scale`
+//! of its size where that fits. The small ones grow to full size while the walls hold
+//! sigma'o (growing particles push each other and the grains, as in PFC); the specimen
+//! relaxes; a particle that still touches nothing is moved along random directions to
+//! the first particle in its way (placed exactly touching); velocities are zeroed and
+//! every touching pair with a hydrate particle in it is bonded (hydrate-mineral and
+//! hydrate-hydrate), the bond unloaded at its creation.
+//!
+//! Patchy: `clusters` clusters of `round(Sh N / clusters)` grains each, N the grains;
+//! each grows from a random seed grain through its neighbours (gap within `bond_gap` of
+//! the smaller radius), nearest to the seed first, over grains not yet in a cluster;
+//! every neighbouring pair inside a cluster is bonded.
+//!
+//! Masses: hydrate particles keep the mass of their full size while they grow and
+//! shrink (the time step holds), scaled by `density_scale`.
+
+use super::{consolidation_control, grow, wall_stresses, Servo, BOTTOM, CYLINDER, TOP};
+use crate::compile::generate::Rng;
+use crate::compile::scene::{invalid, Boundary, DissociationCfg, Habit, HydrateCfg, PoreVolume, Scene, TriaxialCfg};
+use crate::solver::bond::{per_area, BondSpec};
+use crate::solver::engine::{Engine, EngineError, NewParticle, World};
+use crate::solver::world::WallShape;
+use crate::V3;
+use std::collections::HashMap;
+use std::f64::consts::PI;
+
+/// What the placement did, for `summary.json`.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct HydrateSummary {
+    /// `distributed` or `patchy`.
+    pub habit: String,
+    /// Target saturation Sh.
+    pub saturation: f64,
+    /// Pore volume Sh refers to, m^3.
+    pub pore_volume: f64,
+    /// Which one (`placement` or `initial`).
+    pub pore_volume_reading: String,
+    /// Hydrate particles placed (distributed).
+    pub particles: usize,
+    /// Hydrate particles moved to touch something after the growth.
+    pub moved: usize,
+    /// Hydrate particles that found nothing to touch (left free).
+    pub free: usize,
+    /// Bonds made: hydrate-mineral, hydrate-hydrate, mineral-mineral (patches).
+    pub bonds: [usize; 3],
+    /// Cluster sizes (patchy).
+    pub cluster_sizes: Vec<usize>,
+    /// Fraction of the grains in clusters (patchy Sh reached).
+    pub cluster_fraction: f64,
+    /// Hydrate saturation reached (Vh over the pore volume at placement), distributed.
+    pub saturation_reached: f64,
+    /// Hydrate density multiplier.
+    pub density_scale: f64,
+    /// Time step before and after the hydrate, s.
+    pub dt: [f64; 2],
+    /// Steps of relaxation at sigma'o after the growth.
+    pub steps: u64,
+    /// Hydrate particles that found no room at full size and grew from the small size.
+    pub grown: usize,
+}
+
+/// The bond of the scene between particles of radii `ra`, `rb`.
+pub fn bond_spec(h: &HydrateCfg, ra: f64, rb: f64) -> BondSpec {
+    let b = &h.bond;
+    let lam = b.radius_multiplier;
+    let kn = b
+        .normal_stiffness
+        .unwrap_or_else(|| per_area(b.normal_stiffness_total.unwrap_or(f64::NAN), lam, ra, rb));
+    let ks = match (b.shear_stiffness, b.shear_stiffness_total) {
+        (Some(k), _) => k,
+        (None, Some(k)) => per_area(k, lam, ra, rb),
+        (None, None) => kn,
+    };
+    BondSpec {
+        law: b.law,
+        kn,
+        ks,
+        lambda: lam,
+        sigma_c: b.normal_strength,
+        tau_c: b.shear_strength,
+    }
+}
+
+/// Uniform grid of particle indices (cell edge `cell`), for neighbour queries.
+struct Grid {
+    cell: f64,
+    map: HashMap<(i64, i64, i64), Vec<u32>>,
+}
+
+impl Grid {
+    fn new(cell: f64) -> Grid {
+        Grid {
+            cell,
+            map: HashMap::new(),
+        }
+    }
+    fn key(&self, x: &V3) -> (i64, i64, i64) {
+        let c = |v: f64| (v / self.cell).floor() as i64;
+        (c(x.x), c(x.y), c(x.z))
+    }
+    fn insert(&mut self, x: &V3, i: u32) {
+        self.map.entry(self.key(x)).or_default().push(i);
+    }
+    fn remove(&mut self, x: &V3, i: u32) {
+        if let Some(v) = self.map.get_mut(&self.key(x)) {
+            v.retain(|&k| k != i);
+        }
+    }
+    /// Indices in the cells within `reach` (m) of `x`, in a fixed order.
+    fn near(&self, x: &V3, reach: f64, out: &mut Vec<u32>) {
+        out.clear();
+        let k = self.key(x);
+        let s = (reach / self.cell).ceil() as i64;
+        for dx in -s..=s {
+            for dy in -s..=s {
+                for dz in -s..=s {
+                    if let Some(v) = self.map.get(&(k.0 + dx, k.1 + dy, k.2 + dz)) {
+                        out.extend_from_slice(v);
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn cylinder(w: &World) -> (f64, f64, f64) {
+    let (h, r, _, _) = wall_stresses(w);
+    let z0 = match &w.walls[BOTTOM].shape {
+        WallShape::Plane { point, .. } => point.z,
+        _ => 0.0,
+    };
+    (z0, h, r)
+}
+
+/// Place, grow and bond distributed hydrate in a consolidated specimen held at
+/// `target` (Pa) by `servo`. `initial_pore_volume` is the specimen's pore volume at its
+/// prepared porosity (m^3). `each` runs every `every` steps (series rows).
+#[allow(clippy::too_many_arguments)]
+pub fn place_distributed(
+    e: &mut dyn Engine,
+    scene: &Scene,
+    t: &TriaxialCfg,
+    h: &HydrateCfg,
+    servo: &Servo,
+    target: f64,
+    initial_pore_volume: f64,
+    mut each: impl FnMut(&mut dyn Engine),
+) -> Result<HydrateSummary, EngineError> {
+    let mat_name = h.material.clone().unwrap_or_default();
+    let mat = e
+        .world()
+        .materials
+        .iter()
+        .position(|m| m.name == mat_name)
+        .ok_or_else(|| invalid("hydrate.material", &mat_name, "a material of the scene"))? as u16;
+    let density = scene.material(&mat_name).map_or(f64::NAN, |m| m.density) * h.density_scale;
+    if !(density > 0.0 && density.is_finite()) {
+        return Err(invalid(
+            "hydrate.material.density",
+            density,
+            "positive, for the hydrate particles",
+        )
+        .into());
+    }
+    let dt0 = e.world().dt;
+    // Proportional servo only: the growth pushes the walls for a long time, and an
+    // error sum would wind up (the walls would then drift away from sigma'o).
+    let mut servo = Servo {
+        integral: 0.0,
+        sums: [0.0; 2],
+        ..*servo
+    };
+    let (z0, height, radius) = cylinder(e.world());
+    let volume = PI * radius * radius * height;
+    let vm = e.world().particles.volume();
+    let pore = match h.pore_volume {
+        PoreVolume::Placement => volume - vm,
+        PoreVolume::Initial => initial_pore_volume,
+    };
+    let rh = 0.5 * h.diameter;
+    let v1 = 4.0 / 3.0 * PI * rh.powi(3);
+    let count = (h.saturation * pore / v1).round() as usize;
+    let mut summary = HydrateSummary {
+        habit: "distributed".into(),
+        saturation: h.saturation,
+        pore_volume: pore,
+        pore_volume_reading: format!("{:?}", h.pore_volume).to_lowercase(),
+        density_scale: h.density_scale,
+        ..Default::default()
+    };
+    if count == 0 {
+        summary.dt = [dt0, dt0];
+        return Ok(summary);
+    }
+    let r0 = rh * h.initial_scale;
+    if radius <= rh || height <= 2.0 * rh {
+        return Err(invalid("hydrate.diameter", h.diameter, "smaller than the specimen").into());
+    }
+    // Grains in a grid; hydrate particles in another as they are placed.
+    let w = e.world();
+    let n_grains = w.particles.len();
+    let rmax = w.particles.radius.iter().cloned().fold(0.0, f64::max);
+    let mut grains = Grid::new(2.0 * rmax);
+    for i in 0..n_grains {
+        grains.insert(&w.particles.pos[i], i as u32);
+    }
+    // Random sequential placement: at full size where a particle fits in a pore (clear
+    // of grains, walls and the hydrate placed so far), else, after `FIT_TRIES` misses,
+    // at the small size where that fits; the small ones grow below.
+    const FIT_TRIES: u32 = 1000;
+    let mut placed: Vec<(V3, f64)> = Vec::with_capacity(count);
+    let mut hyd = Grid::new(2.0 * rh);
+    let mut rng = Rng::new(h.seed ^ 0x4859_4452_4154_4531);
+    let mut near = Vec::new();
+    let max_attempts = 1000 * count as u64 + 100_000;
+    let (mut attempts, mut misses) = (0u64, 0u32);
+    while placed.len() < count {
+        attempts += 1;
+        if attempts > max_attempts {
+            return Err(invalid(
+                "hydrate.saturation",
+                h.saturation,
+                format!(
+                    "reachable: only {} of {count} hydrate particles of d = {} m found room in the pores after {} \
+                     attempts",
+                    placed.len(),
+                    h.diameter,
+                    max_attempts
+                ),
+            )
+            .into());
+        }
+        let size = if misses < FIT_TRIES { rh } else { r0 };
+        let rr = (radius - rh) * rng.uniform().sqrt();
+        let th = 2.0 * PI * rng.uniform();
+        let x = V3::new(rr * th.cos(), rr * th.sin(), z0 + rng.range(rh, height - rh));
+        grains.near(&x, size + rmax, &mut near);
+        let pos = &w.particles.pos;
+        let rad = &w.particles.radius;
+        let clear_of_grains = !near.iter().any(|&j| {
+            let s = rad[j as usize] + size;
+            (pos[j as usize] - x).norm_squared() < s * s
+        });
+        let clear = clear_of_grains && {
+            hyd.near(&x, size + rh, &mut near);
+            !near.iter().any(|&j| {
+                let (y, r) = placed[j as usize];
+                (y - x).norm_squared() < (r + size) * (r + size)
+            })
+        };
+        if !clear {
+            misses += 1;
+            continue;
+        }
+        misses = 0;
+        hyd.insert(&x, placed.len() as u32);
+        placed.push((x, size));
+    }
+    let growing = placed.iter().filter(|p| p.1 < rh).count();
+    summary.grown = growing;
+    let new: Vec<NewParticle> = placed
+        .iter()
+        .map(|&(x, r)| NewParticle {
+            pos: x,
+            radius: r,
+            mass_radius: rh,
+            density,
+            material: mat,
+        })
+        .collect();
+    e.add_particles(&new);
+    e.world_mut().hydrate_material = Some(mat);
+    e.retime()?;
+    summary.particles = count;
+    // The small ones grow to full size while the walls hold sigma'o; the growth pauses
+    // while a wall stress is 10% above it (the specimen makes room).
+    let mut grown = 0;
+    if growing > 0 {
+        let mut full = e.world().particles.radius.clone();
+        for r in &mut full[n_grains..] {
+            *r = rh;
+        }
+        let every = (h.growth_steps / 20).max(1);
+        let mut control = |w: &mut World| consolidation_control(w, &mut servo, target);
+        let hold = |w: &World| {
+            let (_, _, sa, sr) = wall_stresses(w);
+            sa.max(sr) > 1.1 * target
+        };
+        grown = h.growth_steps
+            + grow(e, &full, h.growth_steps, &mut control, hold, |e, k| {
+                if k % every == 0 {
+                    each(e);
+                }
+            });
+    }
+    // Relaxation at sigma'o.
+    let mut relax = 0u64;
+    while relax < h.relax_steps {
+        let block = 200.min(h.relax_steps - relax);
+        for _ in 0..block {
+            e.step_with(&mut |w| consolidation_control(w, &mut servo, target));
+        }
+        relax += block;
+        e.compute_forces();
+        let ok = e.unbalanced_force_ratio() < t.unbalanced;
+        e.advance();
+        if relax.is_multiple_of(2000) {
+            each(e);
+        }
+        if ok {
+            break;
+        }
+    }
+    each(e);
+    summary.steps = grown + relax;
+    // Move the particles that touch nothing, then bond.
+    let (moved, free) = move_to_contact(e, n_grains, &mut rng);
+    summary.moved = moved;
+    summary.free = free;
+    // Bonds start from rest: velocities are zeroed (the rattling of free hydrate
+    // particles, which local damping does not touch, would load them at once).
+    {
+        let p = &mut e.world_mut().particles;
+        p.vel.iter_mut().for_each(|v| *v = V3::zeros());
+        p.omega.iter_mut().for_each(|v| *v = V3::zeros());
+    }
+    let w = e.world_mut();
+    let p = &w.particles;
+    let all_rmax = rmax.max(rh);
+    let mut grid = Grid::new(2.0 * all_rmax);
+    for i in 0..p.len() {
+        grid.insert(&p.pos[i], i as u32);
+    }
+    let gap = h.gap();
+    let mut new_bonds = Vec::new();
+    for i in n_grains..p.len() {
+        grid.near(&p.pos[i], 2.0 * all_rmax, &mut near);
+        near.sort_unstable();
+        for &j in &near {
+            let j = j as usize;
+            // Each hydrate-hydrate pair once (from its smaller index).
+            if j == i || (j >= n_grains && j < i) {
+                continue;
+            }
+            let tol = gap * p.radius[i].min(p.radius[j]) + 1e-9 * p.radius[i];
+            if (p.pos[i] - p.pos[j]).norm() - p.radius[i] - p.radius[j] <= tol {
+                new_bonds.push((i, j));
+            }
+        }
+    }
+    for (i, j) in new_bonds {
+        let spec = bond_spec(h, w.particles.radius[i], w.particles.radius[j]);
+        w.bonds.push(i as u32, j as u32, spec);
+        summary.bonds[if j < n_grains { 0 } else { 1 }] += 1;
+    }
+    let vh = w.particles.volume_where(|m| m == mat);
+    let (_, hh, rr) = cylinder(w);
+    summary.saturation_reached = vh / (PI * rr * rr * hh - w.particles.volume_where(|m| m != mat));
+    e.invalidate_neighbours();
+    let dt1 = e.retime()?;
+    summary.dt = [dt0, dt1];
+    Ok(summary)
+}
+
+/// Move every hydrate particle (index >= `first`) that touches nothing along a random
+/// direction to the first particle in its way, exactly touching it (up to 20 directions;
+/// a direction that leaves the specimen is dropped). Returns (moved, left free).
+fn move_to_contact(e: &mut dyn Engine, first: usize, rng: &mut Rng) -> (usize, usize) {
+    let (z0, height, radius) = cylinder(e.world());
+    let p = &e.world().particles;
+    let rmax = p.radius.iter().cloned().fold(0.0, f64::max);
+    let mut grid = Grid::new(2.0 * rmax);
+    for i in 0..p.len() {
+        grid.insert(&p.pos[i], i as u32);
+    }
+    let mut near = Vec::new();
+    let mut moved = 0;
+    let mut free = 0;
+    // A pore is about a grain across: look that far along each direction.
+    let reach = 2.0 * rmax;
+    // Moves apply at once (the grid follows), so a later particle sees the earlier
+    // ones where they went.
+    let mut pos = p.pos.clone();
+    let rad = &p.radius;
+    for i in first..p.len() {
+        let x = pos[i];
+        grid.near(&x, 2.0 * rmax, &mut near);
+        let touching = near.iter().any(|&j| {
+            let j = j as usize;
+            j != i && (pos[j] - x).norm() <= rad[i] + rad[j] + 1e-9 * rad[i]
+        });
+        if touching {
+            continue;
+        }
+        grid.near(&x, reach + 2.0 * rmax, &mut near);
+        near.sort_unstable();
+        let mut done = false;
+        for _ in 0..20 {
+            let u = rng.unit_vector();
+            // First sphere hit by the ray x + s u, s in (0, reach]: |x + s u - c| = r + rj.
+            let mut best = f64::INFINITY;
+            for &j in &near {
+                let j = j as usize;
+                if j == i {
+                    continue;
+                }
+                let d = x - pos[j];
+                let rs = rad[i] + rad[j];
+                let b = d.dot(&u);
+                let c = d.norm_squared() - rs * rs;
+                let disc = b * b - c;
+                if disc < 0.0 {
+                    continue;
+                }
+                let s = -b - disc.sqrt();
+                if s > 0.0 && s < best {
+                    best = s;
+                }
+            }
+            if best > reach {
+                continue;
+            }
+            let y = x + u * best;
+            let r = rad[i];
+            let inside = (y.x * y.x + y.y * y.y).sqrt() <= radius - r && y.z >= z0 + r && y.z <= z0 + height - r;
+            if inside {
+                grid.remove(&x, i as u32);
+                grid.insert(&y, i as u32);
+                pos[i] = y;
+                moved += 1;
+                done = true;
+                break;
+            }
+        }
+        if !done {
+            free += 1;
+        }
+    }
+    e.world_mut().particles.pos = pos;
+    e.invalidate_neighbours();
+    (moved, free)
+}
+
+/// Bond clusters of grains (patchy hydrate) in a consolidated specimen.
+pub fn place_patchy(e: &mut dyn Engine, h: &HydrateCfg) -> Result<(HydrateSummary, Vec<Vec<u32>>), EngineError> {
+    let dt0 = e.world().dt;
+    let w = e.world();
+    let p = &w.particles;
+    let n = p.len();
+    let clusters = h.clusters.unwrap_or(1).min(n);
+    let size = ((h.saturation * n as f64 / clusters as f64).round() as usize).max(usize::from(h.saturation > 0.0));
+    let mut summary = HydrateSummary {
+        habit: "patchy".into(),
+        saturation: h.saturation,
+        pore_volume_reading: "grains".into(),
+        density_scale: 1.0,
+        ..Default::default()
+    };
+    let rmax = p.radius.iter().cloned().fold(0.0, f64::max);
+    let mut grid = Grid::new(2.0 * rmax);
+    for i in 0..n {
+        grid.insert(&p.pos[i], i as u32);
+    }
+    let gap = h.gap();
+    // Neighbours within the bond gap, each list sorted by index.
+    let mut nbr: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut near = Vec::new();
+    for (i, list) in nbr.iter_mut().enumerate() {
+        grid.near(&p.pos[i], 2.0 * rmax, &mut near);
+        near.sort_unstable();
+        for &j in &near {
+            let j = j as usize;
+            if j == i {
+                continue;
+            }
+            let tol = gap * p.radius[i].min(p.radius[j]);
+            if (p.pos[i] - p.pos[j]).norm() - p.radius[i] - p.radius[j] <= tol {
+                list.push(j as u32);
+            }
+        }
+    }
+    let mut owner: Vec<Option<u32>> = vec![None; n];
+    let mut rng = Rng::new(h.seed ^ 0x5041_5443_4859_0001);
+    let mut members: Vec<Vec<u32>> = Vec::new();
+    let mut tries = 0;
+    while members.len() < clusters && size > 0 && tries < 100 * clusters + 1000 {
+        tries += 1;
+        let seed = (rng.next_u64() % n as u64) as usize;
+        if owner[seed].is_some() {
+            continue;
+        }
+        // Grow by nearest-to-seed first over free neighbours.
+        let c = members.len() as u32;
+        let mut cl = vec![seed as u32];
+        owner[seed] = Some(c);
+        let mut frontier: Vec<u32> = Vec::new();
+        let mut k = 0;
+        while cl.len() < size {
+            while k < cl.len() {
+                for &j in &nbr[cl[k] as usize] {
+                    if owner[j as usize].is_none() && !frontier.contains(&j) {
+                        frontier.push(j);
+                    }
+                }
+                k += 1;
+            }
+            if frontier.is_empty() {
+                break;
+            }
+            let x0 = p.pos[seed];
+            let (best, _) = frontier
+                .iter()
+                .enumerate()
+                .min_by(|a, b| {
+                    let da = (p.pos[*a.1 as usize] - x0).norm_squared();
+                    let db = (p.pos[*b.1 as usize] - x0).norm_squared();
+                    da.total_cmp(&db).then(a.1.cmp(b.1))
+                })
+                .expect("frontier is not empty");
+            let j = frontier.swap_remove(best);
+            owner[j as usize] = Some(c);
+            cl.push(j);
+        }
+        members.push(cl);
+    }
+    let mut bonds = Vec::new();
+    for i in 0..n {
+        let Some(c) = owner[i] else { continue };
+        for &j in &nbr[i] {
+            if (j as usize) > i && owner[j as usize] == Some(c) {
+                bonds.push((i, j as usize));
+            }
+        }
+    }
+    let w = e.world_mut();
+    for &(i, j) in &bonds {
+        let spec = bond_spec(h, w.particles.radius[i], w.particles.radius[j]);
+        w.bonds.push(i as u32, j as u32, spec);
+    }
+    summary.bonds[2] = bonds.len();
+    summary.cluster_sizes = members.iter().map(|m| m.len()).collect();
+    summary.cluster_fraction = members.iter().map(|m| m.len()).sum::<usize>() as f64 / n.max(1) as f64;
+    let ids: Vec<Vec<u32>> = members
+        .iter()
+        .map(|m| m.iter().map(|&i| w.particles.id[i as usize]).collect())
+        .collect();
+    e.invalidate_neighbours();
+    let dt1 = e.retime()?;
+    summary.dt = [dt0, dt1];
+    Ok((summary, ids))
+}
+
+/// Wall control during dissociation: the platen and the cylinder held at the stresses
+/// `targets` (axial, radial; Pa) or fixed, as the boundary says.
+pub fn dissociation_control(w: &mut World, servo: &mut Servo, boundary: Boundary, targets: [f64; 2]) {
+    w.walls[TOP].velocity = V3::zeros();
+    if boundary == Boundary::Zs {
+        w.walls[CYLINDER].radial_velocity = 0.0;
+        return;
+    }
+    if !servo.due(w.step) {
+        return;
+    }
+    let (h, r, sa, sr) = wall_stresses(w);
+    let dt = w.dt;
+    // Positive velocity moves the platen up (unloading): the servo's sign convention.
+    let vz = servo.velocity(0, sa, targets[0], PI * r * r, w.walls[TOP].contacts, dt);
+    w.walls[TOP].velocity = V3::new(0.0, 0.0, vz);
+    w.walls[CYLINDER].radial_velocity = match boundary {
+        Boundary::Cs => servo.velocity(1, sr, targets[1], 2.0 * PI * r * h, w.walls[CYLINDER].contacts, dt),
+        _ => 0.0,
+    };
+}
+
+/// Radius of a hydrate particle of full radius `full` a time `elapsed` (s) into a
+/// dissociation: linear from `full` to zero over `d.duration`.
+pub fn shrunk_radius(full: f64, elapsed: f64, d: &DissociationCfg) -> f64 {
+    full * (1.0 - elapsed / d.duration).max(0.0)
+}
+
+/// True when the scene's hydrate needs the hydrate stage.
+pub fn has_hydrate(scene: &Scene) -> bool {
+    scene
+        .hydrate
+        .as_ref()
+        .is_some_and(|h| h.saturation > 0.0 || h.habit == Habit::Patchy)
+}

@@ -1,0 +1,417 @@
+//! The triaxial protocol of the study: specimen preparation by radius expansion inside
+//! the cylinder, isotropic consolidation by servo-controlled walls, and strain-controlled
+//! shear with the cylinder held at the confining stress.
+//!
+//! Walls (indices in `World::walls`): 0 bottom platen (z = 0, normal +z), 1 top platen
+//! (normal -z), 2 the cylinder about the z axis. Platens are frictionless when their
+//! material's friction is 0 (the presets' `platen` material).
+//!
+//! Servo law (PFC, with an optional integral term, see [`Servo`]): wall velocity
+//! `u = G (sigma_measured - sigma_target)`, `G = alpha A / (k Nc dt)` with A the wall
+//! area, k the stiffness of one wall contact, Nc the wall's contacts (at least 1) and
+//! alpha the gain; |u| is capped.
+//! Positive u moves the top platen up and the cylinder outwards.
+
+pub mod hydrate;
+
+use crate::compile::generate;
+use crate::compile::scene::{
+    invalid, CylinderCfg, ParticleCfg, PlaneCfg, Scene, SceneError, StiffnessRule, TriaxialCfg, WallCfg,
+};
+use crate::solver::contact::registry::build_engine;
+use crate::solver::engine::{Engine, EngineError, World};
+use crate::study::measure::{self, Reference, TriaxialState};
+use crate::V3;
+use std::f64::consts::PI;
+
+/// Stage of the protocol, as written in the `stage` column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// Radius expansion and relaxation.
+    Prepare = 0,
+    /// Isotropic consolidation.
+    Consolidate = 1,
+    /// Strain-controlled shear.
+    Shear = 2,
+    /// Hydrate placement: growth, relaxation, bonding.
+    Hydrate = 3,
+    /// Hydrate dissociation.
+    Dissociate = 4,
+}
+
+/// Index of the bottom platen, top platen and cylinder in `World::walls`.
+pub const BOTTOM: usize = 0;
+/// Top platen.
+pub const TOP: usize = 1;
+/// Cylinder.
+pub const CYLINDER: usize = 2;
+
+/// The placement of a triaxial specimen's grains at `initial_scale` of their size in
+/// its cylinder, with the grain count (given, or drawn for the target porosity).
+pub fn grain_generator(t: &TriaxialCfg) -> crate::compile::scene::GenerateCfg {
+    let radius = 0.5 * t.diameter;
+    let mut g = crate::compile::scene::GenerateCfg {
+        count: t.count.unwrap_or(0),
+        material: t.material.clone(),
+        seed: t.seed,
+        diameter_min: t.diameter_min * t.initial_scale,
+        diameter_max: t.diameter_max * t.initial_scale,
+        distribution: t.distribution,
+        diameter_std: t.diameter_std.map(|s| s * t.initial_scale),
+        speed: 0.0,
+        max_attempts: 100_000,
+        region: crate::compile::scene::RegionCfg::Cylinder {
+            center: [0.0; 3],
+            radius,
+            z_min: 0.0,
+            z_max: t.height,
+        },
+    };
+    if let Some(n) = t.porosity {
+        g.count = count_for_porosity(&g, n, PI * radius * radius * t.height, t.initial_scale);
+    }
+    g
+}
+
+/// Compile a triaxial scene: the specimen's grains placed at random at
+/// `initial_scale` of their size in the cylinder (masses and inertias of the full size,
+/// so the time step holds throughout the growth), platens and cylinder.
+pub fn build(scene: &Scene, t: &TriaxialCfg) -> Result<(Box<dyn Engine>, Vec<f64>), EngineError> {
+    let radius = 0.5 * t.diameter;
+    let g = grain_generator(t);
+    let placed = generate::place(&g, "triaxial", &[])?;
+    let particles = placed
+        .iter()
+        .map(|(x, r, _)| (*x, r / t.initial_scale))
+        .collect::<Vec<_>>();
+    let mut e = assemble(scene, t, &particles, t.height, radius)?;
+    let full: Vec<f64> = e.world().particles.radius.clone();
+    for r in e.world_mut().particles.radius.iter_mut() {
+        *r *= t.initial_scale;
+    }
+    e.invalidate_neighbours();
+    Ok((e, full))
+}
+
+/// Start a triaxial specimen from a prepared packing (`prepared.csv` rows: full-size
+/// grains at rest) between platens `height` apart (m) in a cylinder of `radius` (m):
+/// the point where the other codes' decks start too.
+pub fn build_prepared(
+    scene: &Scene,
+    t: &TriaxialCfg,
+    rows: &[crate::compile::packing::PackingRow],
+    height: f64,
+    radius: f64,
+) -> Result<Box<dyn Engine>, EngineError> {
+    let particles: Vec<(V3, f64)> = rows.iter().map(|r| (r.pos, r.r)).collect();
+    assemble(scene, t, &particles, height, radius)
+}
+
+/// The engine of a triaxial specimen: grains (centre, full radius; all of the
+/// specimen's material, at rest), the bottom platen at z = 0, the top one at `height`,
+/// the cylinder of `radius` about the z axis.
+fn assemble(
+    scene: &Scene,
+    t: &TriaxialCfg,
+    particles: &[(V3, f64)],
+    height: f64,
+    radius: f64,
+) -> Result<Box<dyn Engine>, EngineError> {
+    let mut s = scene.clone();
+    s.triaxial = None;
+    s.generate = None;
+    s.packing = None;
+    s.particles = particles
+        .iter()
+        .map(|(x, r)| ParticleCfg {
+            position: [x.x, x.y, x.z],
+            radius: *r,
+            material: t.material.clone(),
+            velocity: [0.0; 3],
+            angular_velocity: [0.0; 3],
+            fixed: false,
+        })
+        .collect();
+    s.walls = vec![
+        WallCfg::Plane(PlaneCfg {
+            name: Some("bottom".into()),
+            point: [0.0; 3],
+            normal: [0.0, 0.0, 1.0],
+            velocity: [0.0; 3],
+            material: t.platen_material.clone(),
+        }),
+        WallCfg::Plane(PlaneCfg {
+            name: Some("top".into()),
+            point: [0.0, 0.0, height],
+            normal: [0.0, 0.0, -1.0],
+            velocity: [0.0; 3],
+            material: t.platen_material.clone(),
+        }),
+        WallCfg::Cylinder(CylinderCfg {
+            name: Some("cylinder".into()),
+            center: [0.0; 3],
+            axis: [0.0, 0.0, 1.0],
+            radius,
+            radial_velocity: 0.0,
+            material: t.wall_material.clone(),
+        }),
+    ];
+    build_engine(&s, std::path::Path::new("."))
+}
+
+/// Grains needed for porosity `n` in volume `v` (m^3): diameters are drawn from the
+/// placement's own random sequence (scaled by `scale`) until the full-size solid volume
+/// reaches (1 - n) v, so the placement draws exactly these grains.
+pub fn count_for_porosity(g: &crate::compile::scene::GenerateCfg, n: f64, v: f64, scale: f64) -> usize {
+    let mut rng = generate::Rng::new(g.seed);
+    let target = (1.0 - n) * v;
+    let (mut solid, mut count) = (0.0, 0usize);
+    while solid < target && count < 100_000_000 {
+        let d = generate::draw_diameter(g, &mut rng) / scale;
+        let next = solid + PI / 6.0 * d * d * d;
+        // Stop at whichever count is nearer the target.
+        if next - target > target - solid {
+            break;
+        }
+        solid = next;
+        count += 1;
+    }
+    count.max(1)
+}
+
+/// Stiffness of one particle-wall contact for the servo gain, N/m.
+pub fn wall_contact_stiffness(scene: &Scene, grain: &str, wall: &str) -> Result<f64, SceneError> {
+    let kn = |name: &str| {
+        scene.material(name).and_then(|m| m.kn).ok_or_else(|| {
+            invalid(
+                format!("material `{name}`.kn"),
+                "missing",
+                "given for the triaxial servo",
+            )
+        })
+    };
+    let (kg, kw) = (kn(grain)?, kn(wall)?);
+    Ok(match scene.contact.stiffness_rule {
+        StiffnessRule::Ball => kg * kw / (kg + kw),
+        StiffnessRule::Contact => kw,
+    })
+}
+
+/// The servo of the top platen and the cylinder: PFC's proportional law with an
+/// optional integral term,
+/// `u_k = G (e_k + kappa S_k)`, `e_k = sigma_measured - sigma_target`, `S_k = S_(k-1) + e_k`,
+/// one sum per wall, frozen while |u| is at the cap (no wind-up). With `integral`
+/// (kappa) 0 this is PFC's servo, which needs a steady error to move a wall at a steady
+/// speed (sigma_r lags during a dilating shear); kappa removes that lag over about
+/// 1 / (alpha kappa) steps.
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Servo {
+    /// Gain alpha (dimensionless, < 1).
+    pub alpha: f64,
+    /// Stiffness of one wall contact, N/m.
+    pub k_contact: f64,
+    /// Velocity cap, m/s.
+    pub max_velocity: f64,
+    /// Integral gain kappa, per update (0: proportional only).
+    pub integral: f64,
+    /// Steps between two updates (1: every step). The velocity is held in between, and
+    /// G uses the update period `interval dt`, so one update makes one PFC correction.
+    pub interval: u64,
+    /// Step the update count starts from (the start of consolidation).
+    pub origin: u64,
+    /// Error sums of the top platen and the cylinder, Pa.
+    pub sums: [f64; 2],
+}
+
+impl Servo {
+    /// Wall velocity (m/s) driving `measured` (Pa) to `target` on wall `which`
+    /// (0 top platen, 1 cylinder) of `area` (m^2) with `contacts` contacts.
+    pub fn velocity(&mut self, which: usize, measured: f64, target: f64, area: f64, contacts: usize, dt: f64) -> f64 {
+        let g = self.alpha * area / (self.k_contact * contacts.max(1) as f64 * dt * self.interval.max(1) as f64);
+        let err = measured - target;
+        let sum = self.sums[which] + err;
+        let u = g * (err + self.integral * sum);
+        if u.abs() < self.max_velocity {
+            self.sums[which] = sum;
+        }
+        u.clamp(-self.max_velocity, self.max_velocity)
+    }
+
+    /// Whether the servo updates at `step`.
+    pub fn due(&self, step: u64) -> bool {
+        step.saturating_sub(self.origin).is_multiple_of(self.interval.max(1))
+    }
+}
+
+/// Current height (m), radius (m), axial and radial stress (Pa) from the walls.
+pub fn wall_stresses(w: &World) -> (f64, f64, f64, f64) {
+    let z = |k: usize| match &w.walls[k].shape {
+        crate::solver::world::WallShape::Plane { point, .. } => point.z,
+        _ => f64::NAN,
+    };
+    let h = z(TOP) - z(BOTTOM);
+    let r = match &w.walls[CYLINDER].shape {
+        crate::solver::world::WallShape::Cylinder { radius, .. } => *radius,
+        _ => f64::NAN,
+    };
+    let sa = 0.5 * (w.walls[TOP].force.z.abs() + w.walls[BOTTOM].force.z.abs()) / (PI * r * r);
+    let sr = w.walls[CYLINDER].radial_force / (2.0 * PI * r * h);
+    (h, r, sa, sr)
+}
+
+/// Set the friction of material `name` and make existing contacts take it.
+pub fn set_friction(e: &mut dyn Engine, name: &str, mu: f64) {
+    if let Some(m) = e.world_mut().materials.iter_mut().find(|m| m.name == name) {
+        m.friction = mu;
+    }
+    e.invalidate_neighbours();
+}
+
+/// Growth control: walls fixed while both stresses are below `cap` (Pa); above it
+/// the platen and the cylinder give way (outwards only) to hold `cap`, with the
+/// proportional servo.
+pub fn growth_control(w: &mut World, servo: &Servo, cap: f64) {
+    // Proportional only: the walls are meant to rest below the cap, where an error sum
+    // would only wind up.
+    let mut p = Servo {
+        integral: 0.0,
+        ..*servo
+    };
+    consolidation_control(w, &mut p, cap);
+    let v = w.walls[TOP].velocity.z.max(0.0);
+    w.walls[TOP].velocity = V3::new(0.0, 0.0, v);
+    w.walls[CYLINDER].radial_velocity = w.walls[CYLINDER].radial_velocity.max(0.0);
+}
+
+/// Grow radii linearly from their current values to `full` over `steps` growth steps,
+/// with `control` run at every step between the contact forces and the integration.
+/// While `hold` is true (the walls feel the grains pushed at the growth speed) the radii
+/// stay put and the grains rearrange; at most `steps` such extra steps in all, after
+/// which the growth goes on regardless (a packing that truly jams). `each` runs after
+/// each growth step with its number k in 1..=steps. Returns the steps spent holding.
+pub fn grow(
+    e: &mut dyn Engine,
+    full: &[f64],
+    steps: u64,
+    control: &mut dyn FnMut(&mut World),
+    hold: impl Fn(&World) -> bool,
+    mut each: impl FnMut(&mut dyn Engine, u64),
+) -> u64 {
+    let start: Vec<f64> = e.world().particles.radius.clone();
+    let n = steps.max(1);
+    let (mut k, mut held) = (0u64, 0u64);
+    while k < n {
+        let grows = held >= n || !hold(e.world());
+        if grows {
+            k += 1;
+            let f = k as f64 / n as f64;
+            let p = &mut e.world_mut().particles;
+            for i in 0..p.len() {
+                p.radius[i] = start[i] + (full[i] - start[i]) * f;
+            }
+        } else {
+            held += 1;
+        }
+        e.step_with(control);
+        if grows {
+            each(e, k);
+        }
+    }
+    held
+}
+
+/// Measure the triaxial state (forces must be current: call after `compute_forces`).
+pub fn state(e: &dyn Engine, reference: &Reference) -> Result<TriaxialState, measure::MeasureError> {
+    let contacts = e.contacts();
+    measure::triaxial_state(e.world(), &contacts, TOP, BOTTOM, CYLINDER, reference)
+}
+
+/// Axial strain rate (1/s) for a target inertial number `i`:
+/// `I = rate d sqrt(rho / p)`.
+pub fn strain_rate_for_inertial_number(i: f64, d_mean: f64, density: f64, p: f64) -> f64 {
+    i / (d_mean * (density / p).sqrt())
+}
+
+/// Axial strain rate of the shear (1/s) and its inertial number, for grains of `radii`
+/// (m): `strain_rate` if given, else from `inertial_number` with the mean diameter and
+/// the grain density.
+pub fn shear_rate(scene: &Scene, t: &TriaxialCfg, radii: &[f64]) -> (f64, f64) {
+    let d_mean = 2.0 * radii.iter().sum::<f64>() / radii.len().max(1) as f64;
+    let density = scene.material(&t.material).map_or(2650.0, |m| m.density);
+    let rate = match (t.strain_rate, t.inertial_number) {
+        (Some(r), _) => r,
+        (None, Some(i)) => strain_rate_for_inertial_number(i, d_mean, density, t.confining),
+        (None, None) => 1.0,
+    };
+    (rate, rate * d_mean * (density / t.confining).sqrt())
+}
+
+/// Velocities of the top platen (z) and cylinder (radial) for the consolidation servo.
+pub fn consolidation_control(w: &mut World, servo: &mut Servo, target: f64) {
+    if !servo.due(w.step) {
+        return;
+    }
+    let (h, r, sa, sr) = wall_stresses(w);
+    let dt = w.dt;
+    let vz = servo.velocity(0, sa, target, PI * r * r, w.walls[TOP].contacts, dt);
+    let vr = servo.velocity(1, sr, target, 2.0 * PI * r * h, w.walls[CYLINDER].contacts, dt);
+    w.walls[TOP].velocity = V3::new(0.0, 0.0, vz);
+    w.walls[CYLINDER].radial_velocity = vr;
+}
+
+/// Shear control: the top platen at `-rate * h0` (m/s), the cylinder servo on the
+/// radial stress.
+pub fn shear_control(w: &mut World, servo: &mut Servo, target: f64, platen_velocity: f64) {
+    w.walls[TOP].velocity = V3::new(0.0, 0.0, -platen_velocity);
+    if !servo.due(w.step) {
+        return;
+    }
+    let (h, r, _, sr) = wall_stresses(w);
+    let dt = w.dt;
+    w.walls[CYLINDER].radial_velocity = servo.velocity(1, sr, target, 2.0 * PI * r * h, w.walls[CYLINDER].contacts, dt);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn servo(integral: f64, cap: f64) -> Servo {
+        Servo {
+            alpha: 0.5,
+            k_contact: 1e6,
+            max_velocity: cap,
+            integral,
+            interval: 1,
+            origin: 0,
+            sums: [0.0; 2],
+        }
+    }
+
+    #[test]
+    fn proportional_servo_is_pfcs_law() {
+        let mut s = servo(0.0, 10.0);
+        // G = alpha A / (k Nc dt) = 0.5 * 1e-4 / (1e6 * 4 * 1e-8) = 1.25e-3 m/s/Pa.
+        let u = s.velocity(1, 1.001e6, 1e6, 1e-4, 4, 1e-8);
+        assert!((u - 1.25e-3 * 1e3).abs() < 1e-12, "{u}");
+        assert_eq!(s.velocity(1, 1.001e6, 1e6, 1e-4, 4, 1e-8), u, "no memory without kappa");
+    }
+
+    #[test]
+    fn integral_term_accumulates_and_does_not_wind_up_at_the_cap() {
+        let mut s = servo(0.01, 10.0);
+        let g = 1.25e-3;
+        for k in 1..=5 {
+            let u = s.velocity(0, 1.001e6, 1e6, 1e-4, 4, 1e-8);
+            let expected = g * (1e3 + 0.01 * k as f64 * 1e3);
+            assert!((u - expected).abs() < 1e-9 * expected, "step {k}: {u} vs {expected}");
+        }
+        assert_eq!(s.sums, [5e3, 0.0], "one sum per wall");
+        // At the cap the sum is frozen.
+        let mut c = servo(0.01, 1e-3);
+        for _ in 0..100 {
+            assert_eq!(c.velocity(1, 2e6, 1e6, 1e-4, 4, 1e-8), 1e-3);
+        }
+        assert_eq!(c.sums, [0.0, 0.0]);
+    }
+}

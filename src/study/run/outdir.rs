@@ -1,0 +1,356 @@
+//! Output directories: one writer at a time, no mixing of two runs' results, inputs
+//! never overwritten.
+//!
+//! - **Lock.** A run (or a resume) holds an exclusive advisory lock (`flock`) on
+//!   `DIR/.hydem.lock` for as long as it writes into `DIR`; the file names the holder
+//!   (process id, host, command, start time). A second run or resume into the same
+//!   directory fails at once with that name. The operating system releases the lock
+//!   when the process ends, however it ends (a `kill -9` included), so no stale lock
+//!   needs removing by hand; the file itself stays.
+//! - **Results.** A directory that holds another run's results (any of [`OUTPUTS`]) is
+//!   refused unless the caller asks to replace them (`--force`); the earlier outputs are
+//!   then removed, every other file is left alone.
+//! - **Inputs.** An output that is the same file as one of the run's inputs (the scene
+//!   file, its packing file, a prepared specimen) is refused, `--force` or not.
+//! - **Record.** `run.json` identifies the run in the directory: a run id drawn when it
+//!   starts, the scene hash and the command. Checkpoints carry the run id, so a
+//!   checkpoint copied in from another run is refused by `hydem resume`.
+
+use serde::{Deserialize, Serialize};
+use std::fs::File;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+/// The lock file in a run directory.
+pub const LOCK: &str = ".hydem.lock";
+/// The run's identity in its directory.
+pub const RECORD: &str = "run.json";
+
+/// Every file or folder a run writes into its directory (besides [`LOCK`]).
+pub const OUTPUTS: &[&str] = &[
+    "series.csv",
+    "summary.json",
+    "prepared.csv",
+    "prepared.json",
+    "breaks.csv",
+    "checkpoint.bin",
+    "checkpoint.bin.tmp",
+    "checkpoint-final.bin",
+    "checkpoint-final.bin.tmp",
+    "vtk",
+    RECORD,
+];
+
+/// Why an output directory cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum OutDirError {
+    /// Another process writes into it.
+    #[error("output directory {dir} is in use by {holder}: wait for it to finish, or choose another directory")]
+    InUse {
+        /// Directory.
+        dir: String,
+        /// Who holds it (from the lock file).
+        holder: String,
+    },
+    /// It holds another run's results.
+    #[error("output directory {dir} holds {what}; choose another directory, or pass --force to replace them")]
+    HasResults {
+        /// Directory.
+        dir: String,
+        /// What was found.
+        what: String,
+    },
+    /// An output would overwrite an input.
+    #[error(
+        "output {output} is the input {input}: a run never writes over its inputs; choose another output directory"
+    )]
+    Input {
+        /// The output file.
+        output: String,
+        /// The input it would overwrite (and what it is).
+        input: String,
+    },
+    /// A file-system error.
+    #[error("output directory {dir}: {err}")]
+    Io {
+        /// Directory or file.
+        dir: String,
+        /// OS error.
+        err: std::io::Error,
+    },
+}
+
+fn io(dir: &Path) -> impl FnOnce(std::io::Error) -> OutDirError + '_ {
+    move |err| OutDirError::Io {
+        dir: dir.display().to_string(),
+        err,
+    }
+}
+
+/// The lock on a run directory, held until dropped.
+#[derive(Debug)]
+pub struct DirLock {
+    file: File,
+    path: PathBuf,
+    /// The lock file did not exist before.
+    pub created_file: bool,
+}
+
+impl DirLock {
+    /// Create `dir` if needed and take its lock, or fail at once naming the holder;
+    /// then write `what` (this process, e.g. its command line) into the lock file for a
+    /// later contender.
+    pub fn acquire(dir: &Path, what: &str) -> Result<DirLock, OutDirError> {
+        let mut lock = DirLock::acquire_silently(dir)?;
+        lock.announce(what)?;
+        Ok(lock)
+    }
+
+    /// Take the lock without writing this process's name (so a refused resume leaves
+    /// the directory as it was); [`DirLock::announce`] writes it.
+    pub fn acquire_silently(dir: &Path) -> Result<DirLock, OutDirError> {
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let path = dir.join(LOCK);
+        let created_file = !path.exists();
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(io(&path))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = (&file).read_to_string(&mut holder);
+                let holder = holder.trim();
+                return Err(OutDirError::InUse {
+                    dir: dir.display().to_string(),
+                    holder: if holder.is_empty() {
+                        "another process (it has not written its name yet)".into()
+                    } else {
+                        holder.to_string()
+                    },
+                });
+            }
+            Err(std::fs::TryLockError::Error(err)) => return Err(io(&path)(err)),
+        }
+        Ok(DirLock {
+            file,
+            path,
+            created_file,
+        })
+    }
+
+    /// Write this process's name into the lock file.
+    pub fn announce(&mut self, what: &str) -> Result<(), OutDirError> {
+        let path = self.path.clone();
+        let file = &mut self.file;
+        let holder = format!(
+            "process {} on {} ({what}), since {}",
+            std::process::id(),
+            hostname(),
+            crate::harness::compare::report::now_utc()
+        );
+        file.set_len(0).map_err(io(&path))?;
+        file.write_all(holder.as_bytes()).map_err(io(&path))?;
+        file.flush().map_err(io(&path))?;
+        Ok(())
+    }
+
+    /// The lock file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        let _ = self.file.unlock();
+    }
+}
+
+fn hostname() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
+        .map(|s| s.trim().to_string())
+        .ok()
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "this host".into())
+}
+
+/// What of a run's results `dir` holds: `None` when nothing.
+pub fn existing_results(dir: &Path) -> Option<String> {
+    let found: Vec<&str> = OUTPUTS.iter().copied().filter(|n| dir.join(n).exists()).collect();
+    if found.is_empty() {
+        return None;
+    }
+    let record = read_record(dir).ok();
+    let scene = record
+        .as_ref()
+        .map(|r| format!(" of scene {}", r.scene))
+        .or_else(|| {
+            let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+            let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+            Some(format!(" of scene {}", v.get("scene")?.as_str()?))
+        })
+        .unwrap_or_default();
+    let state = if dir.join("summary.json").exists() {
+        "the results of a finished run"
+    } else if dir.join(crate::study::checkpoint::FILE).exists() {
+        "an unfinished run with a checkpoint (continue it with `hydem resume`)"
+    } else {
+        "the outputs of an unfinished run"
+    };
+    Some(format!("{state}{scene} ({})", found.join(", ")))
+}
+
+/// Refuse `dir` if it holds a run's results, unless `replace`; with `replace`, remove
+/// those outputs (and nothing else). Call with the lock held.
+pub fn claim(dir: &Path, replace: bool) -> Result<(), OutDirError> {
+    let Some(what) = existing_results(dir) else {
+        return Ok(());
+    };
+    if !replace {
+        return Err(OutDirError::HasResults {
+            dir: dir.display().to_string(),
+            what,
+        });
+    }
+    for name in OUTPUTS {
+        let p = dir.join(name);
+        let r = if p.is_dir() {
+            std::fs::remove_dir_all(&p)
+        } else if p.exists() {
+            std::fs::remove_file(&p)
+        } else {
+            Ok(())
+        };
+        r.map_err(io(&p))?;
+    }
+    Ok(())
+}
+
+/// Refuse when one of the outputs of `dir` is the same file as one of `inputs`
+/// (path, description).
+pub fn check_inputs(dir: &Path, inputs: &[(PathBuf, String)]) -> Result<(), OutDirError> {
+    let canon = |p: &Path| std::fs::canonicalize(p).ok();
+    let Some(dir_c) = canon(dir).or_else(|| std::path::absolute(dir).ok()) else {
+        return Ok(());
+    };
+    for (input, what) in inputs {
+        let Some(ic) = canon(input) else { continue };
+        for name in OUTPUTS.iter().chain(std::iter::once(&LOCK)) {
+            let out = dir_c.join(name);
+            let hit = ic == out || ic.starts_with(&out);
+            if hit {
+                return Err(OutDirError::Input {
+                    output: dir.join(name).display().to_string(),
+                    input: format!("{} ({what})", input.display()),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `run.json`: who wrote the directory's outputs.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunRecord {
+    /// Drawn when the run starts; checkpoints carry it.
+    pub run_id: String,
+    /// Scene name.
+    pub scene: String,
+    /// Scene hash (as in `summary.json`).
+    pub scene_hash: String,
+    /// hydem version.
+    pub hydem: String,
+    /// The command line.
+    pub command: String,
+    /// Start time (UTC).
+    pub started: String,
+    /// The estimate made before the run (steps, memory, wall time), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimate: Option<crate::study::run::estimate::Estimate>,
+}
+
+impl RunRecord {
+    /// A record for a run starting now.
+    pub fn new(scene: &str, scene_hash: &str, estimate: Option<crate::study::run::estimate::Estimate>) -> RunRecord {
+        use sha2::{Digest, Sha256};
+        let started = crate::harness::compare::report::now_utc();
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        let mut h = Sha256::new();
+        h.update(format!("{nanos} {} {} {scene_hash}", std::process::id(), hostname()).as_bytes());
+        let run_id: String = h.finalize().iter().take(8).map(|b| format!("{b:02x}")).collect();
+        RunRecord {
+            run_id,
+            scene: scene.to_string(),
+            scene_hash: scene_hash.to_string(),
+            hydem: env!("CARGO_PKG_VERSION").to_string(),
+            command: std::env::args().collect::<Vec<_>>().join(" "),
+            started,
+            estimate,
+        }
+    }
+
+    /// Write `dir/run.json`.
+    pub fn write(&self, dir: &Path) -> Result<(), OutDirError> {
+        let path = dir.join(RECORD);
+        let text = serde_json::to_string_pretty(self).expect("plain data serialises") + "\n";
+        std::fs::write(&path, text).map_err(io(&path))
+    }
+}
+
+/// Read `dir/run.json`.
+pub fn read_record(dir: &Path) -> Result<RunRecord, String> {
+    let path = dir.join(RECORD);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_second_lock_fails_naming_the_first_holder_and_the_lock_is_released_on_drop() {
+        let tmp = tempfile::tempdir().unwrap();
+        let a = DirLock::acquire(tmp.path(), "first").unwrap();
+        let e = DirLock::acquire(tmp.path(), "second").unwrap_err().to_string();
+        assert!(e.contains("in use by process") && e.contains("first"), "{e}");
+        drop(a);
+        DirLock::acquire(tmp.path(), "third").unwrap();
+    }
+
+    #[test]
+    fn results_are_refused_then_replaced_on_request_and_other_files_kept() {
+        let tmp = tempfile::tempdir().unwrap();
+        let d = tmp.path();
+        claim(d, false).unwrap();
+        std::fs::write(d.join("series.csv"), "a\n").unwrap();
+        std::fs::write(d.join("summary.json"), "{\"scene\": \"x\"}").unwrap();
+        std::fs::write(d.join("notes.txt"), "mine").unwrap();
+        let e = claim(d, false).unwrap_err().to_string();
+        assert!(e.contains("finished run of scene x") && e.contains("--force"), "{e}");
+        claim(d, true).unwrap();
+        assert!(!d.join("series.csv").exists() && !d.join("summary.json").exists());
+        assert_eq!(std::fs::read_to_string(d.join("notes.txt")).unwrap(), "mine");
+    }
+
+    #[test]
+    fn an_input_among_the_outputs_is_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let d = tmp.path();
+        let packing = d.join("series.csv");
+        std::fs::write(&packing, "x,y,z,r\n").unwrap();
+        let e = check_inputs(d, &[(packing.clone(), "the packing file".into())])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("packing file") && e.contains("series.csv"), "{e}");
+        check_inputs(&d.join("elsewhere"), &[(packing, "the packing file".into())]).unwrap();
+    }
+}

@@ -1,0 +1,1092 @@
+//! The triaxial protocol as a resumable run: preparation, consolidation, [hydrate],
+//! shear, [dissociation].
+//!
+//! The state a checkpoint needs beyond the engine's is [`TriaxialProgress`]: the phase,
+//! the servo, the strain reference, the figures of the stages done, and the counters of
+//! the loop in progress. Checkpoints are written at the top of the consolidation, shear
+//! and dissociation loops (and at the start of each of these stages); preparation and
+//! hydrate placement have none inside them: a run killed there resumes from the start
+//! of that stage's successor's last checkpoint, or is rerun (both stages are
+//! deterministic, so the result is the same).
+
+use super::{
+    io_err, scene_hash, triaxial_row, Claim, Outcome, Prepared, Progress, RunError, RunOptions, RunState, Saver,
+};
+use super::{BondCounts, DissociationSummary, TriaxialSummary, TRIAXIAL_COLUMNS};
+use crate::compile::scene::LoadedScene;
+use crate::record::series::SeriesWriter;
+use crate::solver::engine::{Engine, EngineError};
+use crate::solver::guard::GuardCfg;
+use crate::study::measure::{Reference, TriaxialState};
+use crate::study::protocol::{self as pr, Servo, Stage};
+use crate::V3;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The stage a checkpoint was written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Phase {
+    /// Isotropic consolidation.
+    Consolidate,
+    /// Shear (the hydrate, if any, placed).
+    Shear,
+    /// Dissociation.
+    Dissociate,
+}
+
+/// The triaxial run's own state in a checkpoint.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TriaxialProgress {
+    /// Where the run is.
+    pub phase: Phase,
+    servo: Servo,
+    reference: Reference,
+    growth_held: u64,
+    porosity_prepared: f64,
+    prepared_walls: [f64; 2],
+    consolidation_limit: u64,
+    porosity_consolidated: f64,
+    porosity_interior: f64,
+    consolidated: [f64; 2],
+    stage_steps: [u64; 3],
+    hydrate: Option<crate::study::protocol::hydrate::HydrateSummary>,
+    shear: Option<ShearLoop>,
+    dissociation: Option<DissociationLoop>,
+    /// Wall-clock seconds spent before this checkpoint.
+    pub wall_before: f64,
+    breaks_written: usize,
+    breaks_bytes: u64,
+    /// Warnings so far (see `Summary::warnings`).
+    warnings: Vec<String>,
+}
+
+impl TriaxialProgress {
+    /// Whether a checkpoint's progress fits its engine state (`particles`, `walls`):
+    /// the loops it is in have their counters, the walls are the protocol's three.
+    pub(super) fn check(&self, particles: usize, walls: usize) -> Result<(), String> {
+        let loops = match self.phase {
+            Phase::Consolidate => true,
+            Phase::Shear => self.shear.is_some(),
+            Phase::Dissociate => {
+                self.shear.is_some()
+                    && self
+                        .dissociation
+                        .as_ref()
+                        .is_some_and(|d| d.full.iter().all(|&(i, _)| d.removed || i < particles))
+            }
+        };
+        if !loops || walls != 3 {
+            return Err(format!(
+                "triaxial progress inconsistent with its state (phase {:?}, {walls} walls)",
+                self.phase
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Counters of the shear loop.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct ShearLoop {
+    rate: f64,
+    inertial_number: f64,
+    v_platen: f64,
+    steps_per_output: u64,
+    broken_seen: usize,
+    shear_start: u64,
+    curve: crate::record::analysis::Curve,
+    /// The interior void ratio of every shear row (see `measure::interior_void_ratio`).
+    e_interior: Vec<f64>,
+}
+
+/// Counters of the dissociation loop.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct DissociationLoop {
+    start: TriaxialState,
+    targets: [f64; 2],
+    full: Vec<(usize, f64)>,
+    t0: f64,
+    step0: u64,
+    removed: bool,
+    last: TriaxialState,
+    broken_seen: usize,
+}
+
+/// Where a resumed run starts from.
+pub(super) struct Resume {
+    pub engine: Box<dyn Engine>,
+    pub progress: TriaxialProgress,
+    pub series_bytes: u64,
+    pub vtk_entries: Vec<(f64, String)>,
+    pub checkpoint_step: u64,
+    pub run_id: String,
+}
+
+/// Everything the stages share.
+struct Ctx {
+    e: Box<dyn Engine>,
+    series: SeriesWriter,
+    series_path: PathBuf,
+    breaks: BreakLog,
+    vtk: Option<crate::record::vtk::VtkWriter>,
+    vtk_every: u64,
+    saver: Saver,
+    progress: Progress,
+    guards: GuardCfg,
+    prog: TriaxialProgress,
+    started: Instant,
+}
+
+/// Check the guards, then write a row of the current state (forces computed).
+fn guarded_row(
+    series: &mut SeriesWriter,
+    series_path: &Path,
+    guards: &GuardCfg,
+    stage: Stage,
+    e: &dyn Engine,
+    reference: &Reference,
+) -> Result<Vec<f64>, RunError> {
+    crate::solver::guard::check(e, guards).map_err(RunError::Guard)?;
+    let row = triaxial_row(stage, e, reference);
+    series.row(&row).map_err(io_err(series_path))?;
+    Ok(row)
+}
+
+impl Ctx {
+    fn row(&mut self, stage: Stage) -> Result<Vec<f64>, RunError> {
+        guarded_row(
+            &mut self.series,
+            &self.series_path,
+            &self.guards,
+            stage,
+            self.e.as_ref(),
+            &self.prog.reference,
+        )
+    }
+
+    /// Write `name` with the state as it is now.
+    fn checkpoint(&mut self, name: &str, stopped: Option<String>) -> Result<(), RunError> {
+        self.prog.wall_before += self.started.elapsed().as_secs_f64();
+        self.started = Instant::now();
+        self.prog.breaks_written = self.breaks.written;
+        self.prog.breaks_bytes = self.breaks.bytes;
+        let run = RunState::Triaxial(Box::new(self.prog.clone()));
+        let entries = self.vtk.as_ref().map(|v| v.entries().to_vec()).unwrap_or_default();
+        let mut files = vec![("series.csv".to_string(), self.series.bytes())];
+        if self.breaks.bytes > 0 {
+            files.push(("breaks.csv".to_string(), self.breaks.bytes));
+        }
+        self.saver.save(self.e.as_ref(), run, files, entries, name, stopped)
+    }
+
+    /// A checkpoint at the start of a stage, when the run writes checkpoints at all.
+    fn checkpoint_at_stage_start(&mut self) -> Result<(), RunError> {
+        if self.saver.schedule.every.is_some() {
+            self.checkpoint(crate::study::checkpoint::FILE, None)?;
+        }
+        Ok(())
+    }
+
+    fn checkpoint_if_due(&mut self) -> Result<(), RunError> {
+        if self.saver.schedule.due(self.e.world().step) {
+            self.checkpoint(crate::study::checkpoint::FILE, None)?;
+        }
+        Ok(())
+    }
+}
+
+/// Run (or resume) the triaxial protocol of a scene.
+pub(super) fn run(
+    loaded: &LoadedScene,
+    opts: &RunOptions,
+    prepare_only: bool,
+    resume: Option<Resume>,
+) -> Result<Outcome, RunError> {
+    let scene = &loaded.scene;
+    let Some(t) = scene.triaxial.clone() else {
+        return Err(RunError::Engine(
+            crate::compile::scene::invalid("triaxial", "absent", "a [triaxial] section").into(),
+        ));
+    };
+    let servo = Servo {
+        alpha: t.servo_gain,
+        k_contact: pr::wall_contact_stiffness(scene, &t.material, &t.wall_material).map_err(EngineError::from)?,
+        max_velocity: t.servo_max_velocity,
+        integral: t.servo_integral,
+        interval: t.servo_interval,
+        origin: 0,
+        sums: [0.0; 2],
+    };
+    let series_path = opts.out_dir.join("series.csv");
+    let vtk_every = opts.vtk_every.unwrap_or(u64::MAX).max(1);
+    // A fresh run holds its directory here; a resumed one holds it in `resume`.
+    let mut claim = None;
+    let mut ctx = match resume {
+        Some(r) => {
+            let mut saver = Saver::new(loaded, opts, &r.run_id);
+            saver.schedule.last = r.checkpoint_step;
+            let series = SeriesWriter::resume(&series_path, TRIAXIAL_COLUMNS.len(), r.series_bytes)
+                .map_err(io_err(&series_path))?;
+            let breaks = BreakLog::resume(&opts.out_dir, r.progress.breaks_written, r.progress.breaks_bytes)?;
+            let vtk = match opts.vtk_every {
+                Some(_) => Some(
+                    crate::record::vtk::VtkWriter::resume(&opts.out_dir, r.vtk_entries)
+                        .map_err(io_err(&opts.out_dir))?,
+                ),
+                None => None,
+            };
+            Ctx {
+                e: r.engine,
+                series,
+                series_path,
+                breaks,
+                vtk,
+                vtk_every,
+                saver,
+                progress: Progress::new(opts.quiet),
+                guards: scene.guards.clone(),
+                prog: r.progress,
+                started: Instant::now(),
+            }
+        }
+        None => {
+            let c = claim.insert(Claim::fresh(loaded, opts)?);
+            let from_file = match &opts.prepared {
+                Some(dir) => Some(super::read_prepared(dir)?),
+                None => None,
+            };
+            let mut est = super::first_estimate(loaded, opts)?;
+            if let Some((_, rows)) = &from_file {
+                est.set_particles(rows.len());
+            }
+            let (e, full) = match &from_file {
+                Some((p, rows)) => (pr::build_prepared(scene, &t, rows, p.height, p.radius)?, Vec::new()),
+                None => pr::build(scene, &t)?,
+            };
+            let run_id = c.start(loaded, opts, est, e.as_ref())?;
+            let saver = Saver::new(loaded, opts, &run_id);
+            let header: Vec<String> = TRIAXIAL_COLUMNS.iter().map(|s| s.to_string()).collect();
+            let series = SeriesWriter::create(&series_path, &header).map_err(io_err(&series_path))?;
+            let vtk = match opts.vtk_every {
+                Some(_) => Some(crate::record::vtk::VtkWriter::new(&opts.out_dir).map_err(io_err(&opts.out_dir))?),
+                None => None,
+            };
+            let mut ctx = Ctx {
+                e,
+                series,
+                series_path,
+                breaks: BreakLog::create(&opts.out_dir),
+                vtk,
+                vtk_every,
+                saver,
+                progress: Progress::new(opts.quiet),
+                guards: scene.guards.clone(),
+                prog: TriaxialProgress {
+                    phase: Phase::Consolidate,
+                    servo,
+                    reference: Reference {
+                        height0: t.height,
+                        radius0: 0.5 * t.diameter,
+                    },
+                    growth_held: 0,
+                    porosity_prepared: f64::NAN,
+                    prepared_walls: [f64::NAN; 2],
+                    consolidation_limit: 0,
+                    porosity_consolidated: f64::NAN,
+                    porosity_interior: f64::NAN,
+                    consolidated: [f64::NAN; 2],
+                    stage_steps: [0; 3],
+                    hydrate: None,
+                    shear: None,
+                    dissociation: None,
+                    wall_before: 0.0,
+                    breaks_written: 0,
+                    breaks_bytes: 0,
+                    warnings: Vec::new(),
+                },
+                started: Instant::now(),
+            };
+            for w in crate::compile::scene::lint(scene) {
+                super::warn(&mut ctx.prog.warnings, w);
+            }
+            let done = guard_final(&mut ctx, |ctx| {
+                let read = from_file.as_ref().map(|(_, rows)| rows.as_slice());
+                prepare_stage(ctx, loaded, opts, &t, &full, read, prepare_only)
+            })?;
+            if let Some(p) = done {
+                return Ok(Outcome::Prepared(p));
+            }
+            ctx
+        }
+    };
+    let summary = guard_final(&mut ctx, |ctx| stages(ctx, loaded, &t))?;
+    // The run is complete: its checkpoint is of no further use.
+    let _ = std::fs::remove_file(opts.out_dir.join(crate::study::checkpoint::FILE));
+    drop(claim);
+    Ok(Outcome::Done(Box::new(summary)))
+}
+
+/// Run `f`; when a guard stops it, write the final checkpoint before passing the error
+/// on.
+fn guard_final<T>(ctx: &mut Ctx, f: impl FnOnce(&mut Ctx) -> Result<T, RunError>) -> Result<T, RunError> {
+    let r = f(ctx);
+    if let Err(RunError::Guard(trip)) = &r {
+        let msg = trip.to_string();
+        ctx.checkpoint(crate::study::checkpoint::FINAL, Some(msg))?;
+    }
+    r
+}
+
+/// Stage 1 (or the prepared specimen as read), `prepared.csv` / `prepared.json`, and
+/// the set-up of the consolidation. `Some` when only the preparation was asked for.
+fn prepare_stage(
+    ctx: &mut Ctx,
+    loaded: &LoadedScene,
+    opts: &RunOptions,
+    t: &crate::compile::scene::TriaxialCfg,
+    full: &[f64],
+    from_file: Option<&[crate::compile::packing::PackingRow]>,
+    prepare_only: bool,
+) -> Result<Option<Prepared>, RunError> {
+    let scene = &loaded.scene;
+    let max_steps = (scene.simulation.duration / ctx.e.world().dt).ceil() as u64;
+    if from_file.is_none() {
+        ctx.prog.growth_held = prepare(ctx, full, t, max_steps)?;
+        if let Some(target) = t.porosity {
+            ctx.e.compute_forces();
+            let n = pr::state(ctx.e.as_ref(), &ctx.prog.reference).map_or(f64::NAN, |s| s.porosity);
+            if (n - target).abs() > 0.01 {
+                super::warn(
+                    &mut ctx.prog.warnings,
+                    format!(
+                        "the prepared specimen reached porosity {n:.4}, not the target triaxial.porosity = {target} \
+                         (the grains jammed: a narrow cylinder's wall layers, or growth friction)"
+                    ),
+                );
+            }
+        }
+    }
+    let e = ctx.e.as_mut();
+    e.world_mut().walls[pr::TOP].velocity = V3::zeros();
+    e.world_mut().walls[pr::CYLINDER].radial_velocity = 0.0;
+    ctx.prog.stage_steps[0] = e.world().step;
+    e.compute_forces();
+    ctx.prog.porosity_prepared = pr::state(e, &ctx.prog.reference)
+        .map(|s| s.porosity)
+        .unwrap_or(f64::NAN);
+    e.advance();
+    // The prepared specimen, for this run's record and for the other codes' decks.
+    let prepared = opts.out_dir.join("prepared.csv");
+    // A run from a prepared specimen passes it on as read (the other codes then start
+    // from the very same positions, not from those one step later).
+    let rows = match from_file {
+        Some(rows) => rows.to_vec(),
+        None => crate::compile::packing::rows_of(&e.world().particles),
+    };
+    crate::compile::packing::write(&prepared, &rows).map_err(io_err(&prepared))?;
+    let (prepared_height, prepared_radius, _, _) = pr::wall_stresses(e.world());
+    ctx.prog.prepared_walls = [prepared_height, prepared_radius];
+    let prepared_info = Prepared {
+        scene: scene.name.clone().unwrap_or_default(),
+        scene_hash: scene_hash(loaded),
+        count: e.world().particles.len(),
+        height: prepared_height,
+        radius: prepared_radius,
+        dt: e.world().dt,
+        porosity: ctx.prog.porosity_prepared,
+        growth_held_steps: ctx.prog.growth_held,
+    };
+    let info_path = opts.out_dir.join("prepared.json");
+    let json = serde_json::to_string_pretty(&prepared_info).expect("plain data serialises");
+    std::fs::write(&info_path, json + "\n").map_err(io_err(&info_path))?;
+    if prepare_only {
+        return Ok(Some(prepared_info));
+    }
+    ctx.progress.stage_done();
+    // 2. Isotropic consolidation (with the consolidation friction, if given).
+    let friction = scene.material(&t.material).map_or(0.0, |m| m.friction);
+    pr::set_friction(
+        ctx.e.as_mut(),
+        &t.material,
+        t.consolidation_friction.unwrap_or(friction),
+    );
+    ctx.prog.consolidation_limit = ctx.e.world().step + max_steps;
+    // Servo updates count from here, as in the decks of the other codes.
+    ctx.prog.servo.origin = ctx.e.world().step;
+    ctx.prog.phase = Phase::Consolidate;
+    ctx.checkpoint_at_stage_start()?;
+    Ok(None)
+}
+
+/// Stage 1 of the protocol: radius expansion to the full radii `full` with the growth
+/// friction, then relaxation with the walls fixed; rows go to the series. Returns the
+/// steps the growth paused.
+fn prepare(
+    ctx: &mut Ctx,
+    full: &[f64],
+    t: &crate::compile::scene::TriaxialCfg,
+    max_steps: u64,
+) -> Result<u64, RunError> {
+    let Ctx {
+        e,
+        series,
+        series_path,
+        progress,
+        guards,
+        prog,
+        ..
+    } = ctx;
+    let servo = prog.servo;
+    let reference = prog.reference;
+    pr::set_friction(e.as_mut(), &t.material, t.growth_friction);
+    let every = (t.growth_steps / 20).max(1);
+    let cap = t.growth_stress;
+    let mut control = |w: &mut crate::solver::engine::World| pr::growth_control(w, &servo, cap);
+    let growth_steps = t.growth_steps;
+    let mut row_error = None;
+    // Growth pauses while a wall stress is above half the cap, so the stresses of
+    // growth relax instead of pushing the walls out.
+    let hold = |w: &crate::solver::engine::World| {
+        let (_, _, sa, sr) = pr::wall_stresses(w);
+        sa.max(sr) > 0.5 * cap
+    };
+    let growth_held = pr::grow(e.as_mut(), full, t.growth_steps, &mut control, hold, |e, k| {
+        if k % 500 == 0 || k == growth_steps {
+            progress.update("prepare", k as f64 / growth_steps as f64, "radius expansion");
+        }
+        if k % every == 0 && row_error.is_none() {
+            e.compute_forces();
+            row_error = guarded_row(series, series_path, guards, Stage::Prepare, e, &reference).err();
+            e.advance();
+        }
+    });
+    if let Some(err) = row_error {
+        return Err(err);
+    }
+    // Relax with the walls fixed (below the cap) until the unbalanced force ratio is
+    // below the threshold, or the specimen is stress-free (both wall stresses under 1%
+    // of sigma'o: grains not yet at rest but nothing left to relax; the consolidation
+    // servo settles them), or the step limit.
+    let relax_limit = e.world().step + max_steps / 10;
+    for block in 0u64.. {
+        e.compute_forces();
+        let (_, _, sa, sr) = pr::wall_stresses(e.world());
+        let stress_free = sa.max(sr) < 0.01 * t.confining;
+        let done = e.unbalanced_force_ratio() < t.unbalanced || stress_free || e.world().step >= relax_limit;
+        if done || block % 25 == 0 {
+            guarded_row(series, series_path, guards, Stage::Prepare, e.as_ref(), &reference)?;
+        }
+        e.advance();
+        if done {
+            break;
+        }
+        for _ in 0..199 {
+            e.step_with(&mut control);
+        }
+    }
+    Ok(growth_held)
+}
+
+/// Porosity inside a cylinder two mean grain diameters away from the cylindrical wall
+/// and from each platen (the PFC practice of a measurement region clear of the wall
+/// layers), of the specimen as it is; NaN when the specimen is too small to hold such a
+/// region (radius or height left below one mean diameter).
+fn interior_porosity(w: &crate::solver::engine::World) -> f64 {
+    use crate::solver::world::WallShape;
+    let p = &w.particles;
+    let d = 2.0 * p.radius.iter().sum::<f64>() / p.len().max(1) as f64;
+    let z = |k: usize| match &w.walls[k].shape {
+        WallShape::Plane { point, .. } => point.z,
+        WallShape::Cylinder { .. } => f64::NAN,
+    };
+    let (z0, z1) = (z(pr::BOTTOM) + 2.0 * d, z(pr::TOP) - 2.0 * d);
+    let WallShape::Cylinder { center, radius, .. } = &w.walls[pr::CYLINDER].shape else {
+        return f64::NAN;
+    };
+    let r = radius - 2.0 * d;
+    if !(r >= d && z1 - z0 >= d) {
+        return f64::NAN;
+    }
+    crate::study::measure::interior_porosity(p, *center, r, z0, z1)
+}
+
+/// Consolidation (from its start or a checkpoint in it), hydrate, shear, dissociation
+/// and the summary.
+fn stages(
+    ctx: &mut Ctx,
+    loaded: &LoadedScene,
+    t: &crate::compile::scene::TriaxialCfg,
+) -> Result<TriaxialSummary, RunError> {
+    let scene = &loaded.scene;
+    let target = t.confining;
+    let friction = scene.material(&t.material).map_or(0.0, |m| m.friction);
+    if ctx.prog.phase == Phase::Consolidate {
+        consolidate(ctx, t)?;
+        let e = ctx.e.as_mut();
+        ctx.prog.stage_steps[1] = e.world().step - ctx.prog.stage_steps[0];
+        e.compute_forces();
+        let st = pr::state(e, &ctx.prog.reference).ok();
+        ctx.prog.porosity_consolidated = st.as_ref().map(|s| s.porosity).unwrap_or(f64::NAN);
+        ctx.prog.porosity_interior = interior_porosity(e.world());
+        if let Some(s) = &st {
+            ctx.prog.reference = Reference::at(s);
+        }
+        e.advance();
+        ctx.progress.update("consolidate", 1.0, "done");
+        ctx.progress.stage_done();
+        // 3. Shear at constant axial strain rate with the material's friction, the
+        // cylinder held at the confining stress.
+        if t.consolidation_friction.is_some() {
+            pr::set_friction(ctx.e.as_mut(), &t.material, friction);
+        }
+        // 2b. Hydrate, placed in the consolidated specimen (the walls hold sigma'o).
+        if let Some(h) = scene.hydrate.as_ref().filter(|_| pr::hydrate::has_hydrate(scene)) {
+            hydrate(ctx, scene, t, h)?;
+        }
+        start_shear(ctx, scene, t);
+        ctx.prog.phase = Phase::Shear;
+        ctx.checkpoint_at_stage_start()?;
+    }
+    if ctx.prog.phase == Phase::Shear {
+        shear(ctx, scene, t, target)?;
+        if scene.dissociation.is_some() {
+            start_dissociation(ctx)?;
+            ctx.prog.phase = Phase::Dissociate;
+            ctx.checkpoint_at_stage_start()?;
+        }
+    }
+    let dissociation = match &scene.dissociation {
+        Some(d) => Some(dissociate(ctx, d)?),
+        None => None,
+    };
+    let sh = ctx.prog.shear.clone().expect("the shear ran");
+    let wall = ctx.prog.wall_before + ctx.started.elapsed().as_secs_f64();
+    let (metrics, metrics_error) = match (
+        &scene.dissociation,
+        crate::record::analysis::metrics(&sh.curve, &Default::default()),
+    ) {
+        (Some(d), _) => (
+            None,
+            Some(format!(
+                "a dissociation run: the shear stops at q = {} Pa (see dissociation)",
+                d.deviatoric
+            )),
+        ),
+        (None, Ok(m)) => (Some(m), None),
+        (None, Err(err)) => (None, Some(err.to_string())),
+    };
+    let e = ctx.e.as_mut();
+    ctx.breaks.flush(&e.world().bonds)?;
+    e.compute_forces();
+    let steps = e.world().step;
+    let p = &ctx.prog;
+    let mut run = super::Summary::of(e, loaded, steps, wall);
+    run.warnings = p.warnings.clone();
+    let summary = TriaxialSummary {
+        run,
+        porosity_prepared: p.porosity_prepared,
+        growth_held_steps: p.growth_held,
+        prepared_walls: p.prepared_walls,
+        porosity_consolidated: p.porosity_consolidated,
+        porosity_interior_consolidated: p.porosity_interior,
+        consolidated_stresses: p.consolidated,
+        stage_steps: p.stage_steps,
+        strain_rate: sh.rate,
+        inertial_number: sh.inertial_number,
+        e_cs_interior: mean_from(
+            &sh.curve.eps_a,
+            &sh.e_interior,
+            crate::record::analysis::Options::default().cs_from,
+        ),
+        metrics,
+        metrics_error,
+        hydrate: p.hydrate.clone(),
+        bonds: (!e.world().bonds.is_empty()).then(|| BondCounts::of(&e.world().bonds)),
+        dissociation,
+    };
+    let out_dir = ctx.saver.dir.clone();
+    let path = out_dir.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
+    std::fs::write(&path, text + "\n").map_err(io_err(&path))?;
+    // Plots of the shear (q, e, eps_v against eps_a); a plotting failure does not lose
+    // the run, it is reported.
+    if let Err(err) = crate::record::plot::triaxial_plots(&out_dir) {
+        eprintln!("hydem: warning: plots not written: {err}");
+    }
+    Ok(summary)
+}
+
+/// Stage 2: the servo drives both walls to sigma'o until the tolerance and the
+/// unbalanced force ratio hold, or the step limit.
+fn consolidate(ctx: &mut Ctx, t: &crate::compile::scene::TriaxialCfg) -> Result<(), RunError> {
+    let target = t.confining;
+    let limit = ctx.prog.consolidation_limit;
+    ctx.prog.consolidated = loop {
+        ctx.checkpoint_if_due()?;
+        let servo = &mut ctx.prog.servo;
+        let e = ctx.e.as_mut();
+        for _ in 1..crate::harness::deck::CHECK_EVERY {
+            e.step_with(&mut |w| pr::consolidation_control(w, servo, target));
+        }
+        e.compute_forces();
+        let (_, _, sa, sr) = pr::wall_stresses(e.world());
+        let worst = ((sa / target - 1.0).abs()).max((sr / target - 1.0).abs());
+        ctx.progress.update(
+            "consolidate",
+            (1.0 - worst).max(0.0),
+            &format!("sigma_a {:.3} MPa, sigma_r {:.3} MPa", sa / 1e6, sr / 1e6),
+        );
+        let ok = (sa / target - 1.0).abs() < t.tolerance
+            && (sr / target - 1.0).abs() < t.tolerance
+            && e.unbalanced_force_ratio() < t.unbalanced;
+        let step = e.world().step;
+        if ok || step % 10_000 < 200 || step >= limit {
+            ctx.row(Stage::Consolidate)?;
+        } else {
+            crate::solver::guard::check(ctx.e.as_ref(), &ctx.guards).map_err(RunError::Guard)?;
+        }
+        let e = ctx.e.as_mut();
+        pr::consolidation_control(e.world_mut(), &mut ctx.prog.servo, target);
+        e.advance();
+        if ok || e.world().step >= limit {
+            if !ok {
+                super::warn(
+                    &mut ctx.prog.warnings,
+                    format!(
+                        "the consolidation stopped at its step limit (simulation.duration) before its tolerance: \
+                         sigma_a {:.4} MPa, sigma_r {:.4} MPa for {:.4} MPa, unbalanced force ratio {:.2e}",
+                        sa / 1e6,
+                        sr / 1e6,
+                        target / 1e6,
+                        e.unbalanced_force_ratio()
+                    ),
+                );
+            }
+            break [sa, sr];
+        }
+    };
+    Ok(())
+}
+
+/// Stage 2b: the hydrate of `h` in the consolidated specimen.
+fn hydrate(
+    ctx: &mut Ctx,
+    scene: &crate::compile::scene::Scene,
+    t: &crate::compile::scene::TriaxialCfg,
+    h: &crate::compile::scene::HydrateCfg,
+) -> Result<(), RunError> {
+    use crate::compile::scene::Habit;
+    ctx.progress.update("hydrate", 0.0, "placing");
+    let [prepared_height, prepared_radius] = ctx.prog.prepared_walls;
+    let initial_pore =
+        ctx.prog.porosity_prepared * std::f64::consts::PI * prepared_radius * prepared_radius * prepared_height;
+    let target = t.confining;
+    let summary = match h.habit {
+        Habit::Distributed => {
+            let Ctx {
+                e,
+                series,
+                series_path,
+                guards,
+                prog,
+                ..
+            } = &mut *ctx;
+            let mut row_error = None;
+            let reference = prog.reference;
+            let s = pr::hydrate::place_distributed(e.as_mut(), scene, t, h, &prog.servo, target, initial_pore, |e| {
+                e.compute_forces();
+                if row_error.is_none() {
+                    row_error = guarded_row(series, series_path, guards, Stage::Hydrate, e, &reference).err();
+                }
+                e.advance();
+            })?;
+            if let Some(err) = row_error {
+                return Err(err);
+            }
+            s
+        }
+        Habit::Patchy => {
+            let (s, clusters) = pr::hydrate::place_patchy(ctx.e.as_mut(), h)?;
+            let path = ctx.saver.dir.join("clusters.csv");
+            let mut text = String::from("cluster,id\n");
+            for (c, ids) in clusters.iter().enumerate() {
+                for id in ids {
+                    text += &format!("{c},{id}\n");
+                }
+            }
+            std::fs::write(&path, text).map_err(io_err(&path))?;
+            s
+        }
+    };
+    ctx.e.compute_forces();
+    ctx.row(Stage::Hydrate)?;
+    // The shear's strains count from the specimen with its hydrate.
+    if let Ok(s) = pr::state(ctx.e.as_ref(), &ctx.prog.reference) {
+        ctx.prog.reference = Reference::at(&s);
+    }
+    ctx.e.advance();
+    ctx.progress.update("hydrate", 1.0, "done");
+    ctx.progress.stage_done();
+    hydrate_warnings(&mut ctx.prog.warnings, h, &summary);
+    ctx.prog.hydrate = Some(summary);
+    Ok(())
+}
+
+/// Mean of `y` over the samples with `x >= from` (NaN when none, or any is NaN).
+fn mean_from(x: &[f64], y: &[f64], from: f64) -> f64 {
+    let v: Vec<f64> = x.iter().zip(y).filter(|(a, _)| **a >= from).map(|(_, b)| *b).collect();
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// Loud warnings when the hydrate placed is far from the hydrate asked for.
+fn hydrate_warnings(
+    list: &mut Vec<String>,
+    h: &crate::compile::scene::HydrateCfg,
+    s: &crate::study::protocol::hydrate::HydrateSummary,
+) {
+    use crate::compile::scene::Habit;
+    let asked = h.saturation;
+    match h.habit {
+        Habit::Patchy => {
+            let got = s.cluster_fraction;
+            if (got - asked).abs() > 0.1 * asked + 0.02 {
+                super::warn(
+                    list,
+                    format!(
+                        "patchy hydrate: {:.3} of the grains are in clusters, hydrate.saturation = {asked} was asked \
+                         ({} clusters of sizes {:?}): the clusters could not grow to their size",
+                        got,
+                        s.cluster_sizes.len(),
+                        s.cluster_sizes
+                    ),
+                );
+            }
+        }
+        Habit::Distributed => {
+            if s.particles > 0 && s.free as f64 > 0.05 * s.particles as f64 {
+                super::warn(
+                    list,
+                    format!(
+                        "distributed hydrate: {} of the {} hydrate particles touch nothing after the growth and the \
+                         move to contact, so they carry no bond (saturation {:.3} of the pore volume at placement)",
+                        s.free, s.particles, s.saturation_reached
+                    ),
+                );
+            }
+        }
+    }
+}
+
+/// The shear's rate and counters, from the specimen as consolidated (and hydrated).
+fn start_shear(ctx: &mut Ctx, scene: &crate::compile::scene::Scene, t: &crate::compile::scene::TriaxialCfg) {
+    let e = ctx.e.as_ref();
+    let grain_radii: Vec<f64> = {
+        let p = &e.world().particles;
+        let hm = e.world().hydrate_material;
+        (0..p.len())
+            .filter(|&i| Some(p.material[i]) != hm)
+            .map(|i| p.radius[i])
+            .collect()
+    };
+    let (rate, inertial_number) = pr::shear_rate(scene, t, &grain_radii);
+    let dt = e.world().dt;
+    ctx.prog.shear = Some(ShearLoop {
+        rate,
+        inertial_number,
+        v_platen: rate * ctx.prog.reference.height0,
+        steps_per_output: ((t.output_strain / rate) / dt).round().max(1.0) as u64,
+        broken_seen: e.world().bonds.breaks.len(),
+        shear_start: e.world().step,
+        curve: Default::default(),
+        e_interior: Vec::new(),
+    });
+}
+
+/// Stage 3: shear at constant axial strain rate to `axial_strain` (or to the
+/// dissociation's deviatoric stress), the cylinder held at `target`.
+fn shear(
+    ctx: &mut Ctx,
+    scene: &crate::compile::scene::Scene,
+    t: &crate::compile::scene::TriaxialCfg,
+    target: f64,
+) -> Result<(), RunError> {
+    let stop_at_q = scene.dissociation.as_ref().map(|d| d.deviatoric);
+    let max_steps = (scene.simulation.duration / ctx.e.world().dt).ceil() as u64;
+    loop {
+        ctx.checkpoint_if_due()?;
+        let mut sh = ctx.prog.shear.take().expect("shear started");
+        ctx.e.compute_forces();
+        ctx.e.world_mut().walls[pr::TOP].velocity = V3::new(0.0, 0.0, -sh.v_platen);
+        let row = match ctx.row(Stage::Shear) {
+            Ok(row) => row,
+            Err(err) => {
+                ctx.prog.shear = Some(sh);
+                return Err(err);
+            }
+        };
+        if let Some(w) = ctx.vtk.as_mut() {
+            // Snapshots at series rows (after the guards): every `vtk_every` shear rows,
+            // counted (the steps between rows change when broken bonds lengthen the step).
+            if (sh.curve.eps_a.len() as u64).is_multiple_of(ctx.vtk_every) {
+                w.snapshot(ctx.e.as_ref()).map_err(io_err(&ctx.saver.dir))?;
+            }
+        }
+        ctx.breaks.flush(&ctx.e.world().bonds)?;
+        if ctx.e.world().bonds.breaks.len() != sh.broken_seen {
+            // Broken bonds no longer stiffen their particles: a longer step may do.
+            sh.broken_seen = ctx.e.world().bonds.breaks.len();
+            let dt = ctx.e.retime()?;
+            sh.steps_per_output = ((t.output_strain / sh.rate) / dt).round().max(1.0) as u64;
+        }
+        sh.curve.eps_a.push(row[3]);
+        sh.curve.eps_v.push(row[4]);
+        sh.curve.p.push(row[7]);
+        sh.curve.q.push(row[8]);
+        sh.curve.e.push(row[10]);
+        sh.e_interior.push(row[TRIAXIAL_COLUMNS.len() - 1]);
+        let servo = &mut ctx.prog.servo;
+        let e = ctx.e.as_mut();
+        pr::shear_control(e.world_mut(), servo, target, sh.v_platen);
+        e.advance();
+        ctx.progress.update(
+            "shear",
+            row[3] / t.axial_strain,
+            &format!(
+                "eps_a {:.1}%, q {:.3} MPa, I {:.1e}",
+                100.0 * row[3],
+                row[8] / 1e6,
+                sh.inertial_number
+            ),
+        );
+        let done = row[3] >= t.axial_strain
+            || e.world().step - sh.shear_start >= max_steps
+            || stop_at_q.is_some_and(|q| row[8] >= q);
+        if done {
+            ctx.prog.stage_steps[2] = e.world().step - sh.shear_start;
+            if stop_at_q.is_none() && row[3] < t.axial_strain {
+                super::warn(
+                    &mut ctx.prog.warnings,
+                    format!(
+                        "the shear stopped at its step limit (simulation.duration) at eps_a {:.4}, short of \
+                         triaxial.axial_strain = {}",
+                        row[3], t.axial_strain
+                    ),
+                );
+            } else if stop_at_q.is_some_and(|q| row[8] < q) {
+                super::warn(
+                    &mut ctx.prog.warnings,
+                    format!(
+                        "the shear reached eps_a {:.4} at q = {:.4} MPa, below dissociation.deviatoric = {:.4} MPa: \
+                         the dissociation starts from there",
+                        row[3],
+                        row[8] / 1e6,
+                        stop_at_q.unwrap_or(0.0) / 1e6
+                    ),
+                );
+            }
+            ctx.prog.shear = Some(sh);
+            return Ok(());
+        }
+        // Ten times finer rows over the first 1% of strain, where E50 is read: the
+        // secant at q_max/2 would otherwise be set by the spacing of the rows.
+        let steps = if row[3] < 0.01 {
+            (sh.steps_per_output / 10).max(1)
+        } else {
+            sh.steps_per_output
+        };
+        for _ in 1..steps {
+            e.step_with(&mut |w| pr::shear_control(w, servo, target, sh.v_platen));
+        }
+        ctx.prog.shear = Some(sh);
+    }
+}
+
+/// `breaks.csv`: one row per bond break, appended as the run goes.
+struct BreakLog {
+    path: PathBuf,
+    file: Option<std::io::BufWriter<std::fs::File>>,
+    written: usize,
+    bytes: u64,
+}
+
+impl BreakLog {
+    fn create(dir: &Path) -> BreakLog {
+        BreakLog {
+            path: dir.join("breaks.csv"),
+            file: None,
+            written: 0,
+            bytes: 0,
+        }
+    }
+
+    /// The log of a resumed run: `written` breaks in `bytes` bytes at the checkpoint.
+    fn resume(dir: &Path, written: usize, bytes: u64) -> Result<BreakLog, RunError> {
+        let mut log = BreakLog::create(dir);
+        if bytes > 0 {
+            let f = crate::record::series::truncate_to(&log.path, bytes).map_err(io_err(&log.path))?;
+            log.file = Some(std::io::BufWriter::new(f));
+        }
+        log.written = written;
+        log.bytes = bytes;
+        Ok(log)
+    }
+
+    /// Append the breaks not yet written (the file appears with the first break).
+    fn flush(&mut self, bonds: &crate::solver::bond::Bonds) -> Result<(), RunError> {
+        use std::io::Write;
+        if bonds.breaks.len() == self.written {
+            return Ok(());
+        }
+        let path = self.path.clone();
+        let mut text = String::new();
+        if self.file.is_none() {
+            let f = std::fs::File::create(&path).map_err(io_err(&path))?;
+            self.file = Some(std::io::BufWriter::new(f));
+            text += "step,time,x,y,z,id_a,id_b,mode,sigma,tau\n";
+        }
+        for b in &bonds.breaks[self.written..] {
+            text += &format!(
+                "{},{:e},{:e},{:e},{:e},{},{},{},{:e},{:e}\n",
+                b.step,
+                b.time,
+                b.position[0],
+                b.position[1],
+                b.position[2],
+                b.ids[0],
+                b.ids[1],
+                match b.mode {
+                    crate::solver::bond::BreakMode::Tension => "tension",
+                    crate::solver::bond::BreakMode::Shear => "shear",
+                },
+                b.stresses[0],
+                b.stresses[1]
+            );
+        }
+        let Some(w) = self.file.as_mut() else {
+            return Ok(());
+        };
+        w.write_all(text.as_bytes()).map_err(io_err(&path))?;
+        w.flush().map_err(io_err(&path))?;
+        self.bytes += text.len() as u64;
+        self.written = bonds.breaks.len();
+        Ok(())
+    }
+}
+
+/// The start of stage 4: the stresses the walls then hold, the hydrate's full radii.
+fn start_dissociation(ctx: &mut Ctx) -> Result<(), RunError> {
+    let e = ctx.e.as_mut();
+    e.compute_forces();
+    let start = pr::state(e, &ctx.prog.reference).map_err(|err| RunError::Prepared {
+        dir: ctx.saver.dir.display().to_string(),
+        msg: format!("dissociation: {err}"),
+    })?;
+    e.advance();
+    ctx.prog.servo.sums[0] = 0.0;
+    let hm = e.world().hydrate_material;
+    let full: Vec<(usize, f64)> = {
+        let p = &e.world().particles;
+        (0..p.len())
+            .filter(|&i| hm.is_some() && Some(p.material[i]) == hm)
+            .map(|i| (i, p.radius[i]))
+            .collect()
+    };
+    e.retime()?;
+    ctx.prog.dissociation = Some(DissociationLoop {
+        start,
+        targets: [start.sigma_a, start.sigma_r],
+        removed: full.is_empty(),
+        full,
+        t0: e.world().time,
+        step0: e.world().step,
+        last: start,
+        broken_seen: e.world().bonds.breaks.len(),
+    });
+    Ok(())
+}
+
+/// Stage 4: shrink the hydrate particles to nothing under the boundary of `d`, from
+/// the stresses reached by the shear; rows go to the series.
+fn dissociate(ctx: &mut Ctx, d: &crate::compile::scene::DissociationCfg) -> Result<DissociationSummary, RunError> {
+    let total = d.duration + d.settle;
+    let mut failed = false;
+    loop {
+        ctx.checkpoint_if_due()?;
+        let mut s = ctx.prog.dissociation.take().expect("dissociation started");
+        let e = ctx.e.as_mut();
+        let elapsed = e.world().time - s.t0;
+        if elapsed >= total {
+            ctx.prog.dissociation = Some(s);
+            break;
+        }
+        if !s.removed {
+            if elapsed >= d.duration {
+                let hm = e.world().hydrate_material;
+                let keep: Vec<bool> = e.world().particles.material.iter().map(|&m| Some(m) != hm).collect();
+                e.remove_particles(&keep);
+                s.removed = true;
+                e.retime()?;
+            } else {
+                let p = &mut e.world_mut().particles;
+                for &(i, r) in &s.full {
+                    p.radius[i] = pr::hydrate::shrunk_radius(r, elapsed, d);
+                }
+            }
+        }
+        // A row every 1/200 of the stage (and the radii updated as often).
+        let block = ((total / 200.0) / e.world().dt).ceil().max(1.0) as u64;
+        let servo = &mut ctx.prog.servo;
+        for _ in 0..block {
+            e.step_with(&mut |w| pr::hydrate::dissociation_control(w, servo, d.boundary, s.targets));
+        }
+        e.compute_forces();
+        let row = ctx.row(Stage::Dissociate);
+        let e = ctx.e.as_mut();
+        if let Err(err) = row {
+            ctx.prog.dissociation = Some(s);
+            return Err(err);
+        }
+        ctx.breaks.flush(&e.world().bonds)?;
+        if let Ok(st) = pr::state(e, &ctx.prog.reference) {
+            s.last = st;
+        }
+        e.advance();
+        if e.world().bonds.breaks.len() != s.broken_seen {
+            s.broken_seen = e.world().bonds.breaks.len();
+            e.retime()?;
+        }
+        ctx.progress.update(
+            "dissociate",
+            (e.world().time - s.t0) / total,
+            &format!(
+                "sigma_a {:.3} MPa, sigma_r {:.3} MPa, eps_a {:.2}%",
+                s.last.sigma_a / 1e6,
+                s.last.sigma_r / 1e6,
+                100.0 * s.last.eps_a
+            ),
+        );
+        // Deviatoric strain since the start: a runaway is failure.
+        let runaway = (s.last.eps_a - s.last.eps_v / 3.0) - (s.start.eps_a - s.start.eps_v / 3.0) > d.failure_strain;
+        ctx.prog.dissociation = Some(s);
+        if runaway {
+            failed = true;
+            break;
+        }
+    }
+    ctx.progress.stage_done();
+    let s = ctx.prog.dissociation.as_ref().expect("dissociation started");
+    Ok(DissociationSummary {
+        boundary: d.boundary,
+        deviatoric: [d.deviatoric, s.start.q],
+        stresses: [[s.start.sigma_a, s.start.sigma_r], [s.last.sigma_a, s.last.sigma_r]],
+        strains: [[s.start.eps_a, s.start.eps_v], [s.last.eps_a, s.last.eps_v]],
+        void_ratio: [s.start.void_ratio, s.last.void_ratio],
+        failed,
+        steps: ctx.e.world().step - s.step0,
+    })
+}
