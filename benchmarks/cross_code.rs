@@ -154,7 +154,7 @@ fn main() -> Result<()> {
         let s = &mut loaded.scene;
         s.damping.local = 0.0;
         s.name = Some(format!("crosscode-N{n}"));
-        let e = hydem::solver::contact::registry::build_engine(s, &loaded.base_dir)?;
+        let e = hydem::compile::build::build_engine(s, &loaded.base_dir)?;
         let dt = e.world().dt;
         let skin = e.world().skin;
         drop(e);

@@ -32,13 +32,14 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
-use hydem::compile::generate::{draw_diameter, Rng};
+use hydem::compile::build::build_engine;
+use hydem::compile::generate::draw_diameter;
 use hydem::compile::packing::{self, PackingRow};
 use hydem::compile::scene::{self, DampingCfg, GenerateCfg, PackingCfg, RegionCfg, Scene, SizeDistribution, WallCfg};
 use hydem::harness::verify::{material, plane};
-use hydem::solver::contact::registry::build_engine;
 use hydem::solver::detect::{sphere_pairs, CellGrid};
 use hydem::solver::engine::{Engine, World};
+use hydem::solver::rng::Rng;
 use hydem::solver::world::WallShape;
 use hydem::study::run::with_threads;
 use hydem::V3;

@@ -386,7 +386,7 @@ fn paper(
         vec![
             format!("hydem {}", env!("CARGO_PKG_VERSION")),
             format!("command: {}", command.join(" ")),
-            format!("report written {}", hydem::harness::compare::report::now_utc()),
+            format!("report written {}", hydem::record::clock::now_utc()),
             format!("directory: {}", dir.display()),
             format!(
                 "machine: {} cores available",
@@ -927,7 +927,7 @@ fn real_main() -> Result<ExitCode> {
             let meta = compare::report::Meta {
                 hydem: env!("CARGO_PKG_VERSION").into(),
                 command: std::env::args().collect::<Vec<_>>().join(" "),
-                date: compare::report::now_utc(),
+                date: hydem::record::clock::now_utc(),
                 replicas: (!plan.scenes.is_empty())
                     .then_some((plan.replicas, if replica_seeds { 0.0 } else { perturbation })),
                 seeds: plan

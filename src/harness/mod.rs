@@ -3,6 +3,7 @@
 //! the paper's matrix, calibration and report.
 
 pub mod compare;
+pub mod conformance;
 pub mod deck;
 pub mod paper;
 pub mod stability;

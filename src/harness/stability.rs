@@ -297,8 +297,7 @@ fn prepare(c: &Case) -> Result<(Box<dyn Engine>, f64, f64), String> {
         placed.extend(new.into_iter().map(|(x, r, _)| (x, r / scale, hydrate)));
     }
     let scene = crate::compile::scene::parse(&scene_text(c, side, &placed), "stability").map_err(|e| e.to_string())?;
-    let mut e =
-        crate::solver::contact::registry::build_engine(&scene, std::path::Path::new(".")).map_err(|e| e.to_string())?;
+    let mut e = crate::compile::build::build_engine(&scene, std::path::Path::new(".")).map_err(|e| e.to_string())?;
     for r in e.world_mut().particles.radius.iter_mut() {
         *r *= scale;
     }

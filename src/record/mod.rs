@@ -2,6 +2,7 @@
 //! triaxial test read from its rows, the critical state line over runs, and plots.
 
 pub mod analysis;
+pub mod clock;
 pub mod csl;
 pub mod plot;
 pub mod series;

@@ -9,4 +9,6 @@ pub mod detect;
 pub mod engine;
 pub mod guard;
 pub mod integrate;
+pub mod registry;
+pub mod rng;
 pub mod world;

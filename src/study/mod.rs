@@ -2,7 +2,6 @@
 //! consolidation and shear, hydrate placement and dissociation, measurements of the
 //! specimen, checkpoints and the output directory.
 
-pub mod checkpoint;
 pub mod measure;
 pub mod protocol;
 pub mod run;

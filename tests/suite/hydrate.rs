@@ -381,7 +381,7 @@ fixed = true
 velocity = [1e-3, 0.0, 0.0]
 "#;
     let scene = hydem::compile::scene::parse(text, "pair").unwrap();
-    let mut e = hydem::solver::contact::registry::build_engine(&scene, std::path::Path::new(".")).unwrap();
+    let mut e = hydem::compile::build::build_engine(&scene, std::path::Path::new(".")).unwrap();
     let spec = BondSpec {
         law: BondLaw::Parallel,
         kn: 1e14,

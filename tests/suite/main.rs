@@ -12,6 +12,7 @@ mod decks;
 mod determinism;
 mod good_scenes;
 mod hydrate;
+mod layers;
 mod paper;
 mod plots;
 mod readme;

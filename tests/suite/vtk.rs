@@ -1,8 +1,8 @@
 //! VTK snapshots: files, counts, exact values, collections and XML well-formedness.
 
+use hydem::compile::build::build_engine;
 use hydem::harness::verify::{material, plane, scene, sphere};
 use hydem::record::vtk::VtkWriter;
-use hydem::solver::contact::registry::build_engine;
 use hydem::solver::engine::Engine;
 use std::path::Path;
 

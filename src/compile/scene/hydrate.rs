@@ -2,6 +2,7 @@
 //! (paragraphs [7], [8] and [26] of Jung, Santamarina & Soga 2012) and their bonds.
 
 use super::{invalid, range, SceneError};
+pub use crate::solver::bond::BondLaw;
 use serde::{Deserialize, Serialize};
 
 /// Pore habit of the hydrate.
@@ -26,19 +27,6 @@ pub enum PoreVolume {
     /// the paper's count (74,940 particles of 0.22 mm at Sh = 50% and n = 0.532 in the
     /// full cylinder).
     Initial,
-}
-
-/// Bond law.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum BondLaw {
-    /// Potyondy & Cundall's parallel bond (PFC3D): force and moment, in parallel with the
-    /// contact; breaks on the peak stress of the bond periphery (see `bond`).
-    #[default]
-    Parallel,
-    /// A force-only cohesive bond that carries the pair's whole interaction while intact,
-    /// like YADE's CohFrictMat (see `bond`).
-    Cohesive,
 }
 
 /// `[hydrate.bond]`: the bond installed between touching particles.

@@ -8,8 +8,10 @@ pub mod presets;
 
 pub use hydrate::{BondCfg, BondLaw, Boundary, DissociationCfg, Habit, HydrateCfg, PoreVolume};
 
-use crate::solver::contact::registry::LawName;
+pub use crate::solver::contact::settings::{DampingCfg, StiffnessRule};
 use crate::solver::contact::ShearRotation;
+pub use crate::solver::engine::short_number;
+pub use crate::solver::registry::LawName;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -58,27 +60,22 @@ pub enum SceneError {
     },
 }
 
+impl From<crate::solver::engine::Invalid> for SceneError {
+    fn from(e: crate::solver::engine::Invalid) -> Self {
+        SceneError::Invalid {
+            field: e.field,
+            value: e.value,
+            allowed: e.allowed,
+        }
+    }
+}
+
 /// Shorthand for an [`SceneError::Invalid`].
 pub fn invalid(field: impl Into<String>, value: impl std::fmt::Display, allowed: impl Into<String>) -> SceneError {
     SceneError::Invalid {
         field: field.into(),
         value: short_number(value.to_string()),
         allowed: allowed.into(),
-    }
-}
-
-/// A number as written in messages: `1e300`, not 301 digits; other text unchanged.
-pub fn short_number(text: String) -> String {
-    match text.parse::<f64>() {
-        Ok(x) if x.is_finite() && text.len() > 6 => {
-            let e = format!("{x:e}");
-            if e.len() < text.len() {
-                e
-            } else {
-                text
-            }
-        }
-        _ => text,
     }
 }
 
@@ -368,17 +365,6 @@ fn default_output_interval() -> u64 {
     1000
 }
 
-/// How contact stiffnesses are read.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum StiffnessRule {
-    /// Body stiffnesses in series: `kA kB / (kA + kB)` (PFC3D, YADE ViscElMat).
-    #[default]
-    Ball,
-    /// The value is the contact stiffness, used as given (LIGGGHTS hooke/stiffness).
-    Contact,
-}
-
 /// `[contact]`.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
@@ -396,63 +382,6 @@ pub struct ContactCfg {
     /// [0, 1]; the rolling moment is limited to mu_r R* F_n); absent for other laws.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rolling_friction: Option<f64>,
-}
-
-/// `[damping]`.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct DampingCfg {
-    /// Cundall local (non-viscous) damping coefficient, [0, 1).
-    #[serde(default)]
-    pub local: f64,
-    /// Normal viscous damping ratio (fraction of critical), [0, 1).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub normal_ratio: Option<f64>,
-    /// Shear viscous damping ratio, [0, 1).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub shear_ratio: Option<f64>,
-    /// Normal coefficient of restitution, (0, 1]; sets `normal_ratio`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub restitution: Option<f64>,
-    /// Normal dashpot per unit effective mass, 1/s: `cn = gamma_n m*` (LIGGGHTS's
-    /// `gamman`, YADE ViscElMat with `cn = gamma m` per sphere); [0, 1e9].
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub normal_gamma: Option<f64>,
-    /// Shear dashpot per unit effective mass, 1/s: `cs = gamma_s m*`; [0, 1e9].
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub shear_gamma: Option<f64>,
-    /// Clip the normal force at zero (no tension from the dashpot).
-    #[serde(default = "yes")]
-    pub no_tension: bool,
-}
-
-fn yes() -> bool {
-    true
-}
-
-impl Default for DampingCfg {
-    fn default() -> Self {
-        DampingCfg {
-            local: 0.0,
-            normal_ratio: None,
-            shear_ratio: None,
-            restitution: None,
-            normal_gamma: None,
-            shear_gamma: None,
-            no_tension: true,
-        }
-    }
-}
-
-impl DampingCfg {
-    /// The normal damping ratio, from `normal_ratio` or `restitution`.
-    pub fn normal_ratio(&self) -> f64 {
-        match (self.normal_ratio, self.restitution) {
-            (Some(b), _) => b,
-            (None, Some(e)) => crate::solver::contact::damping_ratio_from_restitution(e),
-            (None, None) => 0.0,
-        }
-    }
 }
 
 /// `[[materials]]`.

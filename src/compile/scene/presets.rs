@@ -392,7 +392,7 @@ mod tests {
             assert_eq!(s.name.as_deref(), Some(p.name), "preset name inside the TOML");
             let built = match &s.triaxial {
                 Some(t) => crate::study::protocol::build(&s, t).map(|b| b.0),
-                None => crate::solver::contact::registry::build_engine(&s, std::path::Path::new(".")),
+                None => crate::compile::build::build_engine(&s, std::path::Path::new(".")),
             };
             let e = built.unwrap_or_else(|e| panic!("{}: {e}", p.name));
             assert!(!e.world().particles.is_empty());

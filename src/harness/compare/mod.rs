@@ -516,7 +516,7 @@ pub fn run_dir(out: &Path, scene: &str, solver: Solver, replica: usize) -> PathB
 pub fn write_replica(prepared_dir: &Path, dir: &Path, k: usize, delta: f64) -> Result<(), String> {
     let (p, mut rows) = crate::study::run::read_prepared(prepared_dir).map_err(|e| e.to_string())?;
     if k > 0 {
-        let mut rng = crate::compile::generate::Rng::new(0x5eed_0000 + k as u64);
+        let mut rng = crate::solver::rng::Rng::new(0x5eed_0000 + k as u64);
         for r in rows.iter_mut() {
             for c in 0..3 {
                 r.pos[c] += delta * rng.range(-1.0, 1.0);

@@ -15,7 +15,7 @@ pub mod static_packing;
 use crate::compile::packing::PackingRow;
 use crate::compile::scene::{MaterialCfg, Scene, StiffnessRule, TriaxialCfg, WallCfg};
 use crate::solver::contact::linear::combine;
-use crate::solver::contact::registry::LawName;
+use crate::solver::registry::LawName;
 use crate::study::run::Prepared;
 use serde::Serialize;
 use std::path::Path;
@@ -453,9 +453,6 @@ pub struct TriaxialCtx {
     skin: f64,
 }
 
-/// Steps between two consolidation checks (as in the Rust run).
-pub const CHECK_EVERY: u64 = 200;
-
 /// The triaxial deck of `code` for a scene with a `[triaxial]` section, starting from
 /// the prepared specimen `rows` with its walls `prepared` (a Rust preparation): the
 /// deck itself consolidates and shears. Writes the deck, `packing.txt` (YADE) or
@@ -577,7 +574,7 @@ fn triaxial_context(
         },
         tolerance: t.tolerance,
         unbalanced: t.unbalanced,
-        check_every: CHECK_EVERY,
+        check_every: crate::study::protocol::CHECK_EVERY,
         max_consolidation_steps: (scene.simulation.duration / dt).ceil() as u64,
         strain_rate: rate,
         axial_strain: t.axial_strain,

@@ -271,7 +271,7 @@ impl Reading {
                     s.triaxial.as_mut().ok_or_else(bad)?.consolidation_friction = Some(m);
                 }
                 Atom::Rolling(m) => {
-                    s.contact.law = crate::solver::contact::registry::LawName::LinearRolling;
+                    s.contact.law = crate::solver::registry::LawName::LinearRolling;
                     s.contact.rolling_friction = Some(m);
                 }
                 Atom::LooseConsolidationFriction(_)

@@ -527,8 +527,8 @@ pub fn run_case(case: &Case, runs_dir: &Path) -> Outcome {
             return Ok(Outcome::Skipped);
         }
         let t0 = std::time::Instant::now();
-        let resumable =
-            crate::study::checkpoint::read(&dir, crate::study::checkpoint::FILE).is_ok_and(|c| c.scene_hash == hash);
+        let resumable = crate::study::run::checkpoint::read(&dir, crate::study::run::checkpoint::FILE)
+            .is_ok_and(|c| c.scene_hash == hash);
         if resumable {
             crate::study::run::resume(&dir, 1, true).map_err(|e| e.to_string())?;
         } else {
@@ -664,7 +664,7 @@ pub fn emit_slurm(
             Scale::Small => 2,
             Scale::Full => 48,
         },
-        ck = crate::study::checkpoint::FILE,
+        ck = crate::study::run::checkpoint::FILE,
         every = CHECKPOINT_EVERY,
         vtk = CHAINS_VTK_EVERY,
     );

@@ -10,7 +10,7 @@ use super::{normal_impact_plane_case, normal_impact_spheres_case, oblique_impact
 use crate::compile::scene::Scene;
 use crate::harness::deck::reference::ReferenceError;
 use crate::harness::deck::{self, runner, Code};
-use crate::solver::contact::registry::LawName;
+use crate::solver::registry::LawName;
 use crate::V3;
 use std::collections::BTreeMap;
 use std::path::Path;

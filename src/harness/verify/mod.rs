@@ -10,10 +10,11 @@
 
 pub mod cross;
 
+use crate::compile::build::build_engine;
 use crate::compile::scene::*;
-use crate::solver::contact::registry::{build_engine, LawName};
 use crate::solver::contact::ShearRotation;
 use crate::solver::engine::Engine;
+use crate::solver::registry::LawName;
 use crate::V3;
 use std::f64::consts::PI;
 use std::path::Path;

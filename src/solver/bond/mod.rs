@@ -33,10 +33,22 @@
 //! Bond stiffnesses `kn`, `ks` are per unit area (Pa/m). Breaks are logged with step,
 //! time, position, the two particles' ids and the mode.
 
-use crate::compile::scene::BondLaw;
 use crate::solver::contact::{rotate_tangential, ContactGeom, ShearRotation};
 use crate::V3;
 use std::f64::consts::PI;
+
+/// Bond law.
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum BondLaw {
+    /// Potyondy & Cundall's parallel bond (PFC3D): force and moment, in parallel with the
+    /// contact; breaks on the peak stress of the bond periphery (see `bond`).
+    #[default]
+    Parallel,
+    /// A force-only cohesive bond that carries the pair's whole interaction while intact,
+    /// like YADE's CohFrictMat (see `bond`).
+    Cohesive,
+}
 
 /// Parameters of one bond, fixed at its creation.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -59,7 +59,7 @@ impl ContactLaw for HertzMindlin {
 
     fn new(cfg: &LawConfig) -> Self {
         HertzMindlin {
-            rotation: cfg.contact.shear_rotation,
+            rotation: cfg.shear_rotation,
             beta_n: cfg.damping.normal_ratio(),
             beta_s: cfg.damping.shear_ratio.unwrap_or(0.0),
             gamma_n: cfg.damping.normal_gamma.unwrap_or(0.0),
@@ -159,7 +159,7 @@ impl ContactLaw for HertzMindlin {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::contact::conformance::{check, Spec};
+    use crate::harness::conformance::{check, Spec};
 
     #[test]
     fn hertz_mindlin_passes_conformance() {

@@ -17,7 +17,7 @@
 use super::{
     rotate_tangential, Body, ContactForce, ContactGeom, ContactLaw, LawConfig, Material, ShearRotation, Stiffness,
 };
-use crate::compile::scene::StiffnessRule;
+use crate::solver::contact::settings::StiffnessRule;
 use crate::V3;
 
 /// The linear law with its scene options.
@@ -83,8 +83,8 @@ impl ContactLaw for Linear {
 
     fn new(cfg: &LawConfig) -> Self {
         Linear {
-            rule: cfg.contact.stiffness_rule,
-            rotation: cfg.contact.shear_rotation,
+            rule: cfg.stiffness_rule,
+            rotation: cfg.shear_rotation,
             beta_n: cfg.damping.normal_ratio(),
             beta_s: cfg.damping.shear_ratio.unwrap_or(0.0),
             gamma_n: cfg.damping.normal_gamma.unwrap_or(0.0),
@@ -173,7 +173,7 @@ impl ContactLaw for Linear {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::contact::conformance::{check, Spec};
+    use crate::harness::conformance::{check, Spec};
 
     #[test]
     fn linear_passes_conformance() {
@@ -187,14 +187,11 @@ mod tests {
 
     #[test]
     fn mass_proportional_dashpots_are_gamma_times_the_effective_mass() {
-        let mut cfg = LawConfig {
-            contact: Default::default(),
-            damping: Default::default(),
-        };
+        let mut cfg = LawConfig::default();
         cfg.damping.normal_gamma = Some(2000.0);
         cfg.damping.shear_gamma = Some(500.0);
         let law = Linear::new(&cfg);
-        let m = Material::from_cfg(&crate::harness::verify::material("grain", 1e7, 1e7, 0.5));
+        let m = crate::compile::build::material_of(&crate::harness::verify::material("grain", 1e7, 1e7, 0.5));
         let (a, b) = (
             Body {
                 material: &m,

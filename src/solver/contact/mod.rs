@@ -8,15 +8,14 @@
 //! to [`conformance::check`] in a test and a page in `docs/` (see
 //! `docs/adding-a-contact-law.md`).
 
-pub mod conformance;
 pub mod geom;
 pub mod hertz;
 pub mod linear;
-pub mod registry;
 pub mod rolling;
+pub mod settings;
 
-use crate::compile::scene::{ContactCfg, DampingCfg};
 use crate::V3;
+use settings::DampingCfg;
 
 /// Resolved material properties (SI units). Laws read what they need.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -35,22 +34,6 @@ pub struct Material {
     pub young: f64,
     /// Poisson's ratio (Hertz-Mindlin). NaN when not given.
     pub poisson: f64,
-}
-
-impl Material {
-    /// Resolve a scene material: absent properties become NaN (the law checks what it
-    /// needs), `ks` defaults to `kn`.
-    pub fn from_cfg(m: &crate::compile::scene::MaterialCfg) -> Material {
-        Material {
-            name: m.name.clone(),
-            density: m.density,
-            kn: m.kn.unwrap_or(f64::NAN),
-            ks: m.ks.or(m.kn).unwrap_or(f64::NAN),
-            friction: m.friction,
-            young: m.young.unwrap_or(f64::NAN),
-            poisson: m.poisson.unwrap_or(f64::NAN),
-        }
-    }
 }
 
 /// One side of a contact as the law sees it when computing parameters.
@@ -139,11 +122,15 @@ pub enum ShearRotation {
     Project,
 }
 
-/// Options shared by all laws, compiled from the scene.
-#[derive(Clone, Debug)]
+/// Options the laws read, compiled from the scene's `[contact]` and `[damping]`.
+#[derive(Clone, Debug, Default)]
 pub struct LawConfig {
-    /// Contact section of the scene.
-    pub contact: ContactCfg,
+    /// How material stiffnesses combine into a contact stiffness (linear laws).
+    pub stiffness_rule: settings::StiffnessRule,
+    /// How the tangential spring follows a rotating contact plane.
+    pub shear_rotation: ShearRotation,
+    /// Rolling friction coefficient mu_r (`linear_rolling`; `None` for other laws).
+    pub rolling_friction: Option<f64>,
     /// Damping section of the scene.
     pub damping: DampingCfg,
 }

@@ -56,8 +56,8 @@ impl ContactLaw for LinearRolling {
     fn new(cfg: &LawConfig) -> Self {
         LinearRolling {
             linear: Linear::new(cfg),
-            rotation: cfg.contact.shear_rotation,
-            mu_r: cfg.contact.rolling_friction.unwrap_or(0.0),
+            rotation: cfg.shear_rotation,
+            mu_r: cfg.rolling_friction.unwrap_or(0.0),
         }
     }
 
@@ -113,15 +113,13 @@ impl ContactLaw for LinearRolling {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::contact::conformance::{check, Spec};
+    use crate::harness::conformance::{check, Spec};
 
     fn law(mu_r: f64) -> LinearRolling {
-        let mut cfg = LawConfig {
-            contact: Default::default(),
-            damping: Default::default(),
-        };
-        cfg.contact.rolling_friction = Some(mu_r);
-        LinearRolling::new(&cfg)
+        LinearRolling::new(&LawConfig {
+            rolling_friction: Some(mu_r),
+            ..LawConfig::default()
+        })
     }
 
     #[test]
@@ -137,7 +135,7 @@ mod tests {
     /// against the rolling, then holds at mu_r R F_n; no moment without rolling.
     #[test]
     fn the_rolling_moment_is_elastic_then_limited_at_mu_r_r_fn() {
-        let m = Material::from_cfg(&crate::harness::verify::material("grain", 1e7, 1e7, 0.5));
+        let m = crate::compile::build::material_of(&crate::harness::verify::material("grain", 1e7, 1e7, 0.5));
         let (r, mass) = (0.36e-3, 1e-6);
         let grain = Body {
             material: &m,
@@ -185,10 +183,7 @@ mod tests {
         };
         assert_eq!(rolling.force(&p, &spin, &mut h, dt).moment, V3::zeros());
         // mu_r = 0 is the linear law.
-        let plain = Linear::new(&LawConfig {
-            contact: Default::default(),
-            damping: Default::default(),
-        });
+        let plain = Linear::new(&LawConfig::default());
         let (p0, mut h0, mut h1) = (
             law_zero_params(&grain, &wall),
             RollingHistory::default(),

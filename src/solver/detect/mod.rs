@@ -163,7 +163,7 @@ pub fn brute_force_pairs(pos: &[V3], radius: &[f64], skin: f64) -> Vec<[u32; 2]>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::compile::generate::Rng;
+    use crate::solver::rng::Rng;
 
     fn random_packing(n: usize, ratio: f64, seed: u64) -> (Vec<V3>, Vec<f64>) {
         let mut rng = Rng::new(seed);

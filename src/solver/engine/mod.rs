@@ -9,14 +9,12 @@
 //! Parallel loops work on fixed-size chunks and every sum runs in a fixed order, so the
 //! results are bitwise identical for any number of threads.
 
-use crate::compile::scene::{invalid, Scene, SceneError, WallCfg};
-use crate::solver::contact::{geom, Body, ContactGeom, ContactLaw, LawConfig, Material, Stiffness};
+use crate::solver::contact::{geom, Body, ContactGeom, ContactLaw, Material, Stiffness};
 use crate::solver::detect::{self, CellGrid};
 use crate::solver::integrate;
 use crate::solver::world::{Particles, Wall, WallShape};
 use crate::V3;
 use rayon::prelude::*;
-use std::path::Path;
 
 /// Default Verlet skin as a fraction of the mean radius. Smaller means fewer listed
 /// pairs that do not touch (a quarter of them at 0.1 in a dense packing) and more
@@ -26,12 +24,54 @@ pub const DEFAULT_SKIN: f64 = 0.025;
 /// Items per parallel task in the contact loops (fixed: determinism).
 pub const CHUNK: usize = 256;
 
-/// Errors from building or running an engine.
-#[derive(Debug, thiserror::Error)]
-pub enum EngineError {
-    /// The scene is invalid.
-    #[error(transparent)]
-    Scene(#[from] SceneError),
+/// A setting outside its allowed range, named by the scene field it comes from (the
+/// compile layer turns it into a [`crate::compile::scene::SceneError`] of the same
+/// words).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("scene field `{field}` = {value}: must be {allowed}")]
+pub struct Invalid {
+    /// Dotted path of the field, e.g. `materials[0].kn`.
+    pub field: String,
+    /// The offending value.
+    pub value: String,
+    /// The allowed range, with unit.
+    pub allowed: String,
+}
+
+/// Shorthand for an [`Invalid`]; long numbers are written short ([`short_number`]).
+pub fn invalid(field: impl Into<String>, value: impl std::fmt::Display, allowed: impl Into<String>) -> Invalid {
+    Invalid {
+        field: field.into(),
+        value: short_number(value.to_string()),
+        allowed: allowed.into(),
+    }
+}
+
+/// A number as written in messages: `1e300`, not 301 digits; other text unchanged.
+pub fn short_number(text: String) -> String {
+    match text.parse::<f64>() {
+        Ok(x) if x.is_finite() && text.len() > 6 => {
+            let e = format!("{x:e}");
+            if e.len() < text.len() {
+                e
+            } else {
+                text
+            }
+        }
+        _ => text,
+    }
+}
+/// How an engine sets its time step (from a scene's `[simulation]` and `[damping]`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepRule {
+    /// A fixed step, s, checked against the critical step; `None`: `dt_factor` of it.
+    pub dt: Option<f64>,
+    /// Fraction of the critical step taken when `dt` is `None`.
+    pub dt_factor: f64,
+    /// Normal viscous damping ratio, for the critical step.
+    pub damping_beta: f64,
+    /// Normal dashpot per unit effective mass, 1/s, for the critical step.
+    pub damping_gamma: f64,
 }
 
 /// Everything that is not specific to the contact law.
@@ -148,7 +188,7 @@ pub trait Engine: Send {
     /// Re-estimate the critical time step (after adding particles or bonds) and, when
     /// the scene sets the step by `dt_factor`, take that fraction of it. Errors when a
     /// scene's fixed `dt` is above the new critical step.
-    fn retime(&mut self) -> Result<f64, EngineError>;
+    fn retime(&mut self) -> Result<f64, Invalid>;
     /// Append particles (ids continue the numbering); the neighbour list is rebuilt at
     /// the next step. Call [`Engine::retime`] afterwards.
     fn add_particles(&mut self, new: &[NewParticle]);
@@ -300,106 +340,14 @@ pub struct Simulation<L: ContactLaw> {
 const J_FLAG: u32 = 1 << 31;
 
 impl<L: ContactLaw> Simulation<L> {
-    /// Compile a validated scene: materials, particles, walls, time step.
-    pub fn from_scene(scene: &Scene, base_dir: &Path) -> Result<Self, EngineError> {
-        let law = L::new(&LawConfig {
-            contact: scene.contact.clone(),
-            damping: scene.damping.clone(),
-        });
-        let materials: Vec<Material> = scene.materials.iter().map(Material::from_cfg).collect();
-        let mat_index = |name: &str| materials.iter().position(|m| m.name == name).unwrap_or(0) as u16;
-
-        let mut particles = Particles::default();
-        for p in &scene.particles {
-            let m = mat_index(&p.material);
-            particles.push(
-                V3::from(p.position),
-                p.radius,
-                materials[m as usize].density,
-                m,
-                V3::from(p.velocity),
-                V3::from(p.angular_velocity),
-                p.fixed,
-            );
-        }
-        if let Some(pk) = &scene.packing {
-            let path = base_dir.join(&pk.file);
-            let rows = crate::compile::packing::read(&path)?;
-            for row in &rows {
-                let name = row.material.as_deref().unwrap_or(&pk.material);
-                let Some(m) = materials.iter().position(|m| m.name == name) else {
-                    return Err(SceneError::Packing {
-                        path: path.display().to_string(),
-                        msg: format!("line {}: material `{name}` is not in [[materials]]", row.line),
-                    }
-                    .into());
-                };
-                particles.push(
-                    row.pos,
-                    row.r,
-                    materials[m].density,
-                    m as u16,
-                    V3::zeros(),
-                    V3::zeros(),
-                    false,
-                );
-            }
-        }
-        if let Some(g) = &scene.generate {
-            let m = mat_index(&g.material);
-            let existing: Vec<(V3, f64)> = particles
-                .pos
-                .iter()
-                .cloned()
-                .zip(particles.radius.iter().cloned())
-                .collect();
-            for (x, r, v) in crate::compile::generate::place(g, "generate", &existing)? {
-                particles.push(x, r, materials[m as usize].density, m, v, V3::zeros(), false);
-            }
-        }
-
-        let mut walls = Vec::new();
-        for (i, w) in scene.walls.iter().enumerate() {
-            walls.push(match w {
-                WallCfg::Plane(p) => Wall {
-                    name: p.name.clone().unwrap_or_else(|| format!("wall{i}")),
-                    shape: WallShape::Plane {
-                        point: V3::from(p.point),
-                        normal: V3::from(p.normal).normalize(),
-                    },
-                    velocity: V3::from(p.velocity),
-                    radial_velocity: 0.0,
-                    material: mat_index(&p.material),
-                    force: V3::zeros(),
-                    radial_force: 0.0,
-                    contacts: 0,
-                },
-                WallCfg::Cylinder(c) => Wall {
-                    name: c.name.clone().unwrap_or_else(|| format!("wall{i}")),
-                    shape: WallShape::Cylinder {
-                        center: V3::from(c.center),
-                        axis: V3::from(c.axis).normalize(),
-                        radius: c.radius,
-                    },
-                    velocity: V3::zeros(),
-                    radial_velocity: c.radial_velocity,
-                    material: mat_index(&c.material),
-                    force: V3::zeros(),
-                    radial_force: 0.0,
-                    contacts: 0,
-                },
-            });
-        }
-        for (i, w) in walls.iter().enumerate() {
-            if walls[..i].iter().any(|o| o.name == w.name) {
-                return Err(invalid(format!("walls[{i}].name"), &w.name, "unique among walls").into());
-            }
-        }
-
+    /// The engine of `law` around a built `world` (particles sorted, walls named,
+    /// materials resolved) with its time-step rule: every material in use is checked
+    /// against the law, then the critical step is estimated and the step set.
+    pub fn new(law: L, world: World, rule: StepRule) -> Result<Self, Invalid> {
         // Every material in use must have what the law needs.
-        for (k, m) in materials.iter().enumerate() {
-            let used_by_particle = particles.material.iter().any(|&pm| pm as usize == k);
-            let used_by_wall = walls.iter().any(|w| w.material as usize == k);
+        for (k, m) in world.materials.iter().enumerate() {
+            let used_by_particle = world.particles.material.iter().any(|&pm| pm as usize == k);
+            let used_by_wall = world.walls.iter().any(|w| w.material as usize == k);
             if used_by_particle || used_by_wall {
                 law.check_material(m, !used_by_particle)
                     .map_err(|(field, value, allowed)| {
@@ -412,38 +360,16 @@ impl<L: ContactLaw> Simulation<L> {
                     })?;
             }
         }
-
-        let n = particles.len();
-        let mean_r = particles.radius.iter().sum::<f64>() / n.max(1) as f64;
-        let skin = scene.simulation.skin.unwrap_or(DEFAULT_SKIN * mean_r);
-        // Spatial order for locality (ids keep the input order).
-        let rmax = particles.radius.iter().cloned().fold(0.0, f64::max);
-        particles.sort_by_cell(2.0 * rmax + skin);
-        particles.shrink_to_fit();
-        let world = World {
-            particles,
-            walls,
-            materials,
-            dt: 0.0,
-            time: 0.0,
-            step: 0,
-            gravity: V3::from(scene.simulation.gravity),
-            local_damping: scene.damping.local,
-            skin,
-            bonds: crate::solver::bond::Bonds::default(),
-            hydrate_material: None,
-        };
-        let mut sim = Simulation::with_world(scene, law, world);
-        sim.dt_crit = sim.estimate_critical_dt(scene.damping.normal_ratio(), scene.damping.normal_gamma.unwrap_or(0.0));
-        if !sim.dt_crit.is_finite() && scene.simulation.dt.is_none() {
+        let mut sim = Simulation::with_world(rule, law, world);
+        sim.dt_crit = sim.estimate_critical_dt(rule.damping_beta, rule.damping_gamma);
+        if !sim.dt_crit.is_finite() && rule.dt.is_none() {
             return Err(invalid(
                 "simulation.dt",
                 "absent",
                 "given when no free particle has a stiff contact (the critical time step is then unbounded)",
-            )
-            .into());
+            ));
         }
-        let dt = match scene.simulation.dt {
+        let dt = match rule.dt {
             Some(dt) => {
                 if dt > sim.dt_crit {
                     return Err(invalid(
@@ -453,20 +379,19 @@ impl<L: ContactLaw> Simulation<L> {
                             "at most the critical time step {:e} s (or leave dt out and set dt_factor)",
                             sim.dt_crit
                         ),
-                    )
-                    .into());
+                    ));
                 }
                 dt
             }
-            None => scene.simulation.dt_factor * sim.dt_crit,
+            None => rule.dt_factor * sim.dt_crit,
         };
         sim.world.dt = dt;
         Ok(sim)
     }
 
-    /// The engine around `world` with the law and the time-step settings of `scene`;
-    /// empty neighbour lists (built at the first step).
-    fn with_world(scene: &Scene, law: L, world: World) -> Self {
+    /// The engine around `world` with the law and the time-step rule; empty neighbour
+    /// lists (built at the first step).
+    fn with_world(rule: StepRule, law: L, world: World) -> Self {
         Simulation {
             world,
             law,
@@ -500,22 +425,18 @@ impl<L: ContactLaw> Simulation<L> {
             bonds_indexed: 0,
             suppress: Vec::new(),
             bond_sums: Vec::new(),
-            dt_factor: scene.simulation.dt.is_none().then_some(scene.simulation.dt_factor),
-            dt_fixed: scene.simulation.dt,
-            damping_beta: scene.damping.normal_ratio(),
-            damping_gamma: scene.damping.normal_gamma.unwrap_or(0.0),
+            dt_factor: rule.dt.is_none().then_some(rule.dt_factor),
+            dt_fixed: rule.dt,
+            damping_beta: rule.damping_beta,
+            damping_gamma: rule.damping_gamma,
             dissipated: 0.0,
             external_work: 0.0,
         }
     }
 
-    /// An engine of `scene`'s law and settings holding a state from
-    /// [`Engine::save_state`] (`hydem resume`): no particle is generated or read.
-    pub fn restore(scene: &Scene, bytes: &[u8]) -> Result<Self, String> {
-        let law = L::new(&LawConfig {
-            contact: scene.contact.clone(),
-            damping: scene.damping.clone(),
-        });
+    /// An engine of `law` and `rule` holding a state from [`Engine::save_state`]
+    /// (`hydem resume`): no particle is generated or read.
+    pub fn restore(law: L, rule: StepRule, bytes: &[u8]) -> Result<Self, String> {
         let world = World {
             particles: Particles::default(),
             walls: Vec::new(),
@@ -529,7 +450,7 @@ impl<L: ContactLaw> Simulation<L> {
             bonds: crate::solver::bond::Bonds::default(),
             hydrate_material: None,
         };
-        let mut sim = Simulation::with_world(scene, law, world);
+        let mut sim = Simulation::with_world(rule, law, world);
         sim.load_state(bytes)?;
         Ok(sim)
     }
@@ -847,7 +768,7 @@ impl<L: ContactLaw> Simulation<L> {
     fn mark_suppressed(&mut self) {
         let bonds = &self.world.bonds;
         let mut cohesive: Vec<[u32; 2]> = (0..bonds.len())
-            .filter(|&k| bonds.intact[k] && bonds.spec[k].law == crate::compile::scene::BondLaw::Cohesive)
+            .filter(|&k| bonds.intact[k] && bonds.spec[k].law == crate::solver::bond::BondLaw::Cohesive)
             .map(|k| [bonds.a[k], bonds.b[k]])
             .collect();
         self.suppress.clear();
@@ -917,7 +838,7 @@ impl<L: ContactLaw> Simulation<L> {
                 crate::solver::bond::elastic_energy(&bonds.spec[k], &bonds.state[k], p.radius[i], p.radius[j]);
             bonds.state[k] = crate::solver::bond::BondState::default();
             bonds.intact[k] = false;
-            any_cohesive_broke |= bonds.spec[k].law == crate::compile::scene::BondLaw::Cohesive;
+            any_cohesive_broke |= bonds.spec[k].law == crate::solver::bond::BondLaw::Cohesive;
             let x = self.bond_out[k].point;
             bonds.breaks.push(crate::solver::bond::BreakEvent {
                 step: w.step,
@@ -1407,7 +1328,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
         out
     }
 
-    fn retime(&mut self) -> Result<f64, EngineError> {
+    fn retime(&mut self) -> Result<f64, Invalid> {
         self.dt_crit = self.estimate_critical_dt(self.damping_beta, self.damping_gamma);
         let dt = match (self.dt_factor, self.dt_fixed) {
             (Some(f), _) => f * self.dt_crit,
@@ -1421,12 +1342,11 @@ impl<L: ContactLaw> Engine for Simulation<L> {
                          set dt_factor)",
                         self.dt_crit
                     ),
-                )
-                .into())
+                ))
             }
         };
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(invalid("simulation.dt", dt, "a positive critical time step").into());
+            return Err(invalid("simulation.dt", dt, "a positive critical time step"));
         }
         self.world.dt = dt;
         Ok(dt)
@@ -1630,8 +1550,10 @@ impl<L: ContactLaw> Engine for Simulation<L> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::compile::scene::Scene;
     use crate::harness::verify::{material, plane, scene};
     use crate::solver::contact::linear::Linear;
+    use std::path::Path;
 
     /// A box of 6 walls holding `count` grains with gravity, friction and damping.
     fn boxed(count: usize) -> Scene {
@@ -1661,7 +1583,7 @@ mod tests {
 
     #[test]
     fn forces_on_particles_and_walls_balance() {
-        let mut e = Simulation::<Linear>::from_scene(&boxed(400), Path::new(".")).unwrap();
+        let mut e = crate::compile::build::simulation::<Linear>(&boxed(400), Path::new(".")).unwrap();
         let mut checked = 0;
         for step in 0..3000 {
             e.compute_forces();
@@ -1682,12 +1604,12 @@ mod tests {
     #[test]
     fn a_saved_state_continues_bit_for_bit() {
         let s = boxed(300);
-        let mut a = Simulation::<Linear>::from_scene(&s, Path::new(".")).unwrap();
+        let mut a = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
         for _ in 0..1500 {
             a.step();
         }
         let saved = a.save_state();
-        let mut b = Simulation::<Linear>::from_scene(&s, Path::new(".")).unwrap();
+        let mut b = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
         b.load_state(&saved).unwrap();
         for _ in 0..2500 {
             a.step();
@@ -1704,7 +1626,9 @@ mod tests {
             m.young = Some(1e8);
             m.poisson = Some(0.3);
         }
-        let mut h = Simulation::<crate::solver::contact::hertz::HertzMindlin>::from_scene(&hs, Path::new(".")).unwrap();
+        let mut h =
+            crate::compile::build::simulation::<crate::solver::contact::hertz::HertzMindlin>(&hs, Path::new("."))
+                .unwrap();
         assert!(h.load_state(&saved).unwrap_err().contains("law"));
         assert!(b.load_state(&saved[..saved.len() / 2]).is_err());
     }
@@ -1714,8 +1638,8 @@ mod tests {
         // Histories are carried across rebuilds: forcing a rebuild at every step must
         // give exactly the same trajectory as the skin criterion.
         let s = boxed(300);
-        let mut a = Simulation::<Linear>::from_scene(&s, Path::new(".")).unwrap();
-        let mut b = Simulation::<Linear>::from_scene(&s, Path::new(".")).unwrap();
+        let mut a = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
+        let mut b = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
         for _ in 0..4000 {
             a.step();
             b.invalidate_neighbours();

@@ -261,7 +261,7 @@ pub type Materials = Vec<Material>;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::compile::generate::Rng;
+    use crate::solver::rng::Rng;
 
     #[test]
     fn cell_sort_is_a_permutation_that_keeps_ids_with_their_data() {

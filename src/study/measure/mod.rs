@@ -615,9 +615,9 @@ pub fn interior_porosity(particles: &Particles, center: V3, radius: f64, z0: f64
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::compile::build::build_engine;
     use crate::compile::scene::{validate, CylinderCfg, GenerateCfg, RegionCfg, SizeDistribution, WallCfg};
     use crate::harness::verify::{material, plane, scene};
-    use crate::solver::contact::registry::build_engine;
     use crate::solver::world::Wall;
     use std::path::Path;
 

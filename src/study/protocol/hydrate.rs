@@ -21,10 +21,11 @@
 //! shrink (the time step holds), scaled by `density_scale`.
 
 use super::{consolidation_control, grow, wall_stresses, Servo, BOTTOM, CYLINDER, TOP};
-use crate::compile::generate::Rng;
+use crate::compile::build::EngineError;
 use crate::compile::scene::{invalid, Boundary, DissociationCfg, Habit, HydrateCfg, PoreVolume, Scene, TriaxialCfg};
 use crate::solver::bond::{per_area, BondSpec};
-use crate::solver::engine::{Engine, EngineError, NewParticle, World};
+use crate::solver::engine::{Engine, NewParticle, World};
+use crate::solver::rng::Rng;
 use crate::solver::world::WallShape;
 use crate::V3;
 use std::collections::HashMap;

@@ -14,15 +14,19 @@
 
 pub mod hydrate;
 
+use crate::compile::build::build_engine;
+use crate::compile::build::EngineError;
 use crate::compile::generate;
 use crate::compile::scene::{
     invalid, CylinderCfg, ParticleCfg, PlaneCfg, Scene, SceneError, StiffnessRule, TriaxialCfg, WallCfg,
 };
-use crate::solver::contact::registry::build_engine;
-use crate::solver::engine::{Engine, EngineError, World};
+use crate::solver::engine::{Engine, World};
 use crate::study::measure::{self, Reference, TriaxialState};
 use crate::V3;
 use std::f64::consts::PI;
+
+/// Steps between two consolidation checks (the Rust run and the decks alike).
+pub const CHECK_EVERY: u64 = 200;
 
 /// Stage of the protocol, as written in the `stage` column.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -164,7 +168,7 @@ fn assemble(
 /// placement's own random sequence (scaled by `scale`) until the full-size solid volume
 /// reaches (1 - n) v, so the placement draws exactly these grains.
 pub fn count_for_porosity(g: &crate::compile::scene::GenerateCfg, n: f64, v: f64, scale: f64) -> usize {
-    let mut rng = generate::Rng::new(g.seed);
+    let mut rng = crate::solver::rng::Rng::new(g.seed);
     let target = (1.0 - n) * v;
     let (mut solid, mut count) = (0.0, 0usize);
     while solid < target && count < 100_000_000 {

@@ -365,7 +365,7 @@ pub fn measure_rate() -> Option<f64> {
         }
     }
     let scene = crate::compile::scene::parse(&text, "rate probe").ok()?;
-    let mut e = crate::solver::contact::registry::build_engine(&scene, std::path::Path::new(".")).ok()?;
+    let mut e = crate::compile::build::build_engine(&scene, std::path::Path::new(".")).ok()?;
     for _ in 0..10 {
         e.step();
     }

@@ -1,15 +1,17 @@
 //! Running a scene to its end: the step loop, `series.csv` and `summary.json`;
-//! checkpoints and `resume` ([`crate::study::checkpoint`]).
+//! checkpoints and `resume` ([`crate::study::run::checkpoint`]).
 
+pub mod checkpoint;
 pub mod estimate;
 pub mod outdir;
 mod triaxial;
 pub use triaxial::{Phase, TriaxialProgress};
 
+use crate::compile::build::build_engine;
+use crate::compile::build::EngineError;
 use crate::compile::scene::LoadedScene;
 use crate::record::series::SeriesWriter;
-use crate::solver::contact::registry::build_engine;
-use crate::solver::engine::{Engine, EngineError};
+use crate::solver::engine::Engine;
 use crate::solver::world::WallShape;
 
 use serde::Serialize;
@@ -46,7 +48,7 @@ pub enum RunError {
     Guard(crate::solver::guard::Trip),
     /// A checkpoint could not be used.
     #[error(transparent)]
-    Checkpoint(#[from] crate::study::checkpoint::CheckpointError),
+    Checkpoint(#[from] crate::study::run::checkpoint::CheckpointError),
     /// The output directory cannot be used.
     #[error(transparent)]
     OutDir(#[from] outdir::OutDirError),
@@ -66,6 +68,12 @@ pub enum RunError {
         /// Why.
         msg: String,
     },
+}
+
+impl From<crate::solver::engine::Invalid> for RunError {
+    fn from(e: crate::solver::engine::Invalid) -> Self {
+        RunError::Engine(e.into())
+    }
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
@@ -92,7 +100,7 @@ pub struct RunOptions {
     /// decks start. The scene may differ from the one it was prepared with (another time
     /// step, rate or damping); the grain count and the specimen's material must fit.
     pub prepared: Option<PathBuf>,
-    /// Write `checkpoint.bin` every N steps (see [`crate::study::checkpoint`]).
+    /// Write `checkpoint.bin` every N steps (see [`crate::study::run::checkpoint`]).
     pub checkpoint_every: Option<u64>,
     /// Replace the results of an earlier run in `out_dir` (else such a directory is
     /// refused; see [`outdir`]).
@@ -124,7 +132,7 @@ struct Saver {
     scene_hash: String,
     run_id: String,
     vtk_every: Option<u64>,
-    schedule: crate::study::checkpoint::Schedule,
+    schedule: crate::study::run::checkpoint::Schedule,
 }
 
 impl Saver {
@@ -136,7 +144,7 @@ impl Saver {
             scene_hash: scene_hash(loaded),
             run_id: run_id.to_string(),
             vtk_every: opts.vtk_every,
-            schedule: crate::study::checkpoint::Schedule {
+            schedule: crate::study::run::checkpoint::Schedule {
                 every: opts.checkpoint_every,
                 last: 0,
             },
@@ -155,10 +163,10 @@ impl Saver {
     ) -> Result<(), RunError> {
         let marks = files
             .iter()
-            .map(|(f, bytes)| crate::study::checkpoint::FileMark::of(&self.dir, f, *bytes))
+            .map(|(f, bytes)| crate::study::run::checkpoint::FileMark::of(&self.dir, f, *bytes))
             .collect::<std::io::Result<Vec<_>>>()
             .map_err(io_err(&self.dir))?;
-        let cp = crate::study::checkpoint::Checkpoint {
+        let cp = crate::study::run::checkpoint::Checkpoint {
             version: env!("CARGO_PKG_VERSION").to_string(),
             scene_text: self.scene_text.clone(),
             base_dir: self.base_dir.clone(),
@@ -173,8 +181,8 @@ impl Saver {
             engine: e.save_state(),
             stopped,
         };
-        crate::study::checkpoint::write(&self.dir, name, &cp).map_err(io_err(&self.dir.join(name)))?;
-        if name == crate::study::checkpoint::FILE {
+        crate::study::run::checkpoint::write(&self.dir, name, &cp).map_err(io_err(&self.dir.join(name)))?;
+        if name == crate::study::run::checkpoint::FILE {
             self.schedule.last = e.world().step;
         }
         Ok(())
@@ -335,15 +343,15 @@ pub enum Resumed {
 /// on as if never interrupted.
 pub fn resume(dir: &Path, threads: usize, quiet: bool) -> Result<Resumed, RunError> {
     let mut claim = Claim::existing(dir)?;
-    let cp = crate::study::checkpoint::read(dir, crate::study::checkpoint::FILE)?;
-    let bad = |msg: String| crate::study::checkpoint::CheckpointError {
-        path: dir.join(crate::study::checkpoint::FILE).display().to_string(),
+    let cp = crate::study::run::checkpoint::read(dir, crate::study::run::checkpoint::FILE)?;
+    let bad = |msg: String| crate::study::run::checkpoint::CheckpointError {
+        path: dir.join(crate::study::run::checkpoint::FILE).display().to_string(),
         msg,
     };
     if let Some(why) = &cp.stopped {
         return Err(bad(format!("a final checkpoint (the run stopped: {why}); not resumable")).into());
     }
-    crate::study::checkpoint::verify(&cp, dir, crate::study::checkpoint::FILE)?;
+    crate::study::run::checkpoint::verify(&cp, dir, crate::study::run::checkpoint::FILE)?;
     let scene = crate::compile::scene::parse(&cp.scene_text, "the checkpoint's scene").map_err(EngineError::from)?;
     crate::compile::scene::validate(&scene).map_err(EngineError::from)?;
     let loaded = LoadedScene {
@@ -374,7 +382,7 @@ pub fn resume(dir: &Path, threads: usize, quiet: bool) -> Result<Resumed, RunErr
     let run_id = cp.run_id.clone();
     claim.announce()?;
     let out = with_threads(threads, || {
-        let engine = crate::solver::contact::registry::restore_engine(&loaded.scene, &cp.engine).map_err(&bad)?;
+        let engine = crate::compile::build::restore_engine(&loaded.scene, &cp.engine).map_err(&bad)?;
         let checkpoint_step = engine.world().step;
         match cp.run {
             RunState::Plain { next, wall_before } => {
@@ -749,7 +757,14 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions, resume: Option<PlainResume
             };
             let entries = vtk.as_ref().map(|v| v.entries().to_vec()).unwrap_or_default();
             let files = vec![("series.csv".to_string(), series.bytes())];
-            saver.save(e.as_ref(), run, files, entries, crate::study::checkpoint::FILE, None)?;
+            saver.save(
+                e.as_ref(),
+                run,
+                files,
+                entries,
+                crate::study::run::checkpoint::FILE,
+                None,
+            )?;
         }
         let output = s % every == 0;
         let snapshot = vtk.is_some() && s % vtk_every == 0;
@@ -768,7 +783,7 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions, resume: Option<PlainResume
                     run,
                     files,
                     Vec::new(),
-                    crate::study::checkpoint::FINAL,
+                    crate::study::run::checkpoint::FINAL,
                     Some(msg),
                 )?;
                 return Err(RunError::Guard(trip));
@@ -796,7 +811,7 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions, resume: Option<PlainResume
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
     std::fs::write(&path, text + "\n").map_err(io_err(&path))?;
     // The run is complete: its checkpoint is of no further use.
-    let _ = std::fs::remove_file(opts.out_dir.join(crate::study::checkpoint::FILE));
+    let _ = std::fs::remove_file(opts.out_dir.join(crate::study::run::checkpoint::FILE));
     Ok(summary)
 }
 

@@ -151,7 +151,7 @@ impl DirLock {
             "process {} on {} ({what}), since {}",
             std::process::id(),
             hostname(),
-            crate::harness::compare::report::now_utc()
+            crate::record::clock::now_utc()
         );
         file.set_len(0).map_err(io(&path))?;
         file.write_all(holder.as_bytes()).map_err(io(&path))?;
@@ -198,7 +198,7 @@ pub fn existing_results(dir: &Path) -> Option<String> {
         .unwrap_or_default();
     let state = if dir.join("summary.json").exists() {
         "the results of a finished run"
-    } else if dir.join(crate::study::checkpoint::FILE).exists() {
+    } else if dir.join(crate::study::run::checkpoint::FILE).exists() {
         "an unfinished run with a checkpoint (continue it with `hydem resume`)"
     } else {
         "the outputs of an unfinished run"
@@ -279,7 +279,7 @@ impl RunRecord {
     /// A record for a run starting now.
     pub fn new(scene: &str, scene_hash: &str, estimate: Option<crate::study::run::estimate::Estimate>) -> RunRecord {
         use sha2::{Digest, Sha256};
-        let started = crate::harness::compare::report::now_utc();
+        let started = crate::record::clock::now_utc();
         let nanos = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(0, |d| d.as_nanos());

@@ -13,9 +13,10 @@ use super::{
     io_err, scene_hash, triaxial_row, Claim, Outcome, Prepared, Progress, RunError, RunOptions, RunState, Saver,
 };
 use super::{BondCounts, DissociationSummary, TriaxialSummary, TRIAXIAL_COLUMNS};
+use crate::compile::build::EngineError;
 use crate::compile::scene::LoadedScene;
 use crate::record::series::SeriesWriter;
-use crate::solver::engine::{Engine, EngineError};
+use crate::solver::engine::Engine;
 use crate::solver::guard::GuardCfg;
 use crate::study::measure::{Reference, TriaxialState};
 use crate::study::protocol::{self as pr, Servo, Stage};
@@ -183,14 +184,14 @@ impl Ctx {
     /// A checkpoint at the start of a stage, when the run writes checkpoints at all.
     fn checkpoint_at_stage_start(&mut self) -> Result<(), RunError> {
         if self.saver.schedule.every.is_some() {
-            self.checkpoint(crate::study::checkpoint::FILE, None)?;
+            self.checkpoint(crate::study::run::checkpoint::FILE, None)?;
         }
         Ok(())
     }
 
     fn checkpoint_if_due(&mut self) -> Result<(), RunError> {
         if self.saver.schedule.due(self.e.world().step) {
-            self.checkpoint(crate::study::checkpoint::FILE, None)?;
+            self.checkpoint(crate::study::run::checkpoint::FILE, None)?;
         }
         Ok(())
     }
@@ -322,7 +323,7 @@ pub(super) fn run(
     };
     let summary = guard_final(&mut ctx, |ctx| stages(ctx, loaded, &t))?;
     // The run is complete: its checkpoint is of no further use.
-    let _ = std::fs::remove_file(opts.out_dir.join(crate::study::checkpoint::FILE));
+    let _ = std::fs::remove_file(opts.out_dir.join(crate::study::run::checkpoint::FILE));
     drop(claim);
     Ok(Outcome::Done(Box::new(summary)))
 }
@@ -333,7 +334,7 @@ fn guard_final<T>(ctx: &mut Ctx, f: impl FnOnce(&mut Ctx) -> Result<T, RunError>
     let r = f(ctx);
     if let Err(RunError::Guard(trip)) = &r {
         let msg = trip.to_string();
-        ctx.checkpoint(crate::study::checkpoint::FINAL, Some(msg))?;
+        ctx.checkpoint(crate::study::run::checkpoint::FINAL, Some(msg))?;
     }
     r
 }
@@ -626,7 +627,7 @@ fn consolidate(ctx: &mut Ctx, t: &crate::compile::scene::TriaxialCfg) -> Result<
         ctx.checkpoint_if_due()?;
         let servo = &mut ctx.prog.servo;
         let e = ctx.e.as_mut();
-        for _ in 1..crate::harness::deck::CHECK_EVERY {
+        for _ in 1..crate::study::protocol::CHECK_EVERY {
             e.step_with(&mut |w| pr::consolidation_control(w, servo, target));
         }
         e.compute_forces();

@@ -137,7 +137,7 @@ fn check_scene(bytes: &[u8]) -> usize {
         && scene.generate.as_ref().is_none_or(|g| g.count <= 2000)
         && scene.particles.len() <= 2000;
     if small {
-        let _ = hydem::solver::contact::registry::build_engine(&scene, std::path::Path::new("."));
+        let _ = hydem::compile::build::build_engine(&scene, std::path::Path::new("."));
         return 3;
     }
     2

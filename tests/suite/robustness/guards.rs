@@ -95,7 +95,7 @@ fn a_nan_in_the_state_stops_the_run_at_the_next_row() {
     let path = crate::common::root().join("scenes").join("settle-small.toml");
     let mut loaded = hydem::compile::scene::load(&path).unwrap();
     loaded.scene.simulation.output_interval = 50;
-    let mut e = hydem::solver::contact::registry::build_engine(&loaded.scene, &loaded.base_dir).unwrap();
+    let mut e = hydem::compile::build::build_engine(&loaded.scene, &loaded.base_dir).unwrap();
     for _ in 0..100 {
         e.step();
     }
@@ -108,7 +108,7 @@ fn a_nan_in_the_state_stops_the_run_at_the_next_row() {
     let record =
         hydem::study::run::outdir::RunRecord::new("settle-small", &hydem::study::run::scene_hash(&loaded), None);
     record.write(dir).unwrap();
-    let cp = hydem::study::checkpoint::Checkpoint {
+    let cp = hydem::study::run::checkpoint::Checkpoint {
         version: env!("CARGO_PKG_VERSION").to_string(),
         scene_text: loaded.scene.to_toml(),
         base_dir: loaded.base_dir.clone(),
@@ -118,7 +118,7 @@ fn a_nan_in_the_state_stops_the_run_at_the_next_row() {
         every: 0,
         vtk_every: None,
         vtk_entries: Vec::new(),
-        files: vec![hydem::study::checkpoint::FileMark::of(dir, "series.csv", series.bytes()).unwrap()],
+        files: vec![hydem::study::run::checkpoint::FileMark::of(dir, "series.csv", series.bytes()).unwrap()],
         run: hydem::study::run::RunState::Plain {
             next: 100,
             wall_before: 0.0,
@@ -126,7 +126,7 @@ fn a_nan_in_the_state_stops_the_run_at_the_next_row() {
         engine: e.save_state(),
         stopped: None,
     };
-    hydem::study::checkpoint::write(dir, hydem::study::checkpoint::FILE, &cp).unwrap();
+    hydem::study::run::checkpoint::write(dir, hydem::study::run::checkpoint::FILE, &cp).unwrap();
     let o = hydem(60)
         .args(["resume", dir.to_str().unwrap(), "-q"])
         .output()

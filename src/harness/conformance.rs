@@ -15,9 +15,9 @@
 //!    law's analytical contact duration with restitution 1; with damping, restitution
 //!    below 1.
 
-use super::{Body, ContactGeom, ContactLaw, LawConfig, Material};
-use crate::compile::generate::Rng;
-use crate::compile::scene::{ContactCfg, DampingCfg, MaterialCfg};
+use crate::compile::scene::{DampingCfg, MaterialCfg};
+use crate::solver::contact::{Body, ContactGeom, ContactLaw, LawConfig};
+use crate::solver::rng::Rng;
 use crate::V3;
 
 /// Result of the suite: one entry per check.
@@ -52,8 +52,8 @@ pub struct Spec {
 
 fn law_with<L: ContactLaw>(damping: DampingCfg) -> L {
     L::new(&LawConfig {
-        contact: ContactCfg::default(),
         damping,
+        ..LawConfig::default()
     })
 }
 
@@ -100,7 +100,7 @@ fn rel(a: V3, b: V3) -> f64 {
 /// Run the whole suite for law `L`.
 pub fn check<L: ContactLaw>(spec: &Spec) -> Report {
     let mut report = Report::default();
-    let mat = Material::from_cfg(&spec.material);
+    let mat = crate::compile::build::material_of(&spec.material);
     let law: L = law_with(DampingCfg::default());
     report.push(
         "material accepted",
@@ -357,7 +357,7 @@ fn impact<L: ContactLaw>(spec: &Spec, damping: DampingCfg, expect_elastic: bool)
         1.0,
     );
     s.damping = damping;
-    let mut e = Simulation::<L>::from_scene(&s, std::path::Path::new(".")).map_err(|e| e.to_string())?;
+    let mut e = crate::compile::build::simulation::<L>(&s, std::path::Path::new(".")).map_err(|e| e.to_string())?;
     let gap = |e: &Simulation<L>| {
         let p = &e.world.particles;
         (p.pos[1] - p.pos[0]).norm() - 2.0 * R
@@ -416,7 +416,7 @@ mod tests {
     //! law fail exactly the checks they should.
     use super::*;
     use crate::solver::contact::linear::{Linear, LinearHistory, LinearParams};
-    use crate::solver::contact::{ContactForce, ShearRotation, Stiffness};
+    use crate::solver::contact::{ContactForce, Material, ShearRotation, Stiffness};
 
     /// Linear law whose friction limit is ten times too high.
     struct NoCoulomb(Linear);
@@ -454,7 +454,7 @@ mod tests {
     delegate!(NoCoulomb, cfg => Linear::new(cfg), p => LinearParams { mu: p.mu * 10.0, ..p });
     delegate!(ProjectOnly, cfg => {
         let mut c = cfg.clone();
-        c.contact.shear_rotation = ShearRotation::Project;
+        c.shear_rotation = ShearRotation::Project;
         Linear::new(&c)
     }, p => p);
 

@@ -2,12 +2,11 @@
 //!
 //! `register_laws!` generates [`LawName`] (the values of `contact.law` in a scene) and
 //! [`build_engine`], which monomorphises the engine for the chosen law. Dispatch
-//! happens once, when the scene is compiled; the step loop has no virtual call per
-//! contact.
+//! happens once, when the scene is compiled ([`crate::compile::build`]); the step loop
+//! has no virtual call per contact.
 
-use crate::compile::scene::Scene;
-use crate::solver::engine::{Engine, EngineError, Simulation};
-use std::path::Path;
+use crate::solver::contact::{ContactLaw, LawConfig};
+use crate::solver::engine::{Engine, Invalid, Simulation, StepRule, World};
 
 macro_rules! register_laws {
     ($( $variant:ident => $ty:ty ),+ $(,)?) => {
@@ -24,21 +23,21 @@ macro_rules! register_laws {
             pub const ALL: &'static [LawName] = &[$(LawName::$variant),+];
             /// The law's name as written in scene files.
             pub fn as_str(self) -> &'static str {
-                match self { $(LawName::$variant => <$ty as crate::solver::contact::ContactLaw>::NAME),+ }
+                match self { $(LawName::$variant => <$ty as ContactLaw>::NAME),+ }
             }
         }
 
-        /// Compile a scene into an engine monomorphised for its contact law.
-        pub fn build_engine(scene: &Scene, base_dir: &Path) -> Result<Box<dyn Engine>, EngineError> {
-            match scene.contact.law {
-                $(LawName::$variant => Ok(Box::new(Simulation::<$ty>::from_scene(scene, base_dir)?))),+
+        /// The engine of `law` around `world`, monomorphised for that law.
+        pub fn build_engine(law: LawName, cfg: &LawConfig, world: World, rule: StepRule) -> Result<Box<dyn Engine>, Invalid> {
+            match law {
+                $(LawName::$variant => Ok(Box::new(Simulation::<$ty>::new(<$ty as ContactLaw>::new(cfg), world, rule)?))),+
             }
         }
 
-        /// An engine of the scene's law holding a saved state (`Engine::save_state`).
-        pub fn restore_engine(scene: &Scene, state: &[u8]) -> Result<Box<dyn Engine>, String> {
-            match scene.contact.law {
-                $(LawName::$variant => Ok(Box::new(Simulation::<$ty>::restore(scene, state)?))),+
+        /// An engine of `law` holding a saved state (`Engine::save_state`).
+        pub fn restore_engine(law: LawName, cfg: &LawConfig, rule: StepRule, state: &[u8]) -> Result<Box<dyn Engine>, String> {
+            match law {
+                $(LawName::$variant => Ok(Box::new(Simulation::<$ty>::restore(<$ty as ContactLaw>::new(cfg), rule, state)?))),+
             }
         }
     };

@@ -1,0 +1,160 @@
+//! The crate's layers (docs/architecture.md): each layer imports only the layers
+//! below it, and no two modules import each other, directly or around a circle.
+//!
+//! Read from the source text: every `crate::<layer>::<module>` path in code (comments
+//! and the unit-test modules after `#[cfg(test)]`, and `tests.rs` files, are test
+//! scaffolding and may use a higher layer's helpers).
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// The layers, lowest first.
+const LAYERS: [&str; 5] = ["solver", "compile", "record", "study", "harness"];
+
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            rust_files(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+/// The code of a file without comments and without its unit-test module.
+fn code_of(text: &str) -> String {
+    let body = text.split("#[cfg(test)]").next().unwrap_or("");
+    body.lines()
+        .map(|l| match l.find("//") {
+            Some(k) => &l[..k],
+            None => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// `(layer, module)` of a file under `src/`, e.g. `src/solver/contact/linear.rs` ->
+/// `("solver", "contact")`; `None` for files outside the layers.
+fn module_of(src: &Path, file: &Path) -> Option<(String, String)> {
+    let rel: Vec<String> = file
+        .strip_prefix(src)
+        .ok()?
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    if rel.len() < 2 || !LAYERS.contains(&rel[0].as_str()) {
+        return None;
+    }
+    let module = rel[1].trim_end_matches(".rs").to_string();
+    Some((rel[0].clone(), module))
+}
+
+/// Every `crate::<layer>::<module>` named in `code`.
+fn references(code: &str) -> BTreeSet<(String, String)> {
+    let mut out = BTreeSet::new();
+    for (k, _) in code.match_indices("crate::") {
+        let rest = &code[k + "crate::".len()..];
+        let mut parts = rest.splitn(3, "::");
+        let layer = parts.next().unwrap_or("");
+        let layer: String = layer.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+        if !LAYERS.contains(&layer.as_str()) {
+            continue;
+        }
+        let module: String = parts
+            .next()
+            .unwrap_or("")
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        out.insert((layer, module));
+    }
+    out
+}
+
+#[test]
+fn layers_import_only_downwards_and_modules_form_no_circle() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    files.sort();
+    let rank = |layer: &str| LAYERS.iter().position(|l| *l == layer).unwrap();
+    let mut upward = Vec::new();
+    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    let mut seen_layers = BTreeSet::new();
+    for file in &files {
+        let Some((layer, module)) = module_of(&src, file) else {
+            continue;
+        };
+        seen_layers.insert(layer.clone());
+        if file.file_name().is_some_and(|n| n == "tests.rs") {
+            continue;
+        }
+        let code = code_of(&std::fs::read_to_string(file).unwrap());
+        let from = format!("{layer}::{module}");
+        graph.entry(from.clone()).or_default();
+        for (l, m) in references(&code) {
+            if rank(&l) > rank(&layer) {
+                upward.push(format!(
+                    "{} -> crate::{l}::{m}",
+                    file.strip_prefix(&src).unwrap().display()
+                ));
+            }
+            let to = format!("{l}::{m}");
+            if to != from && !m.is_empty() {
+                graph.entry(from.clone()).or_default().insert(to);
+            }
+        }
+    }
+    assert_eq!(
+        seen_layers.len(),
+        LAYERS.len(),
+        "every layer has a folder under src/: {seen_layers:?}"
+    );
+    assert!(upward.is_empty(), "imports from a higher layer:\n{}", upward.join("\n"));
+
+    // Circles: a depth-first search that reports each back edge's circle.
+    let mut circles = Vec::new();
+    let mut state: BTreeMap<&str, u8> = BTreeMap::new(); // 1 on the path, 2 done
+    fn visit<'a>(
+        n: &'a str,
+        graph: &'a BTreeMap<String, BTreeSet<String>>,
+        state: &mut BTreeMap<&'a str, u8>,
+        path: &mut Vec<&'a str>,
+        circles: &mut Vec<String>,
+    ) {
+        state.insert(n, 1);
+        path.push(n);
+        for m in graph.get(n).into_iter().flatten() {
+            match state.get(m.as_str()) {
+                Some(1) => {
+                    let start = path.iter().position(|p| *p == m).unwrap();
+                    circles.push(format!("{} -> {m}", path[start..].join(" -> ")));
+                }
+                Some(_) => {}
+                None => visit(m, graph, state, path, circles),
+            }
+        }
+        path.pop();
+        state.insert(n, 2);
+    }
+    for n in graph.keys() {
+        if !state.contains_key(n.as_str()) {
+            visit(n, &graph, &mut state, &mut Vec::new(), &mut circles);
+        }
+    }
+    assert!(
+        circles.is_empty(),
+        "import circles between modules:\n{}",
+        circles.join("\n")
+    );
+}
+
+#[test]
+fn the_reader_sees_imports() {
+    // The checker itself: a path in code counts, one in a comment or a test module not.
+    let text = "use crate::study::run::X;\n// crate::harness::deck\nfn f() { crate::record::plot::g(); }\n#[cfg(test)]\nmod tests { use crate::harness::verify; }";
+    let refs = references(&code_of(text));
+    let names: Vec<String> = refs.iter().map(|(l, m)| format!("{l}::{m}")).collect();
+    assert_eq!(names, ["record::plot", "study::run"]);
+}
