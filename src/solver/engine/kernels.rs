@@ -1,0 +1,199 @@
+//! The per-pair kernels (particle pairs and particle-wall candidates) and the
+//! read-only view of the contact slots that the gather uses.
+
+use super::*;
+
+pub(super) struct Slots<'a> {
+    pub(super) gravity: V3,
+    pub(super) badj_start: &'a [u32],
+    pub(super) badj: &'a [u32],
+    pub(super) bond_out: &'a [crate::solver::bond::BondOut],
+    pub(super) adj_start: &'a [u32],
+    pub(super) adj: &'a [u32],
+    pub(super) pair_out: &'a [PairSlot],
+    pub(super) wadj_start: &'a [u32],
+    pub(super) wadj: &'a [u32],
+    pub(super) wall_out: &'a [WallSlot],
+}
+
+impl Slots<'_> {
+    /// Net force and torque on particle `i` of mass `mass`: gravity, its pair slots
+    /// in slot order, then its wall slots in slot order.
+    #[inline(always)]
+    pub(super) fn net(&self, i: usize, mass: f64) -> (V3, V3) {
+        let mut f = self.gravity * mass;
+        let mut t = V3::zeros();
+        for &e in &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize] {
+            let s = &self.pair_out[(e & !J_FLAG) as usize];
+            if e & J_FLAG == 0 {
+                f += s.f;
+                t += s.ti;
+            } else {
+                f -= s.f;
+                t += s.tj;
+            }
+        }
+        for &e in &self.wadj[self.wadj_start[i] as usize..self.wadj_start[i + 1] as usize] {
+            let s = &self.wall_out[e as usize];
+            f += s.f;
+            t += s.t;
+        }
+        if !self.badj_start.is_empty() {
+            for &e in &self.badj[self.badj_start[i] as usize..self.badj_start[i + 1] as usize] {
+                let s = &self.bond_out[(e & !J_FLAG) as usize];
+                if e & J_FLAG == 0 {
+                    f += s.f;
+                    t += s.ta;
+                } else {
+                    f -= s.f;
+                    t += s.tb;
+                }
+            }
+        }
+        (f, t)
+    }
+}
+
+/// Forces of every particle pair into its slot; `sums` gets the energy dissipated per
+/// chunk.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn pair_kernel<L: ContactLaw>(
+    law: &L,
+    dt: f64,
+    p: &Particles,
+    pairs: &[[u32; 2]],
+    params: &[L::Params],
+    hist: &mut [L::History],
+    out: &mut [PairSlot],
+    sums: &mut [f64],
+    suppress: &[bool],
+) {
+    let (pos, vel, omega, radius) = (&p.pos, &p.vel, &p.omega, &p.radius);
+    pairs
+        .par_chunks(CHUNK)
+        .zip(params.par_chunks(CHUNK))
+        .zip(hist.par_chunks_mut(CHUNK))
+        .zip(out.par_chunks_mut(CHUNK))
+        .zip(sums.par_iter_mut())
+        .enumerate()
+        .for_each(|(c, ((((pairs, params), hist), out), diss))| {
+            let mut d = 0.0;
+            for k in 0..pairs.len() {
+                if !suppress.is_empty() && suppress[c * CHUNK + k] {
+                    // An intact cohesive bond is this pair's interaction.
+                    hist[k] = L::History::default();
+                    out[k] = PairSlot::default();
+                    continue;
+                }
+                let [i, j] = pairs[k];
+                let (i, j) = (i as usize, j as usize);
+                let Some(t) = geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j]) else {
+                    hist[k] = L::History::default();
+                    out[k] = PairSlot::default();
+                    continue;
+                };
+                let ca = t.normal * t.arm_a;
+                let cb = -t.normal * t.arm_b;
+                let g = ContactGeom {
+                    normal: t.normal,
+                    overlap: t.overlap,
+                    vrel: (vel[i] + omega[i].cross(&ca)) - (vel[j] + omega[j].cross(&cb)),
+                    omega_a: omega[i],
+                    omega_b: omega[j],
+                };
+                let c = law.force(&params[k], &g, &mut hist[k], dt);
+                d += c.dissipated;
+                let (mut ti, mut tj) = (ca.cross(&c.force), cb.cross(&(-c.force)));
+                if L::MOMENTS {
+                    ti += c.moment;
+                    tj -= c.moment;
+                }
+                out[k] = PairSlot { f: c.force, ti, tj };
+            }
+            *diss = d;
+        });
+}
+
+/// Forces of every particle-wall candidate into its slot.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn wall_kernel<L: ContactLaw>(
+    law: &L,
+    dt: f64,
+    p: &Particles,
+    walls: &[Wall],
+    wall_pairs: &[(u16, u32)],
+    params: &[L::Params],
+    hist: &mut [L::History],
+    out: &mut [WallSlot],
+    sums: &mut [f64],
+) {
+    wall_pairs
+        .par_chunks(CHUNK)
+        .zip(params.par_chunks(CHUNK))
+        .zip(hist.par_chunks_mut(CHUNK))
+        .zip(out.par_chunks_mut(CHUNK))
+        .zip(sums.par_iter_mut())
+        .for_each(|((((pairs, params), hist), out), diss)| {
+            let mut d = 0.0;
+            for k in 0..pairs.len() {
+                let (wi, i) = (pairs[k].0 as usize, pairs[k].1 as usize);
+                let wall = &walls[wi];
+                let touch = match &wall.shape {
+                    WallShape::Plane { point, normal } => geom::sphere_plane(&p.pos[i], p.radius[i], point, normal),
+                    WallShape::Cylinder { center, axis, radius } => {
+                        geom::sphere_in_cylinder(&p.pos[i], p.radius[i], center, axis, *radius)
+                    }
+                };
+                let Some(t) = touch else {
+                    hist[k] = L::History::default();
+                    out[k] = WallSlot::default();
+                    continue;
+                };
+                let ca = t.normal * t.arm_a;
+                let vw = wall.surface_velocity(&t.normal);
+                let g = ContactGeom {
+                    normal: t.normal,
+                    overlap: t.overlap,
+                    vrel: p.vel[i] + p.omega[i].cross(&ca) - vw,
+                    omega_a: p.omega[i],
+                    omega_b: V3::zeros(),
+                };
+                let c = law.force(&params[k], &g, &mut hist[k], dt);
+                d += c.dissipated;
+                let mut torque = ca.cross(&c.force);
+                if L::MOMENTS {
+                    torque += c.moment;
+                }
+                out[k] = WallSlot {
+                    f: c.force,
+                    t: torque,
+                    vw,
+                    n: t.normal,
+                    touching: true,
+                };
+            }
+            *diss = d;
+        });
+}
+
+/// Force, radial force and contact count of each wall from the slots, in slot order;
+/// returns the work the walls did on the particles during the step (J).
+pub(super) fn wall_totals(walls: &mut [Wall], wall_pairs: &[(u16, u32)], out: &[WallSlot], dt: f64) -> f64 {
+    for wall in walls.iter_mut() {
+        wall.force = V3::zeros();
+        wall.radial_force = 0.0;
+        wall.contacts = 0;
+    }
+    let mut work = 0.0;
+    for (s, &(wi, _)) in out.iter().zip(wall_pairs) {
+        if !s.touching {
+            continue;
+        }
+        let wall = &mut walls[wi as usize];
+        wall.force -= s.f;
+        wall.radial_force -= s.f.dot(&s.n);
+        wall.contacts += 1;
+        work += s.f.dot(&s.vw) * dt;
+    }
+    work
+}

@@ -1,0 +1,482 @@
+//! The stages of one step as methods of the engine: the critical time step, the
+//! neighbour-list rebuild and its indexes, the pair and wall forces, the bond pass, the
+//! gather per particle and the integration.
+
+use super::kernels::*;
+use super::*;
+
+impl<L: ContactLaw> Simulation<L> {
+    /// Critical time step, s: the smallest over particles of `sqrt(m / k)` for
+    /// translation and `sqrt(I / (ks r^2))` for rotation, k the stiffest single contact
+    /// the particle can make (with any material in the scene, walls included), times
+    /// `sqrt(1 + beta^2) - beta` for a viscous damping ratio beta.
+    pub(super) fn estimate_critical_dt(&self, beta: f64, gamma: f64) -> f64 {
+        let p = &self.world.particles;
+        let mats = &self.world.materials;
+        // Partner bodies: the smallest and the largest particle of each material (the
+        // stiffness may grow with the partner's size, as in Hertz), and each wall.
+        let mut partners: Vec<(u16, f64, f64)> = Vec::new();
+        for k in 0..mats.len() as u16 {
+            let of_k = || (0..p.len()).filter(|&i| p.material[i] == k);
+            let smallest = of_k().min_by(|&a, &b| p.radius[a].total_cmp(&p.radius[b]));
+            let largest = of_k().max_by(|&a, &b| p.radius[a].total_cmp(&p.radius[b]));
+            for i in smallest.into_iter().chain(largest) {
+                partners.push((k, p.radius[i], p.mass[i]));
+            }
+        }
+        for w in &self.world.walls {
+            partners.push((w.material, f64::INFINITY, f64::INFINITY));
+        }
+        let rmin = p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        // Intact bonds add their stiffness to both particles (summed: a grain may carry
+        // many bonds, and they are stiffer than its contacts).
+        let (mut bond_tran, mut bond_rot) = (vec![0.0; p.len()], vec![0.0; p.len()]);
+        let bonds = &self.world.bonds;
+        for k in 0..bonds.len() {
+            if !bonds.intact[k] {
+                continue;
+            }
+            let (a, b) = (bonds.a[k] as usize, bonds.b[k] as usize);
+            let (ra, rb) = (p.radius[a], p.radius[b]);
+            for (i, r) in [(a, ra), (b, rb)] {
+                let (t, rot) = crate::solver::bond::stiffness(&bonds.spec[k], ra, rb, r);
+                bond_tran[i] += t;
+                bond_rot[i] += rot;
+            }
+        }
+        let mut dt = f64::INFINITY;
+        for i in 0..p.len() {
+            if p.is_fixed(i) {
+                continue;
+            }
+            let a = Body {
+                material: &mats[p.material[i] as usize],
+                radius: p.radius[i],
+                mass: p.mass[i],
+            };
+            let mut k = Stiffness::default();
+            for &(m, r, mass) in &partners {
+                let b = Body {
+                    material: &mats[m as usize],
+                    radius: r,
+                    mass,
+                };
+                let s = self.law.stiffness_bound(&self.law.params(&a, &b), 0.01 * rmin);
+                k.normal = k.normal.max(s.normal);
+                k.tangential = k.tangential.max(s.tangential);
+            }
+            let kt = k.normal.max(k.tangential) + bond_tran[i];
+            // Damping ratio of this particle's stiffest contact: the scene's ratio plus
+            // that of a mass-proportional dashpot gamma m (against a wall, m* = m).
+            let b = if kt > 0.0 {
+                beta + 0.5 * gamma * (p.mass[i] / kt).sqrt()
+            } else {
+                beta
+            };
+            let reduce = (1.0 + b * b).sqrt() - b;
+            if kt > 0.0 {
+                dt = dt.min((p.mass[i] / kt).sqrt() * reduce);
+            }
+            let k_rot = k.tangential * p.radius[i] * p.radius[i] + bond_rot[i];
+            if k_rot > 0.0 {
+                dt = dt.min((p.inertia[i] / k_rot).sqrt() * reduce);
+            }
+        }
+        dt
+    }
+
+    pub(super) fn rebuild(&mut self) {
+        let w = &self.world;
+        let p = &w.particles;
+        let mut pairs = std::mem::take(&mut self.pairs);
+        let old_pairs = pairs.clone();
+        detect::sphere_pairs(&mut self.grid, &p.pos, &p.radius, w.skin, &mut pairs);
+        // Carry histories over by a merge of the two sorted lists.
+        let mut hist = vec![L::History::default(); pairs.len()];
+        let mut k = 0;
+        for (slot, pr) in pairs.iter().enumerate() {
+            while k < old_pairs.len() && old_pairs[k] < *pr {
+                k += 1;
+            }
+            if k < old_pairs.len() && old_pairs[k] == *pr {
+                hist[slot] = self.pair_hist[k];
+            }
+        }
+        let mats = &w.materials;
+        let body = |i: usize| Body {
+            material: &mats[p.material[i] as usize],
+            radius: p.radius[i],
+            mass: p.mass[i],
+        };
+        self.pair_params = pairs
+            .par_iter()
+            .map(|&[i, j]| self.law.params(&body(i as usize), &body(j as usize)))
+            .collect();
+        self.pair_hist = hist;
+        self.pairs = pairs;
+        let n = p.len();
+
+        // Particle-wall candidates.
+        let mut wall_pairs = Vec::new();
+        for (wi, wall) in w.walls.iter().enumerate() {
+            for i in 0..n {
+                if wall.gap(&p.pos[i], p.radius[i]) < w.skin {
+                    wall_pairs.push((wi as u16, i as u32));
+                }
+            }
+        }
+        let mut whist = vec![L::History::default(); wall_pairs.len()];
+        let mut k = 0;
+        for (slot, pr) in wall_pairs.iter().enumerate() {
+            while k < self.wall_pairs.len() && self.wall_pairs[k] < *pr {
+                k += 1;
+            }
+            if k < self.wall_pairs.len() && self.wall_pairs[k] == *pr {
+                whist[slot] = self.wall_hist[k];
+            }
+        }
+        self.wall_params = wall_pairs
+            .iter()
+            .map(|&(wi, i)| {
+                let wall_body = Body {
+                    material: &mats[w.walls[wi as usize].material as usize],
+                    radius: f64::INFINITY,
+                    mass: f64::INFINITY,
+                };
+                self.law.params(&body(i as usize), &wall_body)
+            })
+            .collect();
+        self.wall_hist = whist;
+        self.wall_pairs = wall_pairs;
+
+        self.ref_pos.clone_from(&p.pos);
+        self.ref_radius.clone_from(&p.radius);
+        self.wall_ref.clone_from(&w.walls);
+        self.max_disp = 0.0;
+        self.needs_rebuild = false;
+        self.rebuilds += 1;
+        self.index_lists();
+    }
+
+    /// Everything derived from the pair and wall lists: per-particle adjacency (CSR,
+    /// slot order), output slots, per-chunk sums, the bond index.
+    pub(super) fn index_lists(&mut self) {
+        let n = self.world.particles.len();
+        self.pair_out.clear();
+        self.pair_out.resize(self.pairs.len(), PairSlot::default());
+        self.wall_out.clear();
+        self.wall_out.resize(self.wall_pairs.len(), WallSlot::default());
+        // Adjacency in slot order, so each particle sums its contacts in a fixed order.
+        self.adj_start.clear();
+        self.adj_start.resize(n + 1, 0);
+        for &[i, j] in &self.pairs {
+            self.adj_start[i as usize + 1] += 1;
+            self.adj_start[j as usize + 1] += 1;
+        }
+        for i in 0..n {
+            self.adj_start[i + 1] += self.adj_start[i];
+        }
+        self.adj.clear();
+        self.adj.resize(2 * self.pairs.len(), 0);
+        let mut fill: Vec<u32> = self.adj_start[..n].to_vec();
+        for (slot, &[i, j]) in self.pairs.iter().enumerate() {
+            self.adj[fill[i as usize] as usize] = slot as u32;
+            fill[i as usize] += 1;
+            self.adj[fill[j as usize] as usize] = slot as u32 | J_FLAG;
+            fill[j as usize] += 1;
+        }
+        self.wadj_start.clear();
+        self.wadj_start.resize(n + 1, 0);
+        for &(_, i) in &self.wall_pairs {
+            self.wadj_start[i as usize + 1] += 1;
+        }
+        for i in 0..n {
+            self.wadj_start[i + 1] += self.wadj_start[i];
+        }
+        self.wadj.clear();
+        self.wadj.resize(self.wall_pairs.len(), 0);
+        let mut fill: Vec<u32> = self.wadj_start[..n].to_vec();
+        for (slot, &(_, i)) in self.wall_pairs.iter().enumerate() {
+            self.wadj[fill[i as usize] as usize] = slot as u32;
+            fill[i as usize] += 1;
+        }
+        self.pair_sums.resize(self.pairs.len().div_ceil(CHUNK), 0.0);
+        self.wall_sums.resize(self.wall_pairs.len().div_ceil(CHUNK), 0.0);
+        self.particle_sums.resize(n.div_ceil(integrate::CHUNK), 0.0);
+        if !self.world.bonds.is_empty() {
+            self.index_bonds();
+        }
+    }
+
+    /// Largest distance any wall moved since the last rebuild, m.
+    pub(super) fn wall_drift(&self) -> f64 {
+        let mut d: f64 = 0.0;
+        for (w, r) in self.world.walls.iter().zip(&self.wall_ref) {
+            d = d.max(match (&w.shape, &r.shape) {
+                (WallShape::Plane { point, .. }, WallShape::Plane { point: p0, .. }) => (point - p0).norm(),
+                (
+                    WallShape::Cylinder { center, radius, .. },
+                    WallShape::Cylinder {
+                        center: c0, radius: r0, ..
+                    },
+                ) => (center - c0).norm() + (radius - r0).abs(),
+                _ => f64::INFINITY,
+            });
+        }
+        d
+    }
+
+    pub(super) fn rebuild_if_needed(&mut self) {
+        let skin = self.world.skin;
+        if self.needs_rebuild
+            || self.ref_pos.len() != self.world.particles.len()
+            || self.wall_ref.len() != self.world.walls.len()
+            || 2.0 * self.max_disp >= skin
+            || self.max_disp + self.wall_drift() >= skin
+        {
+            self.rebuild();
+        }
+    }
+
+    /// Pair and wall contact forces into their slots (one parallel region), then the
+    /// totals on each wall (sequential, in slot order).
+    pub(super) fn contact_forces(&mut self) {
+        let w = &mut self.world;
+        let (law, dt, p, walls) = (&self.law, w.dt, &w.particles, &w.walls);
+        let (pairs, pair_params, pair_hist, pair_out, pair_sums) = (
+            &self.pairs,
+            &self.pair_params,
+            &mut self.pair_hist,
+            &mut self.pair_out,
+            &mut self.pair_sums,
+        );
+        let (wall_pairs, wall_params, wall_hist, wall_out, wall_sums) = (
+            &self.wall_pairs,
+            &self.wall_params,
+            &mut self.wall_hist,
+            &mut self.wall_out,
+            &mut self.wall_sums,
+        );
+        let suppress = &self.suppress;
+        rayon::join(
+            || pair_kernel(law, dt, p, pairs, pair_params, pair_hist, pair_out, pair_sums, suppress),
+            || {
+                wall_kernel(
+                    law,
+                    dt,
+                    p,
+                    walls,
+                    wall_pairs,
+                    wall_params,
+                    wall_hist,
+                    wall_out,
+                    wall_sums,
+                )
+            },
+        );
+        self.dissipated += self.pair_sums.iter().sum::<f64>() + self.wall_sums.iter().sum::<f64>();
+        self.external_work += wall_totals(&mut w.walls, &self.wall_pairs, &self.wall_out, dt);
+        if !self.world.bonds.is_empty() {
+            self.bond_pass();
+        }
+    }
+
+    /// Per-particle bond lists (CSR, in bond order) and the pair slots whose contact
+    /// law an intact cohesive bond suspends; run when bonds or particles changed.
+    pub(super) fn index_bonds(&mut self) {
+        let n = self.world.particles.len();
+        let bonds = &self.world.bonds;
+        self.badj_start.clear();
+        self.badj.clear();
+        self.bond_out.clear();
+        self.bond_out
+            .resize(bonds.len(), crate::solver::bond::BondOut::default());
+        self.bond_sums.resize(bonds.len().div_ceil(CHUNK), 0.0);
+        if !bonds.is_empty() {
+            self.badj_start.resize(n + 1, 0);
+            for k in 0..bonds.len() {
+                self.badj_start[bonds.a[k] as usize + 1] += 1;
+                self.badj_start[bonds.b[k] as usize + 1] += 1;
+            }
+            for i in 0..n {
+                self.badj_start[i + 1] += self.badj_start[i];
+            }
+            self.badj.resize(2 * bonds.len(), 0);
+            let mut fill: Vec<u32> = self.badj_start[..n].to_vec();
+            for k in 0..bonds.len() {
+                let (a, b) = (bonds.a[k] as usize, bonds.b[k] as usize);
+                self.badj[fill[a] as usize] = k as u32;
+                fill[a] += 1;
+                self.badj[fill[b] as usize] = k as u32 | J_FLAG;
+                fill[b] += 1;
+            }
+        }
+        self.bonds_indexed = bonds.len();
+        self.mark_suppressed();
+    }
+
+    /// Pair slots with an intact cohesive bond (a merge of two sorted lists).
+    pub(super) fn mark_suppressed(&mut self) {
+        let bonds = &self.world.bonds;
+        let mut cohesive: Vec<[u32; 2]> = (0..bonds.len())
+            .filter(|&k| bonds.intact[k] && bonds.spec[k].law == crate::solver::bond::BondLaw::Cohesive)
+            .map(|k| [bonds.a[k], bonds.b[k]])
+            .collect();
+        self.suppress.clear();
+        if cohesive.is_empty() {
+            return;
+        }
+        cohesive.sort_unstable();
+        self.suppress.resize(self.pairs.len(), false);
+        let mut k = 0;
+        for (slot, pr) in self.pairs.iter().enumerate() {
+            while k < cohesive.len() && cohesive[k] < *pr {
+                k += 1;
+            }
+            self.suppress[slot] = k < cohesive.len() && cohesive[k] == *pr;
+        }
+    }
+
+    /// Bond forces into their slots (parallel, one slot per bond), then the breaks in
+    /// bond order (sequential: the log and the energy ledger are deterministic).
+    pub(super) fn bond_pass(&mut self) {
+        if self.bonds_indexed != self.world.bonds.len() || self.badj_start.len() != self.world.particles.len() + 1 {
+            self.index_bonds();
+        }
+        let w = &mut self.world;
+        let (p, dt) = (&w.particles, w.dt);
+        let bonds = &mut w.bonds;
+        let (a, b, spec, intact) = (&bonds.a, &bonds.b, &bonds.spec, &bonds.intact);
+        bonds
+            .state
+            .par_chunks_mut(CHUNK)
+            .zip(self.bond_out.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, (state, out))| {
+                for k in 0..state.len() {
+                    let g = c * CHUNK + k;
+                    if !intact[g] {
+                        out[k] = crate::solver::bond::BondOut::default();
+                        continue;
+                    }
+                    let (i, j) = (a[g] as usize, b[g] as usize);
+                    let pair = crate::solver::bond::Pair {
+                        xa: p.pos[i],
+                        xb: p.pos[j],
+                        ra: p.radius[i],
+                        rb: p.radius[j],
+                        va: p.vel[i],
+                        vb: p.vel[j],
+                        wa: p.omega[i],
+                        wb: p.omega[j],
+                    };
+                    let before = state[k];
+                    out[k] = crate::solver::bond::advance(&spec[g], &mut state[k], &pair, dt);
+                    if out[k].broke.is_some() {
+                        // Keep what it held for the energy ledger (below).
+                        state[k] = before;
+                    }
+                }
+            });
+        let mut any_cohesive_broke = false;
+        for k in 0..bonds.len() {
+            let Some(mode) = self.bond_out[k].broke else {
+                continue;
+            };
+            let (i, j) = (bonds.a[k] as usize, bonds.b[k] as usize);
+            // The energy the bond held is released (counted as dissipated).
+            self.dissipated +=
+                crate::solver::bond::elastic_energy(&bonds.spec[k], &bonds.state[k], p.radius[i], p.radius[j]);
+            bonds.state[k] = crate::solver::bond::BondState::default();
+            bonds.intact[k] = false;
+            any_cohesive_broke |= bonds.spec[k].law == crate::solver::bond::BondLaw::Cohesive;
+            let x = self.bond_out[k].point;
+            bonds.breaks.push(crate::solver::bond::BreakEvent {
+                step: w.step,
+                time: w.time,
+                position: [x.x, x.y, x.z],
+                ids: [p.id[i], p.id[j]],
+                mode,
+                stresses: self.bond_out[k].stresses,
+            });
+        }
+        if any_cohesive_broke {
+            self.mark_suppressed();
+        }
+    }
+
+    /// Net force and torque on every particle (parallel, fixed order).
+    pub(super) fn gather(&mut self) {
+        let slots = Slots {
+            gravity: self.world.gravity,
+            badj_start: &self.badj_start,
+            badj: &self.badj,
+            bond_out: &self.bond_out,
+            adj_start: &self.adj_start,
+            adj: &self.adj,
+            pair_out: &self.pair_out,
+            wadj_start: &self.wadj_start,
+            wadj: &self.wadj,
+            wall_out: &self.wall_out,
+        };
+        let p = &mut self.world.particles;
+        p.force
+            .par_chunks_mut(CHUNK)
+            .zip(p.torque.par_chunks_mut(CHUNK))
+            .zip(p.mass.par_chunks(CHUNK))
+            .enumerate()
+            .for_each(|(c, ((force, torque), mass))| {
+                for k in 0..force.len() {
+                    (force[k], torque[k]) = slots.net(c * CHUNK + k, mass[k]);
+                }
+            });
+    }
+
+    /// Integrate (gathering the forces first when `gather`), move walls, advance time.
+    pub(super) fn integrate(&mut self, gather: bool) {
+        let slots = Slots {
+            gravity: self.world.gravity,
+            badj_start: &self.badj_start,
+            badj: &self.badj,
+            bond_out: &self.bond_out,
+            adj_start: &self.adj_start,
+            adj: &self.adj,
+            pair_out: &self.pair_out,
+            wadj_start: &self.wadj_start,
+            wadj: &self.wadj,
+            wall_out: &self.wall_out,
+        };
+        let w = &mut self.world;
+        let (dt, alpha) = (w.dt, w.local_damping);
+        let (disp, diss) = if gather {
+            let net = |i: usize, m: f64, f: &mut V3, t: &mut V3| (*f, *t) = slots.net(i, m);
+            integrate::leapfrog(
+                &mut w.particles,
+                dt,
+                alpha,
+                &self.ref_pos,
+                &self.ref_radius,
+                &mut self.particle_sums,
+                net,
+            )
+        } else {
+            let keep = |_: usize, _: f64, _: &mut V3, _: &mut V3| {};
+            integrate::leapfrog(
+                &mut w.particles,
+                dt,
+                alpha,
+                &self.ref_pos,
+                &self.ref_radius,
+                &mut self.particle_sums,
+                keep,
+            )
+        };
+        self.max_disp = disp;
+        self.dissipated += diss;
+        for wall in &mut w.walls {
+            wall.advance(dt);
+        }
+        w.time += dt;
+        w.step += 1;
+    }
+}
