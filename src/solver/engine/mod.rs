@@ -454,7 +454,6 @@ impl<L: ContactLaw> Simulation<L> {
         sim.load_state(bytes)?;
         Ok(sim)
     }
-
 }
 
 /// Read-only view of the contact slots for gathering per particle.
@@ -462,6 +461,6 @@ impl<L: ContactLaw> Simulation<L> {
 #[cfg(test)]
 mod tests;
 
-mod pipeline;
-mod kernels;
 mod api;
+mod kernels;
+mod pipeline;

@@ -76,8 +76,7 @@ fn a_saved_state_continues_bit_for_bit() {
         m.poisson = Some(0.3);
     }
     let mut h =
-        crate::compile::build::simulation::<crate::solver::contact::hertz::HertzMindlin>(&hs, Path::new("."))
-            .unwrap();
+        crate::compile::build::simulation::<crate::solver::contact::hertz::HertzMindlin>(&hs, Path::new(".")).unwrap();
     assert!(h.load_state(&saved).unwrap_err().contains("law"));
     assert!(b.load_state(&saved[..saved.len() / 2]).is_err());
 }

@@ -1,0 +1,80 @@
+use super::*;
+
+fn record(solver: Solver, scene: &str, k: usize, q_scale: f64) -> RunRecord {
+    let n = 200;
+    let mut c = Curve::default();
+    for i in 0..n {
+        let x = 0.2 * (i + 1) as f64 / n as f64;
+        c.eps_a.push(x);
+        let q = q_scale * 1e6 * (1.0 - (-x / 0.01).exp());
+        c.q.push(q);
+        c.p.push(1e6 + q / 3.0);
+        c.eps_v.push(0.1 * x);
+        c.e.push(0.8 - 0.1 * x);
+    }
+    let metrics = analysis::metrics(&c, &analysis::Options::default()).map_err(|e| e.to_string());
+    RunRecord {
+        dir: PathBuf::from(format!("{scene}/{}-r{k}", solver.name())),
+        solver,
+        scene: scene.into(),
+        scene_hash: String::new(),
+        replica: Some(k),
+        code_version: None,
+        particles: 1,
+        dt: 1.0,
+        steps: 1,
+        wall_time_s: 1.0,
+        strain_rate: 1.0,
+        inertial_number: None,
+        curve: c,
+        metrics,
+    }
+}
+
+#[test]
+fn the_rule_uses_tolerance_plus_spread() {
+    let t = Tolerances::default();
+    // peak q: 5% tolerance. Equal means pass; 10% apart without spread fails.
+    let c = judge("s", "peak_q", Solver::Rust, Solver::Yade, &[1.0], &[1.04], &t).unwrap();
+    assert!(c.pass && !c.spread_limited);
+    let c = judge("s", "peak_q", Solver::Rust, Solver::Yade, &[1.0], &[1.10], &t).unwrap();
+    assert!(!c.pass);
+    // The same 10% with a replica spread of 0.1 in each code (n = 3): 2 * 0.0816
+    // = 0.163 of spread, so it passes and is marked as limited by the spread.
+    let c = judge(
+        "s",
+        "peak_q",
+        Solver::Rust,
+        Solver::Yade,
+        &[0.9, 1.0, 1.1],
+        &[1.0, 1.1, 1.2],
+        &t,
+    )
+    .unwrap();
+    assert!((c.spread - 2.0 * (2.0f64 * 0.01 / 3.0).sqrt()).abs() < 1e-12);
+    assert!(c.pass && c.spread_limited);
+}
+
+#[test]
+fn a_weaker_code_fails_on_peak_q_and_is_named() {
+    let runs = vec![
+        record(Solver::Rust, "a", 0, 1.0),
+        record(Solver::Rust, "a", 1, 1.01),
+        record(Solver::Liggghts, "a", 0, 0.8),
+        record(Solver::Liggghts, "a", 1, 0.81),
+    ];
+    let cmp = judge_runs(runs, Tolerances::default(), Vec::new());
+    assert_eq!(cmp.exit_code(), 1);
+    let failed: Vec<&Check> = cmp.checks.iter().filter(|c| !c.pass).collect();
+    assert!(failed
+        .iter()
+        .any(|c| c.metric == "peak_q" && c.a == Solver::Rust && c.b == Solver::Liggghts));
+    // e, p' and the strain at the peak are the same: they pass.
+    assert!(cmp.checks.iter().any(|c| c.metric == "e_cs" && c.pass));
+}
+
+#[test]
+fn parallel_keeps_task_order() {
+    let out = parallel((0..50).collect(), 3, |i: usize| i * i);
+    assert_eq!(out, (0..50).map(|i| i * i).collect::<Vec<_>>());
+}
