@@ -3,6 +3,7 @@
 
 use super::*;
 
+/// Read-only view of the contact slots for gathering per particle.
 pub(super) struct Slots<'a> {
     pub(super) gravity: V3,
     pub(super) badj_start: &'a [u32],

@@ -456,8 +456,6 @@ impl<L: ContactLaw> Simulation<L> {
     }
 }
 
-/// Read-only view of the contact slots for gathering per particle.
-
 #[cfg(test)]
 mod tests;
 

@@ -1,0 +1,248 @@
+//! The triaxial columns and summaries, and the prepared specimen a preparation
+//! leaves.
+
+use super::*;
+
+/// Columns of a triaxial `series.csv`.
+pub const TRIAXIAL_COLUMNS: &[&str] = &[
+    "stage",
+    "step",
+    "time",
+    "eps_a",
+    "eps_v",
+    "sigma_a",
+    "sigma_r",
+    "p",
+    "q",
+    "porosity",
+    "void_ratio",
+    "coordination",
+    "mechanical_coordination",
+    "unbalanced",
+    "lw_p",
+    "lw_q",
+    "height",
+    "radius",
+    "kinetic",
+    "hydrate_saturation",
+    "bonds",
+    "void_ratio_interior",
+];
+
+/// What a triaxial run adds to `summary.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct TriaxialSummary {
+    /// The run's general figures (the same keys as a plain run's summary).
+    #[serde(flatten)]
+    pub run: Summary,
+    /// Porosity at the end of preparation (whole specimen).
+    pub porosity_prepared: f64,
+    /// Steps the growth paused for the grains to rearrange (wall stress above half
+    /// the cap); equal to `growth_steps` when the packing jammed.
+    pub growth_held_steps: u64,
+    /// Height and radius of the prepared specimen (the walls of `prepared.csv`), m.
+    pub prepared_walls: [f64; 2],
+    /// Porosity after consolidation (whole specimen).
+    pub porosity_consolidated: f64,
+    /// Porosity after consolidation inside a cylinder two mean diameters clear of the
+    /// walls and platens (NaN when the specimen cannot hold one): PFC's measurement
+    /// region, the reading of the paper's porosities.
+    pub porosity_interior_consolidated: f64,
+    /// Axial and radial stress at the end of consolidation, Pa.
+    pub consolidated_stresses: [f64; 2],
+    /// Steps of each stage: preparation, consolidation, shear.
+    pub stage_steps: [u64; 3],
+    /// Axial strain rate of the shear, 1/s.
+    pub strain_rate: f64,
+    /// Inertial number of the shear, rate d_mean sqrt(rho / sigma'o).
+    pub inertial_number: f64,
+    /// Critical-state void ratio inside the interior region (mean of the series'
+    /// `void_ratio_interior` over the metrics' critical-state window; NaN when the
+    /// specimen holds no interior region). `metrics.e_cs` is the whole specimen's.
+    pub e_cs_interior: f64,
+    /// Metrics of the shear curve.
+    pub metrics: Option<crate::record::analysis::TestMetrics>,
+    /// Why the metrics could not be computed, if so.
+    pub metrics_error: Option<String>,
+    /// The hydrate placed after consolidation, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hydrate: Option<crate::study::protocol::hydrate::HydrateSummary>,
+    /// Bond counts at the end, if there were bonds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bonds: Option<BondCounts>,
+    /// The dissociation stage, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dissociation: Option<DissociationSummary>,
+}
+
+/// Bonds at the end of a run.
+#[derive(Clone, Debug, Serialize)]
+pub struct BondCounts {
+    /// Bonds made.
+    pub made: usize,
+    /// Still intact.
+    pub intact: usize,
+    /// Broken in tension and in shear.
+    pub broken: [usize; 2],
+    /// Removed with a dissolved hydrate particle.
+    pub removed: usize,
+}
+
+impl BondCounts {
+    pub(super) fn of(b: &crate::solver::bond::Bonds) -> BondCounts {
+        let tension = b
+            .breaks
+            .iter()
+            .filter(|x| x.mode == crate::solver::bond::BreakMode::Tension)
+            .count();
+        BondCounts {
+            made: b.len() + b.removed,
+            intact: b.intact_count(),
+            broken: [tension, b.breaks.len() - tension],
+            removed: b.removed,
+        }
+    }
+}
+
+/// What happened during dissociation.
+#[derive(Clone, Debug, Serialize)]
+pub struct DissociationSummary {
+    /// `cs`, `zs` or `k0`.
+    pub boundary: crate::compile::scene::Boundary,
+    /// Deviatoric stress asked for and reached at the start, Pa.
+    pub deviatoric: [f64; 2],
+    /// Axial and radial stress at the start and at the end, Pa.
+    pub stresses: [[f64; 2]; 2],
+    /// Axial and volumetric strain (from the start of the shear) at the start and end.
+    pub strains: [[f64; 2]; 2],
+    /// Mineral void ratio at the start and at the end.
+    pub void_ratio: [f64; 2],
+    /// Whether the deviatoric strain ran away (more than `failure_strain`): failure.
+    pub failed: bool,
+    /// Steps of the stage.
+    pub steps: u64,
+}
+
+pub(super) fn triaxial_row(
+    stage: crate::study::protocol::Stage,
+    e: &dyn Engine,
+    reference: &crate::study::measure::Reference,
+) -> Vec<f64> {
+    let w = e.world();
+    let contacts = e.contacts();
+    let st = crate::study::measure::triaxial_state(
+        w,
+        &contacts,
+        crate::study::protocol::TOP,
+        crate::study::protocol::BOTTOM,
+        crate::study::protocol::CYLINDER,
+        reference,
+    );
+    let Ok(st) = st else {
+        return vec![f64::NAN; TRIAXIAL_COLUMNS.len()];
+    };
+    let lw = crate::study::measure::love_weber(&contacts, &w.particles, st.volume);
+    let lw_p = (lw[0][0] + lw[1][1] + lw[2][2]) / 3.0;
+    let lw_q = lw[2][2] - 0.5 * (lw[0][0] + lw[1][1]);
+    vec![
+        stage as u8 as f64,
+        w.step as f64,
+        w.time,
+        st.eps_a,
+        st.eps_v,
+        st.sigma_a,
+        st.sigma_r,
+        st.p,
+        st.q,
+        st.porosity,
+        st.void_ratio,
+        st.coordination,
+        st.mechanical_coordination,
+        e.unbalanced_force_ratio(),
+        lw_p,
+        lw_q,
+        st.height,
+        st.radius,
+        e.energies().kinetic,
+        match w.hydrate_material {
+            Some(m) => {
+                let vh = w.particles.volume_where(|k| k == m);
+                vh / (st.volume * st.porosity)
+            }
+            None => 0.0,
+        },
+        w.bonds.intact_count() as f64,
+        crate::study::measure::interior_void_ratio(
+            w,
+            crate::study::protocol::BOTTOM,
+            crate::study::protocol::TOP,
+            crate::study::protocol::CYLINDER,
+        ),
+    ]
+}
+
+/// Run the triaxial protocol of a scene: prepare, consolidate, shear; `series.csv`
+/// grows as the run goes.
+pub fn run_triaxial(loaded: &LoadedScene, opts: &RunOptions) -> Result<TriaxialSummary, RunError> {
+    match with_threads(opts.threads, || triaxial::run(loaded, opts, false, None))?? {
+        Outcome::Done(s) => Ok(*s),
+        Outcome::Prepared(_) => unreachable!("the whole protocol was asked for"),
+    }
+}
+
+/// Only the preparation stage of a triaxial scene: writes `series.csv` (stage 0),
+/// `prepared.csv` and `prepared.json` in `opts.out_dir`. The decks of the other codes
+/// start from this specimen.
+pub fn prepare_triaxial(loaded: &LoadedScene, opts: &RunOptions) -> Result<Prepared, RunError> {
+    match with_threads(opts.threads, || triaxial::run(loaded, opts, true, None))?? {
+        Outcome::Prepared(p) => Ok(p),
+        Outcome::Done(_) => unreachable!("only the preparation was asked for"),
+    }
+}
+
+/// The prepared specimen of a triaxial scene (`prepared.json`, beside `prepared.csv`).
+#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
+pub struct Prepared {
+    /// Scene name and hash (as in `summary.json`).
+    pub scene: String,
+    /// SHA-256 of the scene.
+    pub scene_hash: String,
+    /// Grains.
+    pub count: usize,
+    /// Height (top platen; the bottom one is at z = 0) and cylinder radius, m.
+    pub height: f64,
+    /// Cylinder radius, m.
+    pub radius: f64,
+    /// Time step of the run, s.
+    pub dt: f64,
+    /// Porosity reached.
+    pub porosity: f64,
+    /// Steps the growth paused (see `TriaxialSummary::growth_held_steps`).
+    pub growth_held_steps: u64,
+}
+
+/// Read `prepared.json` and `prepared.csv` of a finished preparation in `dir`.
+pub fn read_prepared(dir: &Path) -> Result<(Prepared, Vec<crate::compile::packing::PackingRow>), RunError> {
+    let err = |msg: String| RunError::Prepared {
+        dir: dir.display().to_string(),
+        msg,
+    };
+    let info = dir.join("prepared.json");
+    let text = std::fs::read_to_string(&info).map_err(|e| err(format!("cannot read {}: {e}", info.display())))?;
+    let p: Prepared = serde_json::from_str(&text).map_err(|e| err(format!("{}: {e}", info.display())))?;
+    let rows = crate::compile::packing::read(&dir.join("prepared.csv")).map_err(|e| err(e.to_string()))?;
+    if rows.len() != p.count {
+        return Err(err(format!(
+            "prepared.csv has {} grains, prepared.json says {}",
+            rows.len(),
+            p.count
+        )));
+    }
+    if !(p.height > 0.0 && p.radius > 0.0 && p.height.is_finite() && p.radius.is_finite()) {
+        return Err(err(format!(
+            "height {} m and radius {} m must be positive and finite",
+            p.height, p.radius
+        )));
+    }
+    Ok((p, rows))
+}

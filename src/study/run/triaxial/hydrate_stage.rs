@@ -1,0 +1,116 @@
+//! Stage 2b: the hydrate grown in the consolidated specimen, and its warnings.
+
+use super::*;
+
+/// Stage 2b: the hydrate of `h` in the consolidated specimen.
+pub(super) fn hydrate(
+    ctx: &mut Ctx,
+    scene: &crate::compile::scene::Scene,
+    t: &crate::compile::scene::TriaxialCfg,
+    h: &crate::compile::scene::HydrateCfg,
+) -> Result<(), RunError> {
+    use crate::compile::scene::Habit;
+    ctx.progress.update("hydrate", 0.0, "placing");
+    let [prepared_height, prepared_radius] = ctx.prog.prepared_walls;
+    let initial_pore =
+        ctx.prog.porosity_prepared * std::f64::consts::PI * prepared_radius * prepared_radius * prepared_height;
+    let target = t.confining;
+    let summary = match h.habit {
+        Habit::Distributed => {
+            let Ctx {
+                e,
+                series,
+                series_path,
+                guards,
+                prog,
+                ..
+            } = &mut *ctx;
+            let mut row_error = None;
+            let reference = prog.reference;
+            let s = pr::hydrate::place_distributed(e.as_mut(), scene, t, h, &prog.servo, target, initial_pore, |e| {
+                e.compute_forces();
+                if row_error.is_none() {
+                    row_error = guarded_row(series, series_path, guards, Stage::Hydrate, e, &reference).err();
+                }
+                e.advance();
+            })?;
+            if let Some(err) = row_error {
+                return Err(err);
+            }
+            s
+        }
+        Habit::Patchy => {
+            let (s, clusters) = pr::hydrate::place_patchy(ctx.e.as_mut(), h)?;
+            let path = ctx.saver.dir.join("clusters.csv");
+            let mut text = String::from("cluster,id\n");
+            for (c, ids) in clusters.iter().enumerate() {
+                for id in ids {
+                    text += &format!("{c},{id}\n");
+                }
+            }
+            std::fs::write(&path, text).map_err(io_err(&path))?;
+            s
+        }
+    };
+    ctx.e.compute_forces();
+    ctx.row(Stage::Hydrate)?;
+    // The shear's strains count from the specimen with its hydrate.
+    if let Ok(s) = pr::state(ctx.e.as_ref(), &ctx.prog.reference) {
+        ctx.prog.reference = Reference::at(&s);
+    }
+    ctx.e.advance();
+    ctx.progress.update("hydrate", 1.0, "done");
+    ctx.progress.stage_done();
+    hydrate_warnings(&mut ctx.prog.warnings, h, &summary);
+    ctx.prog.hydrate = Some(summary);
+    Ok(())
+}
+
+/// Mean of `y` over the samples with `x >= from` (NaN when none, or any is NaN).
+pub(super) fn mean_from(x: &[f64], y: &[f64], from: f64) -> f64 {
+    let v: Vec<f64> = x.iter().zip(y).filter(|(a, _)| **a >= from).map(|(_, b)| *b).collect();
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// Loud warnings when the hydrate placed is far from the hydrate asked for.
+pub(super) fn hydrate_warnings(
+    list: &mut Vec<String>,
+    h: &crate::compile::scene::HydrateCfg,
+    s: &crate::study::protocol::hydrate::HydrateSummary,
+) {
+    use crate::compile::scene::Habit;
+    let asked = h.saturation;
+    match h.habit {
+        Habit::Patchy => {
+            let got = s.cluster_fraction;
+            if (got - asked).abs() > 0.1 * asked + 0.02 {
+                super::super::warn(
+                    list,
+                    format!(
+                        "patchy hydrate: {:.3} of the grains are in clusters, hydrate.saturation = {asked} was asked \
+                         ({} clusters of sizes {:?}): the clusters could not grow to their size",
+                        got,
+                        s.cluster_sizes.len(),
+                        s.cluster_sizes
+                    ),
+                );
+            }
+        }
+        Habit::Distributed => {
+            if s.particles > 0 && s.free as f64 > 0.05 * s.particles as f64 {
+                super::super::warn(
+                    list,
+                    format!(
+                        "distributed hydrate: {} of the {} hydrate particles touch nothing after the growth and the \
+                         move to contact, so they carry no bond (saturation {:.3} of the pore volume at placement)",
+                        s.free, s.particles, s.saturation_reached
+                    ),
+                );
+            }
+        }
+    }
+}
