@@ -5,7 +5,7 @@
 //! happens once, when the scene is compiled ([`crate::compile::build`]); the step loop
 //! has no virtual call per contact.
 
-use crate::solver::contact::{ContactLaw, LawConfig};
+use crate::solver::contact::{Body, ContactLaw, LawConfig, Material, Stiffness};
 use crate::solver::engine::{Engine, Invalid, Simulation, StepRule, World};
 
 macro_rules! register_laws {
@@ -31,6 +31,26 @@ macro_rules! register_laws {
         pub fn build_engine(law: LawName, cfg: &LawConfig, world: World, rule: StepRule) -> Result<Box<dyn Engine>, Invalid> {
             match law {
                 $(LawName::$variant => Ok(Box::new(Simulation::<$ty>::new(<$ty as ContactLaw>::new(cfg), world, rule)?))),+
+            }
+        }
+
+        /// Check `m` against the needs of `law` (`is_wall`: a wall's material); errors
+        /// name the field (relative to the material) and the allowed range.
+        pub fn check_material(law: LawName, cfg: &LawConfig, m: &Material, is_wall: bool) -> Result<(), (&'static str, f64, &'static str)> {
+            match law {
+                $(LawName::$variant => <$ty as ContactLaw>::new(cfg).check_material(m, is_wall)),+
+            }
+        }
+
+        /// The stiffness of a contact between `a` and `b` under `law` at `overlap` (m),
+        /// from the law's own parameters and bound: for controllers (the servo) that
+        /// need a contact stiffness before an engine exists.
+        pub fn contact_stiffness(law: LawName, cfg: &LawConfig, a: &Body, b: &Body, overlap: f64) -> Stiffness {
+            match law {
+                $(LawName::$variant => {
+                    let l = <$ty as ContactLaw>::new(cfg);
+                    l.stiffness_bound(&l.params(a, b), overlap)
+                }),+
             }
         }
 

@@ -178,3 +178,35 @@ fn unreadable_output_is_named() {
     assert!(err.contains("reference-series.csv"), "{err}");
     assert!(err.contains(&out.join("liggghts.log").display().to_string()), "{err}");
 }
+
+#[test]
+fn a_constant_servo_gain_reaches_both_decks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/tiny-gamma.toml");
+    let text = std::fs::read_to_string(golden).unwrap();
+    let text = text.replace("[triaxial]\n", "[triaxial]\nservo_velocity_gain = 2e-9\n");
+    let scene = tmp.path().join("gain.toml");
+    std::fs::write(&scene, text).unwrap();
+    for (code, file, lines) in [
+        ("yade", "deck.py", &["    g = 2e-9  # constant gain G"][..]),
+        (
+            "liggghts",
+            "in.deck",
+            &["variable        gtop equal 2e-9\n", "variable        gcyl equal 2e-9\n"][..],
+        ),
+    ] {
+        let out = tmp.path().join(code);
+        hydem(120)
+            .args(["deck", code])
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .assert()
+            .success();
+        let deck = std::fs::read_to_string(out.join(file)).unwrap();
+        for l in lines {
+            assert!(deck.contains(l), "{code}: `{}` not in the deck", l.trim());
+        }
+        assert!(!deck.contains("servo.gain"), "{code}: template text left in the deck");
+    }
+}

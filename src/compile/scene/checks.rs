@@ -283,6 +283,9 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
             range("triaxial.consolidation_friction", mu, 0.0, 10.0, false, false, "")?;
         }
         range("triaxial.servo_gain", t.servo_gain, 0.0, 1.0, true, true, "")?;
+        if let Some(g) = t.servo_velocity_gain {
+            range("triaxial.servo_velocity_gain", g, 0.0, 1.0, true, false, "m/s/Pa")?;
+        }
         range(
             "triaxial.servo_max_velocity",
             t.servo_max_velocity,

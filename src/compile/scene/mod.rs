@@ -203,9 +203,14 @@ pub struct TriaxialCfg {
     pub consolidation_friction: Option<f64>,
     /// Isotropic confining stress sigma'o, Pa.
     pub confining: f64,
-    /// Servo gain alpha, (0, 1).
+    /// Servo gain alpha, (0, 1): the gain G = alpha A / (k Nc dt) follows the wall's
+    /// contacts (PFC's form).
     #[serde(default = "half")]
     pub servo_gain: f64,
+    /// A constant servo gain G, m/s/Pa, (0, 1], as LIGGGHTS and PFC users write it;
+    /// when given it replaces the alpha form (`servo_gain`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub servo_velocity_gain: Option<f64>,
     /// Integral gain kappa of the servo, per step, [0, 0.1]: 0 is PFC's proportional
     /// servo; kappa > 0 removes its steady lag (see `protocol::Servo`).
     #[serde(default)]

@@ -400,6 +400,9 @@ struct DampingCtx {
 #[derive(Serialize)]
 struct ServoCtx {
     alpha: f64,
+    /// The constant gain G, m/s/Pa (`triaxial.servo_velocity_gain`), if given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gain: Option<f64>,
     max_velocity: f64,
     k_contact: f64,
     integral: f64,
@@ -524,8 +527,8 @@ fn triaxial_context(
     let (rate, _) = crate::study::protocol::shear_rate(scene, t, &radii);
     let dt = prepared.dt;
     let r_mean = radii.iter().sum::<f64>() / radii.len().max(1) as f64;
-    let k_contact = crate::study::protocol::wall_contact_stiffness(scene, &t.material, &t.wall_material)
-        .map_err(|e| unsupported(code, e.to_string()))?;
+    let k_contact =
+        crate::study::protocol::wall_contact_stiffness(scene, t).map_err(|e| unsupported(code, e.to_string()))?;
     let (h, r) = (prepared.height, prepared.radius);
     Ok(TriaxialCtx {
         kind: "triaxial",
@@ -567,6 +570,7 @@ fn triaxial_context(
         confining: t.confining,
         servo: ServoCtx {
             alpha: t.servo_gain,
+            gain: t.servo_velocity_gain,
             max_velocity: t.servo_max_velocity,
             k_contact,
             integral: t.servo_integral,

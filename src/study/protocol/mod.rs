@@ -17,10 +17,10 @@ pub mod hydrate;
 use crate::compile::build::build_engine;
 use crate::compile::build::EngineError;
 use crate::compile::generate;
-use crate::compile::scene::{
-    invalid, CylinderCfg, ParticleCfg, PlaneCfg, Scene, SceneError, StiffnessRule, TriaxialCfg, WallCfg,
-};
+use crate::compile::scene::{invalid, CylinderCfg, ParticleCfg, PlaneCfg, Scene, SceneError, TriaxialCfg, WallCfg};
+use crate::solver::contact::Body;
 use crate::solver::engine::{Engine, World};
+use crate::solver::registry;
 use crate::study::measure::{self, Reference, TriaxialState};
 use crate::V3;
 use std::f64::consts::PI;
@@ -184,22 +184,56 @@ pub fn count_for_porosity(g: &crate::compile::scene::GenerateCfg, n: f64, v: f64
     count.max(1)
 }
 
-/// Stiffness of one particle-wall contact for the servo gain, N/m.
-pub fn wall_contact_stiffness(scene: &Scene, grain: &str, wall: &str) -> Result<f64, SceneError> {
-    let kn = |name: &str| {
-        scene.material(name).and_then(|m| m.kn).ok_or_else(|| {
+/// Overlap, as a fraction of the grain radius, at which the servo takes the stiffness
+/// of a law whose stiffness grows with overlap (Hertz-Mindlin): about the overlap of a
+/// 0.2 mm quartz grain pressed on a wall at 1 MPa. Linear laws do not depend on it.
+pub const SERVO_OVERLAP: f64 = 1e-3;
+
+/// Stiffness of one particle-wall contact for the servo gain, N/m: the law's normal
+/// stiffness ([`registry::contact_stiffness`]) between a grain of the mean radius
+/// and the wall, at [`SERVO_OVERLAP`].
+pub fn wall_contact_stiffness(scene: &Scene, t: &TriaxialCfg) -> Result<f64, SceneError> {
+    let (grain, wall) = (t.material.as_str(), t.wall_material.as_str());
+    let cfg = crate::compile::build::law_config(scene);
+    let law = scene.contact.law;
+    let mut mats = Vec::new();
+    for (name, is_wall) in [(grain, false), (wall, true)] {
+        let m = scene
+            .material(name)
+            .map(crate::compile::build::material_of)
+            .ok_or_else(|| {
+                invalid(
+                    format!("material `{name}`"),
+                    "missing",
+                    "in [[materials]] (the triaxial servo reads it)",
+                )
+            })?;
+        registry::check_material(law, &cfg, &m, is_wall).map_err(|(field, value, allowed)| {
+            let value = if value.is_nan() {
+                "missing".to_string()
+            } else {
+                value.to_string()
+            };
             invalid(
-                format!("material `{name}`.kn"),
-                "missing",
-                "given for the triaxial servo",
+                format!("material `{name}`.{field}"),
+                value,
+                format!("{allowed}, for the triaxial servo"),
             )
-        })
+        })?;
+        mats.push(m);
+    }
+    let r = 0.25 * (t.diameter_min + t.diameter_max);
+    let a = Body {
+        material: &mats[0],
+        radius: r,
+        mass: mats[0].density * 4.0 / 3.0 * PI * r * r * r,
     };
-    let (kg, kw) = (kn(grain)?, kn(wall)?);
-    Ok(match scene.contact.stiffness_rule {
-        StiffnessRule::Ball => kg * kw / (kg + kw),
-        StiffnessRule::Contact => kw,
-    })
+    let b = Body {
+        material: &mats[1],
+        radius: f64::INFINITY,
+        mass: f64::INFINITY,
+    };
+    Ok(registry::contact_stiffness(law, &cfg, &a, &b, SERVO_OVERLAP * r).normal)
 }
 
 /// The servo of the top platen and the cylinder: PFC's proportional law with an
@@ -211,8 +245,10 @@ pub fn wall_contact_stiffness(scene: &Scene, grain: &str, wall: &str) -> Result<
 /// 1 / (alpha kappa) steps.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Servo {
-    /// Gain alpha (dimensionless, < 1).
+    /// Gain alpha (dimensionless, < 1) of the form that follows the contacts.
     pub alpha: f64,
+    /// A constant gain G, m/s/Pa, replacing the alpha form when given.
+    pub gain: Option<f64>,
     /// Stiffness of one wall contact, N/m.
     pub k_contact: f64,
     /// Velocity cap, m/s.
@@ -232,7 +268,10 @@ impl Servo {
     /// Wall velocity (m/s) driving `measured` (Pa) to `target` on wall `which`
     /// (0 top platen, 1 cylinder) of `area` (m^2) with `contacts` contacts.
     pub fn velocity(&mut self, which: usize, measured: f64, target: f64, area: f64, contacts: usize, dt: f64) -> f64 {
-        let g = self.alpha * area / (self.k_contact * contacts.max(1) as f64 * dt * self.interval.max(1) as f64);
+        let g = match self.gain {
+            Some(g) => g,
+            None => self.alpha * area / (self.k_contact * contacts.max(1) as f64 * dt * self.interval.max(1) as f64),
+        };
         let err = measured - target;
         let sum = self.sums[which] + err;
         let u = g * (err + self.integral * sum);
@@ -383,6 +422,7 @@ mod tests {
     fn servo(integral: f64, cap: f64) -> Servo {
         Servo {
             alpha: 0.5,
+            gain: None,
             k_contact: 1e6,
             max_velocity: cap,
             integral,
@@ -417,5 +457,51 @@ mod tests {
             assert_eq!(c.velocity(1, 2e6, 1e6, 1e-4, 4, 1e-8), 1e-3);
         }
         assert_eq!(c.sums, [0.0, 0.0]);
+    }
+
+    #[test]
+    fn constant_gain_servo_ignores_contacts_and_area() {
+        let mut s = Servo {
+            gain: Some(2e-9),
+            ..servo(0.0, 10.0)
+        };
+        for (area, contacts) in [(1e-4, 4), (3e-4, 40)] {
+            let u = s.velocity(1, 1.001e6, 1e6, area, contacts, 1e-8);
+            assert!((u - 2e-9 * 1e3).abs() < 1e-18, "{u}");
+        }
+    }
+
+    fn triaxial_scene(law: &str, material: &str) -> Scene {
+        let text = crate::compile::scene::presets::find("dense-1mpa-small").unwrap().toml;
+        let mut s = crate::compile::scene::parse(text, "test").unwrap();
+        s.contact.law = toml::from_str::<toml::Table>(&format!("law = \"{law}\""))
+            .unwrap()
+            .get("law")
+            .map(|v| v.clone().try_into().unwrap())
+            .unwrap();
+        for m in &mut s.materials {
+            *m = toml::from_str(&format!("name = \"{}\"\n{material}", m.name)).unwrap();
+        }
+        s
+    }
+
+    #[test]
+    fn servo_stiffness_comes_from_the_law() {
+        // Linear: the series rule, bit for bit as the law's params give it.
+        let s = triaxial_scene("linear", "kn = 3e6\nks = 1e6\nfriction = 0.5");
+        let t = s.triaxial.clone().unwrap();
+        assert_eq!(wall_contact_stiffness(&s, &t).unwrap(), 3e6 * 3e6 / (3e6 + 3e6));
+        // Hertz-Mindlin: no kn needed; 2 E* sqrt(R d) at d = SERVO_OVERLAP r, wall rigid
+        // only through its own modulus (E* of the pair).
+        let h = triaxial_scene("hertz_mindlin", "young = 7e10\npoisson = 0.25\nfriction = 0.5");
+        let k = wall_contact_stiffness(&h, &t).unwrap();
+        let r = 0.25 * (t.diameter_min + t.diameter_max);
+        let e_star = 1.0 / (2.0 * (1.0 - 0.25f64 * 0.25) / 7e10);
+        let expected = 2.0 * e_star * (r * SERVO_OVERLAP * r).sqrt();
+        assert!((k / expected - 1.0).abs() < 0.01, "{k} vs {expected}");
+        // A missing property is named with the material.
+        let bad = triaxial_scene("linear", "friction = 0.5");
+        let err = wall_contact_stiffness(&bad, &t).unwrap_err().to_string();
+        assert!(err.contains(".kn` = missing"), "{err}");
     }
 }

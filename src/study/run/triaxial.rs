@@ -217,7 +217,8 @@ pub(super) fn run(
     };
     let servo = Servo {
         alpha: t.servo_gain,
-        k_contact: pr::wall_contact_stiffness(scene, &t.material, &t.wall_material).map_err(EngineError::from)?,
+        gain: t.servo_velocity_gain,
+        k_contact: pr::wall_contact_stiffness(scene, &t).map_err(EngineError::from)?,
         max_velocity: t.servo_max_velocity,
         integral: t.servo_integral,
         interval: t.servo_interval,
