@@ -111,6 +111,7 @@ fn tree_hwm_kb(pid: u32) -> u64 {
 fn loop_seconds(code: Code, log: &Path) -> Result<f64> {
     let text = std::fs::read_to_string(log)?;
     let secs = match code {
+        Code::Rust => None,
         Code::Liggghts => text
             .lines()
             .rfind(|l| l.starts_with("Loop time of "))
@@ -201,20 +202,21 @@ fn main() -> Result<()> {
                         deck.write(&dir)?;
                         let (exe, _) = hydem::harness::deck::runner::executable(c);
                         let mut cmd = match (c, procs) {
+                            (Code::Rust, _) => bail!("--codes: rust is measured in-process, not as a deck"),
                             (Code::Liggghts, 1) => {
                                 let mut k = Command::new(&exe);
-                                k.args(["-in", c.deck_file()]);
+                                k.args(["-in", hydem::harness::deck::deck_file(c)]);
                                 k
                             }
                             (Code::Liggghts, p) => {
                                 let mut k = Command::new("mpirun");
                                 k.args(["--allow-run-as-root", "--oversubscribe", "-np", &p.to_string(), &exe]);
-                                k.args(["-in", c.deck_file()]);
+                                k.args(["-in", hydem::harness::deck::deck_file(c)]);
                                 k
                             }
                             (Code::Yade, p) => {
                                 let mut k = Command::new(&exe);
-                                k.args(["-n", "-x", &format!("-j{p}"), c.deck_file()]);
+                                k.args(["-n", "-x", &format!("-j{p}"), hydem::harness::deck::deck_file(c)]);
                                 k
                             }
                         };

@@ -1,6 +1,7 @@
 //! The command line, as clap reads it: every command, its options and their ranges.
 
 use super::*;
+use hydem::record::code::Code;
 
 #[derive(Parser)]
 #[command(
@@ -93,7 +94,7 @@ pub(super) enum Command {
         /// Codes to run the two-body checks in, comma-separated (rust, yade, liggghts);
         /// with a reference code, one table of all of them.
         #[arg(long, value_delimiter = ',', default_value = "rust")]
-        codes: Vec<String>,
+        codes: Vec<Code>,
         /// Folder for the reference codes' decks, outputs and logs.
         #[arg(short, long, default_value = "hydem-verify")]
         out: PathBuf,
@@ -186,7 +187,8 @@ pub(super) enum Command {
     /// or from a finished one) with its packing file.
     Deck {
         /// yade or liggghts.
-        code: CodeArg,
+        #[arg(value_parser = reference_code)]
+        code: Code,
         /// Preset name or path to a scene file.
         scene: String,
         /// Output directory.
@@ -228,7 +230,7 @@ pub(super) enum Command {
         scenes: Vec<String>,
         /// Codes, comma-separated: rust, yade, liggghts.
         #[arg(long, value_delimiter = ',', default_value = "rust,yade,liggghts")]
-        codes: Vec<String>,
+        codes: Vec<Code>,
         /// Finished run directories to include (Rust or reference runs), or directories
         /// of an earlier compare (their runs/ are read).
         #[arg(long, num_args = 1.., value_name = "DIR")]
@@ -268,7 +270,7 @@ pub(super) enum Command {
         /// Codes, comma-separated: rust, yade, liggghts (rust is always run: it is the
         /// reference and the others start from its runs).
         #[arg(long, value_delimiter = ',', default_value = "rust,yade,liggghts")]
-        codes: Vec<String>,
+        codes: Vec<Code>,
         /// Runs at once, each on one thread.
         #[arg(short = 'j', long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
         jobs: u16,
@@ -290,18 +292,13 @@ pub(super) enum Command {
     },
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
-pub(super) enum CodeArg {
-    Yade,
-    Liggghts,
-}
-
-impl From<CodeArg> for hydem::harness::deck::Code {
-    fn from(c: CodeArg) -> Self {
-        match c {
-            CodeArg::Yade => hydem::harness::deck::Code::Yade,
-            CodeArg::Liggghts => hydem::harness::deck::Code::Liggghts,
-        }
+/// A reference code on the command line (`yade` or `liggghts`): the native solver
+/// runs no deck.
+fn reference_code(s: &str) -> Result<Code, String> {
+    match Code::parse(s) {
+        Some(c) if c.reference().is_some() => Ok(c),
+        Some(_) => Err(format!("`{s}` runs no deck; a reference code: yade or liggghts")),
+        None => Err(format!("unknown code `{s}` (allowed: yade, liggghts)")),
     }
 }
 
@@ -311,7 +308,8 @@ pub(super) enum ReferenceAction {
     /// series.csv and summary.json (the columns of a Rust run).
     Run {
         /// yade or liggghts.
-        code: CodeArg,
+        #[arg(value_parser = reference_code)]
+        code: Code,
         /// Preset name or path to a scene file.
         scene: String,
         /// Output directory.

@@ -5,6 +5,7 @@ use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
 use hydem::compile::scene::{self, presets, LoadedScene};
 use std::path::PathBuf;
+use hydem::record::code::Code;
 use std::process::ExitCode;
 
 mod cli;
@@ -94,12 +95,10 @@ fn real_main() -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Verify { threads, codes, out } => {
-            let mut refs = Vec::new();
-            for c in &codes {
-                match (c.as_str(), hydem::harness::deck::Code::parse(c)) {
-                    ("rust", _) => {}
-                    (_, Some(code)) => refs.push(code),
-                    _ => bail!("--codes: unknown code `{c}` (allowed: rust, yade, liggghts)"),
+            let mut refs: Vec<Code> = Vec::new();
+            for c in codes.iter().filter_map(|c| c.reference()) {
+                if !refs.contains(&c) {
+                    refs.push(c);
                 }
             }
             if !refs.is_empty() {
@@ -206,7 +205,7 @@ fn real_main() -> Result<ExitCode> {
         } => {
             let loaded = resolve(&scene)?;
             let (deck, p, _) = hydem::harness::deck::reference::write_deck(
-                code.into(),
+                code,
                 &loaded,
                 &out,
                 prepared.as_deref(),
@@ -239,7 +238,7 @@ fn real_main() -> Result<ExitCode> {
             }
             let loaded = resolve(&scene)?;
             let s = hydem::harness::deck::reference::run(
-                code.into(),
+                code,
                 &loaded,
                 &out,
                 prepared.as_deref(),
@@ -293,7 +292,7 @@ fn real_main() -> Result<ExitCode> {
             timeout,
             out,
         } => {
-            use hydem::harness::compare::{self, Solver};
+            use hydem::harness::compare;
             if print_tolerances {
                 print!("{}", compare::tolerances::DEFAULT_TEXT);
                 return Ok(ExitCode::SUCCESS);
@@ -308,14 +307,12 @@ fn real_main() -> Result<ExitCode> {
                 bail!("--timeout = {timeout}: must be a positive number of seconds");
             }
             let mut solvers = Vec::new();
-            for c in &codes {
-                let s = Solver::parse(c)
-                    .ok_or_else(|| anyhow::anyhow!("--codes: unknown code {c:?} (allowed: rust, yade, liggghts)"))?;
+            for &s in &codes {
                 if !solvers.contains(&s) {
                     solvers.push(s);
                 }
             }
-            if !scenes.is_empty() && !solvers.contains(&Solver::Rust) {
+            if !scenes.is_empty() && !solvers.contains(&Code::Rust) {
                 bail!(
                     "--codes: running scenes needs rust in the list (the other codes start from its runs' specimens)"
                 );
@@ -396,14 +393,12 @@ fn real_main() -> Result<ExitCode> {
             timeout,
             out,
         } => {
-            use hydem::harness::compare::{self, Solver};
+            use hydem::harness::compare;
             if !(timeout.is_finite() && timeout > 0.0) {
                 bail!("--timeout = {timeout}: must be a positive number of seconds");
             }
-            let mut solvers = vec![Solver::Rust];
-            for c in &codes {
-                let s = Solver::parse(c)
-                    .ok_or_else(|| anyhow::anyhow!("--codes: unknown code {c:?} (allowed: rust, yade, liggghts)"))?;
+            let mut solvers = vec![Code::Rust];
+            for &s in &codes {
                 if !solvers.contains(&s) {
                     solvers.push(s);
                 }

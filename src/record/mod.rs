@@ -3,6 +3,7 @@
 
 pub mod analysis;
 pub mod clock;
+pub mod code;
 pub mod csl;
 pub mod plot;
 pub mod series;

@@ -22,52 +22,10 @@ use crate::compile::scene::LoadedScene;
 use crate::harness::deck::Code;
 use crate::record::analysis::{self, Curve, TestMetrics};
 use crate::study::run::{Prepared, RunOptions};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 pub use tolerances::Tolerances;
-
-/// A solver the comparator runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Solver {
-    /// The native solver.
-    Rust,
-    /// YADE (through a generated deck).
-    Yade,
-    /// LIGGGHTS (through a generated deck).
-    Liggghts,
-}
-
-impl Solver {
-    /// Name as on the command line and in summaries.
-    pub fn name(self) -> &'static str {
-        match self {
-            Solver::Rust => "rust",
-            Solver::Yade => "yade",
-            Solver::Liggghts => "liggghts",
-        }
-    }
-
-    /// Parse a command-line name.
-    pub fn parse(s: &str) -> Option<Solver> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "rust" | "hydem" => Some(Solver::Rust),
-            "yade" => Some(Solver::Yade),
-            "liggghts" => Some(Solver::Liggghts),
-            _ => None,
-        }
-    }
-
-    /// The reference code behind it, if it is one.
-    pub fn code(self) -> Option<Code> {
-        match self {
-            Solver::Rust => None,
-            Solver::Yade => Some(Code::Yade),
-            Solver::Liggghts => Some(Code::Liggghts),
-        }
-    }
-}
 
 /// Errors of the comparator that stop it before a report. Each renders as one line.
 #[derive(Debug, thiserror::Error)]
@@ -99,7 +57,7 @@ pub struct RunRecord {
     /// Its directory.
     pub dir: PathBuf,
     /// Which code ran it.
-    pub solver: Solver,
+    pub solver: Code,
     /// Scene name.
     pub scene: String,
     /// Scene hash (SHA-256 of the canonical scene).
@@ -138,8 +96,8 @@ pub fn load_run(dir: &Path, options: &analysis::Options) -> Result<RunRecord, Co
     let text = std::fs::read_to_string(&path).map_err(|e| fail(format!("cannot read {}: {e}", path.display())))?;
     let s: serde_json::Value = serde_json::from_str(&text).map_err(|e| fail(format!("{}: {e}", path.display())))?;
     let solver = match s.get("code").and_then(|c| c.as_str()) {
-        None => Solver::Rust,
-        Some(c) => Solver::parse(c).ok_or_else(|| fail(format!("unknown code {c:?} in summary.json")))?,
+        None => Code::Rust,
+        Some(c) => Code::parse(c).ok_or_else(|| fail(format!("unknown code {c:?} in summary.json")))?,
     };
     let str_of = |k: &str| s.get(k).and_then(|v| v.as_str()).map(str::to_string);
     let num = |k: &str| s.get(k).and_then(|v| v.as_f64());
@@ -222,9 +180,9 @@ pub struct Check {
     /// Metric (a key of [`tolerances::METRICS`]).
     pub metric: String,
     /// First code (the reference of a relative tolerance).
-    pub a: Solver,
+    pub a: Code,
     /// Second code.
-    pub b: Solver,
+    pub b: Code,
     /// Over a's replicas.
     pub a_stat: Stat,
     /// Over b's replicas.
@@ -255,7 +213,7 @@ pub struct Problem {
 #[derive(Clone, Debug, Serialize)]
 pub struct CodeCsl {
     /// The code.
-    pub solver: Solver,
+    pub solver: Code,
     /// One fit per replica index present in every scene.
     pub fits: Vec<analysis::CslSlopes>,
     /// Whether lambda and Gamma are judged (p' span at least `csl_min_p_ratio`).
@@ -321,7 +279,7 @@ fn csl_value(f: &analysis::CslSlopes, name: &str) -> Option<f64> {
     })
 }
 
-fn judge(scope: &str, metric: &str, a: Solver, b: Solver, va: &[f64], vb: &[f64], t: &Tolerances) -> Option<Check> {
+fn judge(scope: &str, metric: &str, a: Code, b: Code, va: &[f64], vb: &[f64], t: &Tolerances) -> Option<Check> {
     let (sa, sb) = (Stat::of(va)?, Stat::of(vb)?);
     let tol = t.metrics.get(metric)?.absolute(sa.mean);
     let se = (sa.sd * sa.sd / sa.n as f64 + sb.sd * sb.sd / sb.n as f64).sqrt();
@@ -343,8 +301,8 @@ fn judge(scope: &str, metric: &str, a: Solver, b: Solver, va: &[f64], vb: &[f64]
 }
 
 /// Runs grouped by scene, then by code (each code's replicas in their order).
-pub(crate) fn by_scene(runs: &[RunRecord]) -> BTreeMap<&str, BTreeMap<Solver, Vec<&RunRecord>>> {
-    let mut out: BTreeMap<&str, BTreeMap<Solver, Vec<&RunRecord>>> = BTreeMap::new();
+pub(crate) fn by_scene(runs: &[RunRecord]) -> BTreeMap<&str, BTreeMap<Code, Vec<&RunRecord>>> {
+    let mut out: BTreeMap<&str, BTreeMap<Code, Vec<&RunRecord>>> = BTreeMap::new();
     for r in runs {
         out.entry(r.scene.as_str())
             .or_default()
@@ -368,20 +326,20 @@ pub fn judge_runs(mut runs: Vec<RunRecord>, tolerances: Tolerances, mut problems
         }
     }
     let by_scene = by_scene(&runs);
-    let solvers: Vec<Solver> = {
-        let mut s: Vec<Solver> = runs.iter().map(|r| r.solver).collect();
+    let solvers: Vec<Code> = {
+        let mut s: Vec<Code> = runs.iter().map(|r| r.solver).collect();
         s.sort();
         s.dedup();
         s
     };
-    let pairs: Vec<(Solver, Solver)> = solvers
+    let pairs: Vec<(Code, Code)> = solvers
         .iter()
         .enumerate()
         .flat_map(|(i, &a)| solvers[i + 1..].iter().map(move |&b| (a, b)))
         .collect();
     let mut checks = Vec::new();
     for (scene, codes) in &by_scene {
-        let values = |s: Solver, metric: &str| -> Vec<f64> {
+        let values = |s: Code, metric: &str| -> Vec<f64> {
             codes.get(&s).map_or(Vec::new(), |rs| {
                 rs.iter()
                     .filter_map(|r| r.metrics.as_ref().ok().and_then(|m| metric_value(m, metric)))
@@ -475,7 +433,7 @@ pub struct Plan {
     /// Scenes to run (triaxial).
     pub scenes: Vec<LoadedScene>,
     /// Codes, each runs every scene and replica.
-    pub solvers: Vec<Solver>,
+    pub solvers: Vec<Code>,
     /// Replicas per scene and code (>= 1).
     pub replicas: usize,
     /// Largest displacement of a grain centre per coordinate in a replica, m.
@@ -505,7 +463,7 @@ pub fn replica_scene(plan: &Plan, loaded: &LoadedScene, k: usize) -> LoadedScene
 }
 
 /// Directory of a run of the plan.
-pub fn run_dir(out: &Path, scene: &str, solver: Solver, replica: usize) -> PathBuf {
+pub fn run_dir(out: &Path, scene: &str, solver: Code, replica: usize) -> PathBuf {
     out.join("runs")
         .join(scene)
         .join(format!("{}-r{replica}", solver.name()))
@@ -566,7 +524,7 @@ pub fn parallel<T: Send, R: Send>(tasks: Vec<T>, jobs: usize, f: impl Fn(T) -> R
 
 /// Run one replica of one scene in one code (Rust from the replica's specimen, a
 /// reference code from the Rust run's directory), unless already finished.
-fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Solver, k: usize) -> Result<PathBuf, String> {
+fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Code, k: usize) -> Result<PathBuf, String> {
     let replica = replica_scene(plan, loaded, k);
     let loaded = &replica;
     let name = loaded.scene.name.clone().unwrap_or_default();
@@ -576,7 +534,7 @@ fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Solver, k: usize) -> Resul
         return Ok(dir);
     }
     let _ = std::fs::remove_dir_all(&dir);
-    match solver.code() {
+    match solver.reference() {
         None => {
             let specimen = plan.out.join("runs").join(&name).join(format!("specimen-r{k}"));
             let opts = RunOptions {
@@ -592,7 +550,7 @@ fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Solver, k: usize) -> Resul
             crate::study::run::run_triaxial(loaded, &opts).map_err(|e| e.to_string())?;
         }
         Some(code) => {
-            let rust = run_dir(&plan.out, &name, Solver::Rust, k);
+            let rust = run_dir(&plan.out, &name, Code::Rust, k);
             crate::harness::deck::reference::run(code, loaded, &dir, Some(&rust), 1, plan.timeout_s)
                 .map_err(|e| e.to_string())?;
         }
@@ -668,15 +626,15 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
     let mut dirs = Vec::new();
     let mut rust_ok = std::collections::HashSet::new();
     for phase in [true, false] {
-        let tasks: Vec<(&LoadedScene, Solver, usize)> = ok_scenes
+        let tasks: Vec<(&LoadedScene, Code, usize)> = ok_scenes
             .iter()
             .flat_map(|&l| {
                 plan.solvers
                     .iter()
-                    .filter(move |s| (**s == Solver::Rust) == phase)
+                    .filter(move |s| (**s == Code::Rust) == phase)
                     .flat_map(move |&s| (0..plan.replicas).map(move |k| (l, s, k)))
             })
-            .filter(|(l, s, k)| phase || *s == Solver::Rust || rust_ok.contains(&(l.scene.name.clone(), *k)))
+            .filter(|(l, s, k)| phase || *s == Code::Rust || rust_ok.contains(&(l.scene.name.clone(), *k)))
             .collect();
         let results = parallel(tasks.clone(), plan.jobs, |(l, s, k)| {
             let name = l.scene.name.clone().unwrap_or_default();
@@ -694,7 +652,7 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
             let name = l.scene.name.clone().unwrap_or_default();
             match r {
                 Ok(d) => {
-                    if s == Solver::Rust {
+                    if s == Code::Rust {
                         rust_ok.insert((l.scene.name.clone(), k));
                     }
                     dirs.push(d)
@@ -708,7 +666,7 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
         if !phase {
             // Reference runs whose Rust run failed never started: say so.
             for &l in &ok_scenes {
-                for &s in plan.solvers.iter().filter(|s| **s != Solver::Rust) {
+                for &s in plan.solvers.iter().filter(|s| **s != Code::Rust) {
                     for k in 0..plan.replicas {
                         if !rust_ok.contains(&(l.scene.name.clone(), k)) {
                             problems.push(Problem {

@@ -2,7 +2,7 @@
 //! pull requests), `report.html` (one self-contained page, the plots inline as SVG),
 //! and the plots as SVG and PNG files.
 
-use super::{Check, CompareError, Comparison, RunRecord, Solver};
+use super::{Check, CompareError, Comparison, RunRecord, Code};
 use crate::record::plot::{Chart, Series};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -247,7 +247,7 @@ fn run_rows(c: &Comparison) -> Vec<[String; 11]> {
         super::Stat::of(
             &c.runs
                 .iter()
-                .filter(|r| r.scene == scene && r.solver == Solver::Rust)
+                .filter(|r| r.scene == scene && r.solver == Code::Rust)
                 .filter_map(|r| r.metrics.as_ref().ok().map(|m| m.peak_q))
                 .collect::<Vec<_>>(),
         )

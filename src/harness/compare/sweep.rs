@@ -3,7 +3,7 @@
 //! from the same prepared specimen; each run's wall time beside its metrics' errors
 //! against the finest Rust run and against the code's own finest run.
 
-use super::{finished, load_run, parallel, Problem, RunRecord, Solver};
+use super::{finished, load_run, parallel, Problem, RunRecord, Code};
 use crate::compile::scene::LoadedScene;
 use crate::record::analysis::{Options, TestMetrics};
 use crate::study::run::RunOptions;
@@ -84,7 +84,7 @@ pub struct Point {
     /// The setting.
     pub setting: String,
     /// The code.
-    pub solver: Solver,
+    pub solver: Code,
     /// Wall time, s.
     pub wall_time_s: f64,
     /// Steps.
@@ -109,7 +109,7 @@ pub struct Sweep {
     pub points: Vec<Point>,
     /// Per code: the cheapest setting whose peak q is within `within` of the finest Rust
     /// run's, and of the code's own finest run's.
-    pub cheapest: Vec<(Solver, Option<String>, Option<String>)>,
+    pub cheapest: Vec<(Code, Option<String>, Option<String>)>,
     /// The bound of `cheapest` (relative).
     pub within: f64,
     /// The chaos floor: peak q of Rust replicas (replica 0 and two with grain centres
@@ -145,7 +145,7 @@ pub struct How {
 pub fn run(
     base: &LoadedScene,
     settings: &[Setting],
-    solvers: &[Solver],
+    solvers: &[Code],
     out: &Path,
     how: &How,
     log: &(dyn Fn(&str) + Sync),
@@ -188,8 +188,8 @@ pub fn run(
             };
         }
     }
-    let dir = |s: &Setting, solver: Solver| out.join("runs").join(&s.name).join(solver.name());
-    let one = |(s, solver): (&Setting, Solver)| -> Result<PathBuf, String> {
+    let dir = |s: &Setting, solver: Code| out.join("runs").join(&s.name).join(solver.name());
+    let one = |(s, solver): (&Setting, Code)| -> Result<PathBuf, String> {
         let v = variant(base, s);
         let d = dir(s, solver);
         if finished(&d, &crate::study::run::scene_hash(&v)) {
@@ -197,7 +197,7 @@ pub fn run(
         }
         let _ = std::fs::remove_dir_all(&d);
         let t0 = std::time::Instant::now();
-        let r = match solver.code() {
+        let r = match solver.reference() {
             None => {
                 let opts = RunOptions {
                     out_dir: d.clone(),
@@ -213,7 +213,7 @@ pub fn run(
                     .map(|_| ())
                     .map_err(|e| e.to_string())
             }
-            Some(code) => crate::harness::deck::reference::run(code, &v, &d, Some(&dir(s, Solver::Rust)), 1, timeout_s)
+            Some(code) => crate::harness::deck::reference::run(code, &v, &d, Some(&dir(s, Code::Rust)), 1, timeout_s)
                 .map(|_| ())
                 .map_err(|e| e.to_string()),
         };
@@ -226,13 +226,13 @@ pub fn run(
         ));
         r.map(|_| d)
     };
-    let mut dirs: Vec<(String, Solver, PathBuf)> = Vec::new();
+    let mut dirs: Vec<(String, Code, PathBuf)> = Vec::new();
     for phase_rust in [true, false] {
-        let tasks: Vec<(&Setting, Solver)> = settings
+        let tasks: Vec<(&Setting, Code)> = settings
             .iter()
             .flat_map(|s| solvers.iter().map(move |&c| (s, c)))
-            .filter(|(s, c)| (*c == Solver::Rust) == phase_rust && !(s.rust_only && *c != Solver::Rust))
-            .filter(|(s, c)| *c == Solver::Rust || dirs.iter().any(|(n, k, _)| *n == s.name && *k == Solver::Rust))
+            .filter(|(s, c)| (*c == Code::Rust) == phase_rust && !(s.rust_only && *c != Code::Rust))
+            .filter(|(s, c)| *c == Code::Rust || dirs.iter().any(|(n, k, _)| *n == s.name && *k == Code::Rust))
             .collect();
         let results = parallel(tasks.clone(), jobs, one);
         for ((s, c), r) in tasks.into_iter().zip(results) {
@@ -267,14 +267,14 @@ pub fn run(
     }
     let order = |n: &str| settings.iter().position(|s| s.name == n).unwrap_or(usize::MAX);
     records.sort_by_key(|(s, r)| (r.solver, order(s)));
-    let finest = |solver: Solver| {
+    let finest = |solver: Code| {
         records
             .iter()
             .filter(|(_, r)| r.solver == solver)
             .min_by_key(|(s, _)| order(s))
             .and_then(|(_, r)| r.metrics.as_ref().ok().cloned())
     };
-    let rust_ref = finest(Solver::Rust);
+    let rust_ref = finest(Code::Rust);
     let mut points = Vec::new();
     for (s, r) in &records {
         let (Ok(m), Some(rr), Some(own)) = (&r.metrics, &rust_ref, finest(r.solver)) else {
@@ -327,7 +327,7 @@ pub fn run(
         });
         let r0 = points
             .iter()
-            .find(|p| p.solver == Solver::Rust && p.setting == own_setting.name)?
+            .find(|p| p.solver == Code::Rust && p.setting == own_setting.name)?
             .metrics
             .peak_q;
         let mut peaks = vec![r0];
@@ -438,7 +438,7 @@ pub fn chart(s: &Sweep) -> crate::record::plot::Chart {
         "log10(wall time / 1 s)",
         "|peak q - finest Rust| / finest Rust (%)",
     );
-    let mut solvers: Vec<Solver> = s.points.iter().map(|p| p.solver).collect();
+    let mut solvers: Vec<Code> = s.points.iter().map(|p| p.solver).collect();
     solvers.dedup();
     for solver in solvers {
         let mut pts: Vec<(f64, f64)> = s

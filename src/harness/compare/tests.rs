@@ -1,6 +1,6 @@
 use super::*;
 
-fn record(solver: Solver, scene: &str, k: usize, q_scale: f64) -> RunRecord {
+fn record(solver: Code, scene: &str, k: usize, q_scale: f64) -> RunRecord {
     let n = 200;
     let mut c = Curve::default();
     for i in 0..n {
@@ -35,17 +35,17 @@ fn record(solver: Solver, scene: &str, k: usize, q_scale: f64) -> RunRecord {
 fn the_rule_uses_tolerance_plus_spread() {
     let t = Tolerances::default();
     // peak q: 5% tolerance. Equal means pass; 10% apart without spread fails.
-    let c = judge("s", "peak_q", Solver::Rust, Solver::Yade, &[1.0], &[1.04], &t).unwrap();
+    let c = judge("s", "peak_q", Code::Rust, Code::Yade, &[1.0], &[1.04], &t).unwrap();
     assert!(c.pass && !c.spread_limited);
-    let c = judge("s", "peak_q", Solver::Rust, Solver::Yade, &[1.0], &[1.10], &t).unwrap();
+    let c = judge("s", "peak_q", Code::Rust, Code::Yade, &[1.0], &[1.10], &t).unwrap();
     assert!(!c.pass);
     // The same 10% with a replica spread of 0.1 in each code (n = 3): 2 * 0.0816
     // = 0.163 of spread, so it passes and is marked as limited by the spread.
     let c = judge(
         "s",
         "peak_q",
-        Solver::Rust,
-        Solver::Yade,
+        Code::Rust,
+        Code::Yade,
         &[0.9, 1.0, 1.1],
         &[1.0, 1.1, 1.2],
         &t,
@@ -58,17 +58,17 @@ fn the_rule_uses_tolerance_plus_spread() {
 #[test]
 fn a_weaker_code_fails_on_peak_q_and_is_named() {
     let runs = vec![
-        record(Solver::Rust, "a", 0, 1.0),
-        record(Solver::Rust, "a", 1, 1.01),
-        record(Solver::Liggghts, "a", 0, 0.8),
-        record(Solver::Liggghts, "a", 1, 0.81),
+        record(Code::Rust, "a", 0, 1.0),
+        record(Code::Rust, "a", 1, 1.01),
+        record(Code::Liggghts, "a", 0, 0.8),
+        record(Code::Liggghts, "a", 1, 0.81),
     ];
     let cmp = judge_runs(runs, Tolerances::default(), Vec::new());
     assert_eq!(cmp.exit_code(), 1);
     let failed: Vec<&Check> = cmp.checks.iter().filter(|c| !c.pass).collect();
     assert!(failed
         .iter()
-        .any(|c| c.metric == "peak_q" && c.a == Solver::Rust && c.b == Solver::Liggghts));
+        .any(|c| c.metric == "peak_q" && c.a == Code::Rust && c.b == Code::Liggghts));
     // e, p' and the strain at the peak are the same: they pass.
     assert!(cmp.checks.iter().any(|c| c.metric == "e_cs" && c.pass));
 }

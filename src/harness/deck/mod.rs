@@ -20,47 +20,20 @@ use crate::study::run::Prepared;
 use serde::Serialize;
 use std::path::Path;
 
-/// A reference code.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Code {
-    /// YADE 2023.02a (`yade -n -x deck.py`).
-    Yade,
-    /// LIGGGHTS-PUBLIC 3.8.0 (`liggghts -in in.deck`).
-    Liggghts,
-}
+pub use crate::record::code::Code;
 
-impl Code {
-    /// Lower-case name, as on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Code::Yade => "yade",
-            Code::Liggghts => "liggghts",
-        }
-    }
-
-    /// Parse a name as on the command line.
-    pub fn parse(s: &str) -> Option<Code> {
-        match s {
-            "yade" => Some(Code::Yade),
-            "liggghts" => Some(Code::Liggghts),
-            _ => None,
-        }
-    }
-
-    /// The deck's main file name.
-    pub fn deck_file(self) -> &'static str {
-        match self {
-            Code::Yade => "deck.py",
-            Code::Liggghts => "in.deck",
-        }
+/// The deck's main file name of a code (`Rust` runs no deck: its scene file).
+pub fn deck_file(code: Code) -> &'static str {
+    match code {
+        Code::Rust => "scene.toml",
+        Code::Yade => "deck.py",
+        Code::Liggghts => "in.deck",
     }
 }
 
-impl std::fmt::Display for Code {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
+/// A deck asked of the native solver, which runs its scenes itself.
+fn no_deck() -> DeckError {
+    unsupported(Code::Rust, "a deck (hydem runs its scenes itself)")
 }
 
 /// Why a deck could not be written.
@@ -369,12 +342,13 @@ pub fn elementary(code: Code, title: &str, scene: &Scene, steps: u64, output_eve
         planes,
     };
     let text = match code {
+        Code::Rust => return Err(no_deck()),
         Code::Yade => render(code, "yade/elementary.py.j2", YADE_ELEMENTARY, &ctx)?,
         Code::Liggghts => render(code, "liggghts/in.elementary.j2", LIGGGHTS_ELEMENTARY, &ctx)?,
     };
     Ok(Deck {
         code,
-        files: vec![(code.deck_file().into(), text)],
+        files: vec![(crate::harness::deck::deck_file(code).into(), text)],
     })
 }
 
@@ -470,16 +444,17 @@ pub fn triaxial(code: Code, scene: &Scene, prepared: &Prepared, rows: &[PackingR
     let context_json = serde_json::to_string_pretty(&ctx).expect("plain data serialises") + "\n";
     let mut files = Vec::new();
     match code {
+        Code::Rust => return Err(no_deck()),
         Code::Yade => {
             files.push((
-                code.deck_file().into(),
+                crate::harness::deck::deck_file(code).into(),
                 render(code, "yade/triaxial.py.j2", YADE_TRIAXIAL, &ctx)?,
             ));
             files.push((ctx.packing_text.into(), packing_text(rows)));
         }
         Code::Liggghts => {
             files.push((
-                code.deck_file().into(),
+                crate::harness::deck::deck_file(code).into(),
                 render(code, "liggghts/in.triaxial.j2", LIGGGHTS_TRIAXIAL, &ctx)?,
             ));
             files.push((

@@ -81,13 +81,18 @@ pub struct Finished {
 /// The executable of `code` and the variable that overrides it.
 pub fn executable(code: Code) -> (String, &'static str) {
     let var = match code {
+        Code::Rust => "HYDEM_BIN",
         Code::Yade => "HYDEM_YADE",
         Code::Liggghts => "HYDEM_LIGGGHTS",
     };
-    (std::env::var(var).unwrap_or_else(|_| code.name().to_string()), var)
+    let default = match code {
+        Code::Rust => "hydem",
+        _ => code.name(),
+    };
+    (std::env::var(var).unwrap_or_else(|_| default.to_string()), var)
 }
 
-/// Run the deck `dir/<code.deck_file()>` with `threads` threads (YADE `-jN`; LIGGGHTS
+/// Run the deck `dir/<deck_file(code)>` with `threads` threads (YADE `-jN`; LIGGGHTS
 /// runs serial) and a timeout in seconds.
 pub fn run(code: Code, dir: &Path, threads: usize, timeout_s: f64) -> Result<Finished, RunnerError> {
     let (exe, var) = executable(code);
@@ -101,11 +106,12 @@ pub fn run(code: Code, dir: &Path, threads: usize, timeout_s: f64) -> Result<Fin
     let err = out.try_clone().map_err(log_err)?;
     let mut cmd = Command::new(&exe);
     match code {
+        Code::Rust => cmd.args(["run", crate::harness::deck::deck_file(code)]),
         Code::Yade => cmd
             .args(["-n", "-x"])
             .arg(format!("-j{}", threads.max(1)))
-            .arg(code.deck_file()),
-        Code::Liggghts => cmd.args(["-in", code.deck_file()]),
+            .arg(crate::harness::deck::deck_file(code)),
+        Code::Liggghts => cmd.args(["-in", crate::harness::deck::deck_file(code)]),
     };
     cmd.current_dir(dir).stdin(Stdio::null()).stdout(out).stderr(err);
     let t0 = Instant::now();
@@ -149,6 +155,7 @@ pub fn run(code: Code, dir: &Path, threads: usize, timeout_s: f64) -> Result<Fin
 fn version_line(code: Code, log: &Path) -> Option<String> {
     let text = std::fs::read_to_string(log).ok()?;
     let key = match code {
+        Code::Rust => "hydem ",
         Code::Yade => "Yade ",
         Code::Liggghts => "LIGGGHTS (",
     };

@@ -177,16 +177,17 @@ pub fn static_packing(
     };
     let mut files = Vec::new();
     match code {
+        Code::Rust => return Err(super::no_deck()),
         Code::Yade => {
             files.push((
-                code.deck_file().into(),
+                crate::harness::deck::deck_file(code).into(),
                 render(code, "yade/static.py.j2", YADE_STATIC, &ctx)?,
             ));
             files.push((ctx.packing_text.into(), packing_text(rows)));
         }
         Code::Liggghts => {
             files.push((
-                code.deck_file().into(),
+                crate::harness::deck::deck_file(code).into(),
                 render(code, "liggghts/in.static.j2", LIGGGHTS_STATIC, &ctx)?,
             ));
             let data = packing_data(
