@@ -72,7 +72,7 @@ pub(super) fn paper(
         for (id, src) in paper::gather(&dir, &from)? {
             eprintln!("hydem: {id}: gathered from {}", src.display());
         }
-        let rep = paper::report::write(&dir, &meta(&dir))?;
+        let rep = paper::publish::write(&dir, &meta(&dir))?;
         print_report(&rep, &dir);
         return Ok(ExitCode::SUCCESS);
     }
@@ -148,7 +148,7 @@ pub(super) fn paper(
         outcomes.iter().filter(|o| **o == paper::Outcome::Skipped).count(),
         t0.elapsed().as_secs_f64()
     ));
-    let rep = paper::report::write(out, &m)?;
+    let rep = paper::publish::write(out, &m)?;
     print_report(&rep, out);
     if !failed.is_empty() {
         for f in &failed {

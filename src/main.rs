@@ -4,8 +4,8 @@
 use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
 use hydem::compile::scene::{self, presets, LoadedScene};
-use std::path::PathBuf;
 use hydem::record::code::Code;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod cli;

@@ -116,3 +116,39 @@ pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, String
     }
     Ok(cols)
 }
+
+/// Stage of the protocol, as written in the `stage` column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// Radius expansion and relaxation.
+    Prepare = 0,
+    /// Isotropic consolidation.
+    Consolidate = 1,
+    /// Strain-controlled shear.
+    Shear = 2,
+    /// Hydrate placement: growth, relaxation, bonding.
+    Hydrate = 3,
+    /// Hydrate dissociation.
+    Dissociate = 4,
+}
+
+impl Stage {
+    /// The stage of a `stage` column value (`None` for a value no stage writes).
+    pub fn of(column: f64) -> Option<Stage> {
+        [
+            Stage::Prepare,
+            Stage::Consolidate,
+            Stage::Shear,
+            Stage::Hydrate,
+            Stage::Dissociate,
+        ]
+        .into_iter()
+        .find(|s| *s as u8 as f64 == column)
+    }
+
+    /// Whether a `stage` column value is this stage.
+    pub fn is(self, column: f64) -> bool {
+        Stage::of(column) == Some(self)
+    }
+}

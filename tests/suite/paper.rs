@@ -5,7 +5,7 @@
 use crate::common;
 
 use common::hydem;
-use hydem::harness::paper::{self, report, Outcome, Scale};
+use hydem::harness::paper::{self, publish, report, Outcome, Scale};
 
 /// The two hydrate-free 1 MPa cases of the small matrix, sheared to 16% (the
 /// critical-state window starts at 15%) at twice the rate (test time: the small runs
@@ -44,7 +44,7 @@ fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
     // 1. Run: both run, the report and the figures their runs allow are written.
     let out = paper::run(Scale::Small, None, &cases, &dir, 2, &log).unwrap();
     assert!(out.iter().all(|o| matches!(o, Outcome::Ran(_))), "{out:?}");
-    let rep = report::write(&dir, &["test".into()]).unwrap();
+    let rep = publish::write(&dir, &["test".into()]).unwrap();
     for f in [
         "paper-report.md",
         "paper-report.html",
@@ -123,7 +123,7 @@ fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
         &dir.join("runs/free-dense-1mpa-small"),
         &cases[0].hash().unwrap()
     ));
-    let rep = report::write(&dir, &[]).unwrap();
+    let rep = publish::write(&dir, &[]).unwrap();
 
     // 3. Past one machine: the Slurm array of the same runs in another directory,
     // then `hydem paper collect` gathers the finished runs from the first.

@@ -21,6 +21,7 @@ pub mod tolerances;
 use crate::compile::scene::LoadedScene;
 use crate::harness::deck::Code;
 use crate::record::analysis::{self, Curve, TestMetrics};
+use crate::record::series::Stage;
 use crate::study::run::{Prepared, RunOptions};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -131,7 +132,7 @@ pub fn read_shear_curve(path: &Path) -> Result<Curve, String> {
     let mut c = Curve::default();
     let rows = (0..cols[0].len()).map(|i| [0, 1, 2, 3, 4, 5].map(|k| cols[k][i]));
     for [stage, ea, ev, p, q, e] in rows {
-        if stage != 2.0 || c.eps_a.last().is_some_and(|&last| ea <= last) {
+        if !Stage::Shear.is(stage) || c.eps_a.last().is_some_and(|&last| ea <= last) {
             continue;
         }
         c.eps_a.push(ea);

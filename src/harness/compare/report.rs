@@ -2,7 +2,7 @@
 //! pull requests), `report.html` (one self-contained page, the plots inline as SVG),
 //! and the plots as SVG and PNG files.
 
-use super::{Check, CompareError, Comparison, RunRecord, Code};
+use super::{Check, Code, CompareError, Comparison, RunRecord};
 use crate::record::plot::{Chart, Series};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

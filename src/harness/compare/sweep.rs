@@ -3,7 +3,7 @@
 //! from the same prepared specimen; each run's wall time beside its metrics' errors
 //! against the finest Rust run and against the code's own finest run.
 
-use super::{finished, load_run, parallel, Problem, RunRecord, Code};
+use super::{finished, load_run, parallel, Code, Problem, RunRecord};
 use crate::compile::scene::LoadedScene;
 use crate::record::analysis::{Options, TestMetrics};
 use crate::study::run::RunOptions;

@@ -11,6 +11,7 @@
 
 use crate::record::analysis::{Curve, Options, TestMetrics};
 use crate::record::series::SeriesWriter;
+use crate::record::series::Stage;
 use crate::study::run::{Prepared, TRIAXIAL_COLUMNS};
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -187,7 +188,7 @@ pub fn triaxial(
     let mut stage_steps = [0u64; 3];
     let mut shear_reference_set = false;
     for (k, r) in raw.iter().enumerate() {
-        if r.stage == 2 && !shear_reference_set {
+        if r.stage == Stage::Shear as u8 && !shear_reference_set {
             // The first shear row is the consolidated state: the shear's reference.
             let prev = if k > 0 { raw[k - 1] } else { *r };
             h0 = prev.top - prev.bottom;
@@ -233,7 +234,7 @@ pub fn triaxial(
         series.row(&row).map_err(werr)?;
         let s = (r.stage as usize).min(2);
         stage_steps[s] = stage_steps[s].max(r.step);
-        if r.stage == 2 && curve.eps_a.last().is_none_or(|&last| eps_a > last) {
+        if r.stage == Stage::Shear as u8 && curve.eps_a.last().is_none_or(|&last| eps_a > last) {
             curve.eps_a.push(eps_a);
             curve.eps_v.push(eps_v);
             curve.p.push(p);
@@ -329,7 +330,7 @@ pub fn side_by_side(runs: &[(String, std::path::PathBuf)], step: f64, out: &Path
         for (k, l) in lines.enumerate() {
             let v: Vec<&str> = l.split(',').collect();
             let get = |c: usize| v.get(c).and_then(|s| s.parse::<f64>().ok()).unwrap_or(f64::NAN);
-            if get(cols[0]) != 2.0 {
+            if !Stage::Shear.is(get(cols[0])) {
                 continue;
             }
             let r = [get(cols[1]), get(cols[2]), get(cols[3]), get(cols[4]), get(cols[5])];

@@ -7,6 +7,7 @@ use super::report::{csl_of, E50Fit, PaperReport, RunData, Runs};
 use super::{Density, Group};
 use crate::record::plot::{Chart, Series};
 use crate::record::series::read_columns;
+use crate::record::series::Stage;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -393,7 +394,7 @@ fn fig12(r: &Runs, boundary: &str) -> Result<(Chart, Chart), String> {
     for (label, sh) in [("Sh = 0 shear", 0.0), ("Sh = 20% shear", 0.2)] {
         if let Some(x) = r.dist(Density::Loose, 1e6, sh).filter(|x| x.summary.is_some()) {
             let cols = read_columns(&x.dir.join("series.csv"), &["stage", "eps_a", "sigma_a", "void_ratio"])?;
-            let rows = (0..cols[0].len()).filter(|&i| cols[0][i] == 2.0);
+            let rows = (0..cols[0].len()).filter(|&i| Stage::Shear.is(cols[0][i]));
             let (sa, e): (Vec<_>, Vec<_>) = rows
                 .map(|i| ((pct(cols[1][i]), cols[2][i] / 1e6), (pct(cols[1][i]), cols[3][i])))
                 .unzip();
@@ -408,7 +409,7 @@ fn fig12(r: &Runs, boundary: &str) -> Result<(Chart, Chart), String> {
             &["stage", "eps_a", "sigma_a", "sigma_r", "void_ratio"],
         )?;
         let rows: Vec<usize> = (0..cols[0].len())
-            .filter(|&i| cols[0][i] == 2.0 || cols[0][i] == 4.0)
+            .filter(|&i| Stage::Shear.is(cols[0][i]) || Stage::Dissociate.is(cols[0][i]))
             .collect();
         let level = if x.case.id.contains("high") {
             "high q0"
@@ -513,7 +514,7 @@ fn snapshot_near_q(run: &RunData, q: f64) -> Result<(u64, f64), String> {
     for ((&stage, &step), &qi) in cols[0].iter().zip(&cols[1]).zip(&cols[2]) {
         let s = step as u64;
         let nearer = best.is_none_or(|(_, b)| (qi - q).abs() < (b - q).abs());
-        if stage == 2.0 && steps.binary_search(&s).is_ok() && nearer {
+        if Stage::Shear.is(stage) && steps.binary_search(&s).is_ok() && nearer {
             best = Some((s, qi));
         }
     }

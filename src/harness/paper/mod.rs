@@ -16,6 +16,7 @@
 
 pub mod calibrate;
 pub mod figures;
+pub mod publish;
 pub mod report;
 
 use crate::compile::scene::{self, presets, Boundary, Habit, LoadedScene, Scene};

@@ -6,12 +6,10 @@
 //!
 //! Units: Pa inside; MPa and kPa in the report, as labelled.
 
-use super::{figures, Case, Density, Group, Manifest, PaperError};
-use crate::harness::compare::report::{html_escape, html_table, md_table};
+use super::{Case, Density, Group, Manifest, PaperError};
 use crate::record::analysis::{self, CsPoint, CslFit, TestMetrics};
 use crate::record::csl::num as sig;
 use serde::Serialize;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Hydrate Young's modulus of equation (2), Pa (E_hyd = 8.4 GPa).
@@ -180,7 +178,7 @@ impl NumberRow {
         }
     }
 
-    fn cells(&self) -> [String; 7] {
+    pub(super) fn cells(&self) -> [String; 7] {
         let diff = self.ours.map_or("-".into(), |o| {
             if self.published != 0.0 {
                 format!(
@@ -210,7 +208,7 @@ impl NumberRow {
     }
 }
 
-const NUMBER_HEADER: [&str; 7] = [
+pub(super) const NUMBER_HEADER: [&str; 7] = [
     "quantity",
     "paper",
     "ours",
@@ -454,6 +452,4 @@ pub fn spearman(pairs: &[(f64, f64)]) -> Option<f64> {
 mod tests;
 
 mod build;
-mod write;
 pub use build::*;
-pub use write::*;

@@ -1,6 +1,7 @@
 //! The plots of a triaxial run, read from its `series.csv` and `summary.json`.
 
 use super::*;
+use crate::record::series::Stage;
 
 /// The shear rows of a triaxial `series.csv`.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -64,7 +65,7 @@ fn read_shear(path: &Path) -> Result<Shear, PlotError> {
                 msg: format!("line {line}, column `{}`: `{raw}` is not a number", &header[i]),
             })
         };
-        if cell(i_stage)? != 2.0 {
+        if !Stage::Shear.is(cell(i_stage)?) {
             continue;
         }
         out.eps_a.push(cell(i_ea)?);

@@ -28,21 +28,7 @@ use std::f64::consts::PI;
 /// Steps between two consolidation checks (the Rust run and the decks alike).
 pub const CHECK_EVERY: u64 = 200;
 
-/// Stage of the protocol, as written in the `stage` column.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Stage {
-    /// Radius expansion and relaxation.
-    Prepare = 0,
-    /// Isotropic consolidation.
-    Consolidate = 1,
-    /// Strain-controlled shear.
-    Shear = 2,
-    /// Hydrate placement: growth, relaxation, bonding.
-    Hydrate = 3,
-    /// Hydrate dissociation.
-    Dissociate = 4,
-}
+pub use crate::record::series::Stage;
 
 /// Index of the bottom platen, top platen and cylinder in `World::walls`.
 pub const BOTTOM: usize = 0;

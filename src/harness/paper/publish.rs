@@ -1,7 +1,14 @@
-//! The report written: figures, `paper-report.md`, the self-contained `.html` and
+//! The paper report written (its figures drawn by [`super::figures`] from the report
+//! of [`super::report`]): figures, `paper-report.md`, the self-contained `.html` and
 //! the `.json`.
 
-use super::*;
+use super::figures;
+use super::report::*;
+use super::PaperError;
+use crate::harness::compare::report::{html_escape, html_table, md_table};
+use crate::record::csl::num as sig;
+use std::fmt::Write as _;
+use std::path::Path;
 
 /// Load the runs of `dir`, draw the figures into `dir/figures`, and write
 /// `paper-report.{md,html,json}` into `dir`. `meta` lines go into the metadata section.
@@ -9,7 +16,7 @@ pub fn write(dir: &Path, meta: &[String]) -> Result<PaperReport, PaperError> {
     let (manifest, runs) = load(dir)?;
     let mut rep = build(manifest.scale, &runs);
     let fig_dir = dir.join("figures");
-    std::fs::create_dir_all(&fig_dir).map_err(super::super::io_err(&fig_dir))?;
+    std::fs::create_dir_all(&fig_dir).map_err(super::io_err(&fig_dir))?;
     let (figs, fig_problems) = figures::all(&Runs(&runs), &rep, &fig_dir);
     rep.figures = figs.iter().map(|f| (f.stem.clone(), f.caption.clone())).collect();
 
@@ -151,7 +158,7 @@ pub fn write(dir: &Path, meta: &[String]) -> Result<PaperReport, PaperError> {
         let _ = writeln!(md, "- {l}");
     }
     let md_path = dir.join("paper-report.md");
-    std::fs::write(&md_path, md).map_err(super::super::io_err(&md_path))?;
+    std::fs::write(&md_path, md).map_err(super::io_err(&md_path))?;
 
     let mut h = format!(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>\n\
@@ -204,9 +211,9 @@ pub fn write(dir: &Path, meta: &[String]) -> Result<PaperReport, PaperError> {
     }
     h.push_str("</ul>\n</body></html>\n");
     let html_path = dir.join("paper-report.html");
-    std::fs::write(&html_path, h).map_err(super::super::io_err(&html_path))?;
+    std::fs::write(&html_path, h).map_err(super::io_err(&html_path))?;
     let json_path = dir.join("paper-report.json");
     let json = serde_json::to_string_pretty(&rep).unwrap_or_default() + "\n";
-    std::fs::write(&json_path, json).map_err(super::super::io_err(&json_path))?;
+    std::fs::write(&json_path, json).map_err(super::io_err(&json_path))?;
     Ok(rep)
 }
