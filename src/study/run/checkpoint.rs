@@ -23,8 +23,8 @@
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// The checkpoint a run resumes from.
-pub const FILE: &str = "checkpoint.bin";
+/// The checkpoint a run resumes from (named with the other files of a run directory).
+pub use super::outdir::CHECKPOINT as FILE;
 /// The state a guard stopped a run in.
 pub const FINAL: &str = "checkpoint-final.bin";
 const MAGIC: &[u8; 8] = b"HYDEMCK2";

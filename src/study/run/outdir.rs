@@ -21,6 +21,9 @@ use std::fs::File;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
+/// The checkpoint a run resumes from ([`super::checkpoint`]).
+pub const CHECKPOINT: &str = "checkpoint.bin";
+
 /// The lock file in a run directory.
 pub const LOCK: &str = ".hydem.lock";
 /// The run's identity in its directory.
@@ -198,7 +201,7 @@ pub fn existing_results(dir: &Path) -> Option<String> {
         .unwrap_or_default();
     let state = if dir.join("summary.json").exists() {
         "the results of a finished run"
-    } else if dir.join(crate::study::run::checkpoint::FILE).exists() {
+    } else if dir.join(CHECKPOINT).exists() {
         "an unfinished run with a checkpoint (continue it with `hydem resume`)"
     } else {
         "the outputs of an unfinished run"
