@@ -4,25 +4,32 @@
 //! friction, rigid walls) and a cross-code verification harness.
 //!
 //! ```text
-//!  scene (TOML) --validate--> Scene --compile--> Engine (monomorphised per law)
-//!                                                   |
-//!    step: rebuild? -> pair forces -> gather -> walls -> [control] -> integrate
-//!                                                   |
-//!                               run: series.csv (incremental), summary.json
+//!  scene (TOML) --compile::scene--> Scene --compile::build--> World + law settings
+//!        |                                                        |
+//!        |                      solver::registry (one match) --> Simulation<L>
+//!        |                                                        |
+//!  study::run: stages (prepare, consolidate, [hydrate], shear, [dissociate]),
+//!              each step: rebuild? -> pairs -> bonds -> gather -> walls -> servo -> integrate
+//!        |
+//!  record: series.csv, summary.json, VTK, plots  <-- harness: decks, compare, paper
 //! ```
 //!
 //! Units: SI everywhere inside (m, kg, s, N, Pa, J); conversions happen only at the
 //! edges (reports).
 //!
-//! Modules:
-//! - [`scene`]: serde structs, validation naming field and range, presets;
-//! - [`world`]: particles as structs of arrays, walls, seeded placement;
-//! - [`detect`]: cell grid with a Verlet skin;
-//! - [`contact`]: geometry, the [`contact::ContactLaw`] trait, laws, conformance suite;
-//! - [`integrate`]: leapfrog with Cundall local damping;
-//! - [`engine`]: the step pipeline and its state;
-//! - [`run`]: the run loop and output files; [`io`]: file formats;
-//! - [`verify`]: elementary tests against analytical answers.
+//! Layers, lowest first; each imports only those below it (`tests/suite/layers.rs`
+//! checks it; `docs/architecture.md` has the picture and the path of one parameter):
+//! - [`solver`]: particles and walls as structs of arrays, neighbour detection, the
+//!   [`solver::contact::ContactLaw`] trait and its laws, bonds, integration, the
+//!   step; reads no file and knows no study;
+//! - [`compile`]: scenes (serde, validation naming field and range, presets), packing
+//!   files, seeded placement, and the build of an engine from a scene;
+//! - [`record`]: the series and its stages, the [`record::code::Code`] of a run, the
+//!   analysis of a triaxial test, the CSL, plots, VTK;
+//! - [`study`]: the triaxial and hydrate protocols, measurements, the run loop,
+//!   checkpoints and the output directory;
+//! - [`harness`]: decks for YADE and LIGGGHTS, the comparator, elementary
+//!   verification, the conformance and stability suites, the paper's matrix.
 
 pub mod compile;
 pub mod harness;
