@@ -19,6 +19,7 @@
 
 use crate::record::analysis::{fit_csl, AnalysisError, CsPoint, CslFit, P_REF};
 use crate::record::plot::{Chart, PlotError, Series};
+use crate::record::summary::RunSummary;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -34,8 +35,8 @@ pub enum CslError {
         /// OS error.
         err: std::io::Error,
     },
-    /// A summary is not valid JSON.
-    #[error("{path}: not valid JSON: {msg}")]
+    /// A summary is not valid JSON or not of a run record's shape.
+    #[error("{path}: not a run record: {msg}")]
     Json {
         /// File.
         path: String,
@@ -119,43 +120,39 @@ fn read_run(dir: &Path) -> Result<Result<CslPoint, String>, CslError> {
     let path = dir.join("summary.json");
     let shown = || path.display().to_string();
     let text = std::fs::read_to_string(&path).map_err(|err| CslError::Read { path: shown(), err })?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| CslError::Json {
-        path: shown(),
-        msg: e.to_string(),
-    })?;
-    let metrics = match v.get("metrics") {
+    let s = RunSummary::parse(&text).map_err(|msg| CslError::Json { path: shown(), msg })?;
+    let metrics = match &s.metrics {
         None => return Ok(Err("summary has no `metrics` field (not a triaxial run?)".to_string())),
-        Some(serde_json::Value::Null) => {
-            let why = v
-                .get("metrics_error")
-                .and_then(|m| m.as_str())
+        Some(None) => {
+            let why = s
+                .metrics_error
+                .as_deref()
                 .unwrap_or("no reason given (metrics_error absent)");
             return Ok(Err(format!("no metrics: {why}")));
         }
-        Some(m) => m,
+        Some(Some(m)) => m,
     };
-    let num = |field: &str| -> Result<f64, CslError> {
-        let problem = match metrics.get(field) {
-            None => "missing".to_string(),
-            Some(serde_json::Value::Null) => "null".to_string(),
-            Some(x) => match x.as_f64() {
-                Some(f) if f.is_finite() => return Ok(f),
-                _ => format!("`{x}`"),
-            },
-        };
+    let num = |field: &str, x: f64| -> Result<f64, CslError> {
+        if x.is_finite() {
+            return Ok(x);
+        }
         Err(CslError::Field {
             path: shown(),
             field: format!("metrics.{field}"),
-            problem,
+            problem: if x.is_nan() {
+                "missing or null".into()
+            } else {
+                format!("`{x}`")
+            },
         })
     };
     Ok(Ok(CslPoint {
         run_dir: dir.to_path_buf(),
-        scene: v.get("scene").and_then(|s| s.as_str()).map(|s| s.to_string()),
-        p: num("p_cs")?,
-        q: num("q_cs")?,
-        e: num("e_cs")?,
-        cs_steady: metrics.get("cs_steady").and_then(|b| b.as_bool()),
+        scene: s.scene.clone(),
+        p: num("p_cs", metrics.p_cs)?,
+        q: num("q_cs", metrics.q_cs)?,
+        e: num("e_cs", metrics.e_cs)?,
+        cs_steady: Some(metrics.cs_steady),
     }))
 }
 

@@ -21,7 +21,9 @@ pub mod tolerances;
 use crate::compile::scene::LoadedScene;
 use crate::harness::deck::Code;
 use crate::record::analysis::{self, Curve, TestMetrics};
+use crate::record::metric::Metric;
 use crate::record::series::Stage;
+use crate::record::summary::RunSummary;
 use crate::study::run::{Prepared, RunOptions};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -93,16 +95,14 @@ pub fn load_run(dir: &Path, options: &analysis::Options) -> Result<RunRecord, Co
         dir: dir.display().to_string(),
         msg,
     };
-    let path = dir.join("summary.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| fail(format!("cannot read {}: {e}", path.display())))?;
-    let s: serde_json::Value = serde_json::from_str(&text).map_err(|e| fail(format!("{}: {e}", path.display())))?;
-    let solver = match s.get("code").and_then(|c| c.as_str()) {
-        None => Code::Rust,
-        Some(c) => Code::parse(c).ok_or_else(|| fail(format!("unknown code {c:?} in summary.json")))?,
-    };
-    let str_of = |k: &str| s.get(k).and_then(|v| v.as_str()).map(str::to_string);
-    let num = |k: &str| s.get(k).and_then(|v| v.as_f64());
-    let scene = str_of("scene").ok_or_else(|| fail("summary.json has no scene".into()))?;
+    let s = RunSummary::read(dir).map_err(|e| fail(e.to_string()))?;
+    let solver = s
+        .code()
+        .map_err(|c| fail(format!("unknown code {c:?} in summary.json")))?;
+    let scene = s
+        .scene
+        .clone()
+        .ok_or_else(|| fail("summary.json has no scene".into()))?;
     let curve = read_shear_curve(&dir.join("series.csv")).map_err(fail)?;
     let metrics = analysis::metrics(&curve, options).map_err(|e| e.to_string());
     let replica = std::fs::read_to_string(dir.join("replica"))
@@ -112,15 +112,15 @@ pub fn load_run(dir: &Path, options: &analysis::Options) -> Result<RunRecord, Co
         dir: dir.to_path_buf(),
         solver,
         scene,
-        scene_hash: str_of("scene_hash").unwrap_or_default(),
+        scene_hash: s.scene_hash.unwrap_or_default(),
         replica,
-        code_version: str_of("code_version").or_else(|| str_of("version").map(|v| format!("hydem {v}"))),
-        particles: num("particles").unwrap_or(0.0) as usize,
-        dt: num("dt").unwrap_or(f64::NAN),
-        steps: num("steps").unwrap_or(0.0) as u64,
-        wall_time_s: num("wall_time_s").unwrap_or(f64::NAN),
-        strain_rate: num("strain_rate").unwrap_or(f64::NAN),
-        inertial_number: num("inertial_number"),
+        code_version: s.code_version.or_else(|| s.version.map(|v| format!("hydem {v}"))),
+        particles: s.particles.unwrap_or(0),
+        dt: s.dt.unwrap_or(f64::NAN),
+        steps: s.steps.unwrap_or(0),
+        wall_time_s: s.wall_time_s.unwrap_or(f64::NAN),
+        strain_rate: s.strain_rate.unwrap_or(f64::NAN),
+        inertial_number: s.inertial_number,
         curve,
         metrics,
     })
@@ -178,8 +178,8 @@ impl Stat {
 pub struct Check {
     /// Scene name, or `CSL` for the critical-state line over the scenes.
     pub scope: String,
-    /// Metric (a key of [`tolerances::METRICS`]).
-    pub metric: String,
+    /// The metric.
+    pub metric: Metric,
     /// First code (the reference of a relative tolerance).
     pub a: Code,
     /// Second code.
@@ -255,40 +255,15 @@ impl Comparison {
     }
 }
 
-/// The value of metric `name` of a run's metrics (None for the CSL metrics).
-fn metric_value(m: &TestMetrics, name: &str) -> Option<f64> {
-    Some(match name {
-        "peak_q" => m.peak_q,
-        "eps_a_at_peak" => m.eps_a_at_peak,
-        "q_cs" => m.q_cs,
-        "p_cs" => m.p_cs,
-        "e_cs" => m.e_cs,
-        "e50" => m.e50,
-        "max_dilatancy" => m.max_dilatancy,
-        "dilation_angle_deg" => m.dilation_angle_deg,
-        _ => return None,
-    })
-}
-
-fn csl_value(f: &analysis::CslSlopes, name: &str) -> Option<f64> {
-    Some(match name {
-        "csl_m" => f.m,
-        "phi_cs_deg" => f.phi_cs_deg,
-        "lambda" => f.lambda,
-        "gamma" => f.gamma,
-        _ => return None,
-    })
-}
-
-fn judge(scope: &str, metric: &str, a: Code, b: Code, va: &[f64], vb: &[f64], t: &Tolerances) -> Option<Check> {
+fn judge(scope: &str, metric: Metric, a: Code, b: Code, va: &[f64], vb: &[f64], t: &Tolerances) -> Option<Check> {
     let (sa, sb) = (Stat::of(va)?, Stat::of(vb)?);
-    let tol = t.metrics.get(metric)?.absolute(sa.mean);
+    let tol = t.metrics.get(metric.name())?.absolute(sa.mean);
     let se = (sa.sd * sa.sd / sa.n as f64 + sb.sd * sb.sd / sb.n as f64).sqrt();
     let spread = t.spread_factor * se;
     let difference = sb.mean - sa.mean;
     Some(Check {
         scope: scope.into(),
-        metric: metric.into(),
+        metric,
         a,
         b,
         a_stat: sa,
@@ -340,14 +315,14 @@ pub fn judge_runs(mut runs: Vec<RunRecord>, tolerances: Tolerances, mut problems
         .collect();
     let mut checks = Vec::new();
     for (scene, codes) in &by_scene {
-        let values = |s: Code, metric: &str| -> Vec<f64> {
+        let values = |s: Code, metric: Metric| -> Vec<f64> {
             codes.get(&s).map_or(Vec::new(), |rs| {
                 rs.iter()
-                    .filter_map(|r| r.metrics.as_ref().ok().and_then(|m| metric_value(m, metric)))
+                    .filter_map(|r| r.metrics.as_ref().ok().and_then(|m| metric.of_test(m)))
                     .collect()
             })
         };
-        for metric in tolerances::METRICS.iter().take(8) {
+        for metric in Metric::ALL.into_iter().filter(|m| !m.of_csl()) {
             for &(a, b) in &pairs {
                 if let Some(c) = judge(scene, metric, a, b, &values(a, metric), &values(b, metric), &tolerances) {
                     checks.push(c);
@@ -407,12 +382,12 @@ pub fn judge_runs(mut runs: Vec<RunRecord>, tolerances: Tolerances, mut problems
             let (Some(ca), Some(cb)) = (csl.iter().find(|c| c.solver == a), csl.iter().find(|c| c.solver == b)) else {
                 continue;
             };
-            for metric in &tolerances::METRICS[8..] {
-                let slope = matches!(*metric, "lambda" | "gamma");
+            for metric in Metric::ALL.into_iter().filter(|m| m.of_csl()) {
+                let slope = matches!(metric, Metric::Lambda | Metric::Gamma);
                 if slope && !(ca.slopes_judged && cb.slopes_judged) {
                     continue;
                 }
-                let v = |c: &CodeCsl| c.fits.iter().filter_map(|f| csl_value(f, metric)).collect::<Vec<_>>();
+                let v = |c: &CodeCsl| c.fits.iter().filter_map(|f| metric.of_slopes(f)).collect::<Vec<_>>();
                 if let Some(c) = judge("CSL", metric, a, b, &v(ca), &v(cb), &tolerances) {
                     checks.push(c);
                 }
@@ -490,13 +465,7 @@ pub fn write_replica(prepared_dir: &Path, dir: &Path, k: usize, delta: f64) -> R
 
 /// Whether `dir` holds a finished run of the scene with this hash.
 pub(crate) fn finished(dir: &Path, hash: &str) -> bool {
-    let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) else {
-        return false;
-    };
-    serde_json::from_str::<serde_json::Value>(&text)
-        .ok()
-        .and_then(|v| v.get("scene_hash").and_then(|h| h.as_str()).map(|h| h == hash))
-        .unwrap_or(false)
+    RunSummary::read(dir).is_ok_and(|s| s.scene_hash.as_deref() == Some(hash))
 }
 
 /// Run `tasks` on `jobs` threads; results in task order.

@@ -3,6 +3,7 @@
 //! and the plots as SVG and PNG files.
 
 use super::{Check, Code, CompareError, Comparison, RunRecord};
+use crate::record::metric::Metric;
 use crate::record::plot::{Chart, Series};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -29,33 +30,6 @@ struct Figure {
     stem: String,
     caption: String,
     chart: Chart,
-}
-
-/// How a metric is shown: scale, unit, decimals.
-fn unit(metric: &str) -> (f64, &'static str, usize) {
-    match metric {
-        "peak_q" | "q_cs" | "p_cs" => (1e-6, "MPa", 4),
-        "e50" => (1e-6, "MPa", 1),
-        "eps_a_at_peak" => (100.0, "%", 2),
-        "e_cs" => (1.0, "", 4),
-        "max_dilatancy" | "csl_m" | "lambda" | "gamma" => (1.0, "", 4),
-        "dilation_angle_deg" | "phi_cs_deg" => (1.0, "deg", 2),
-        _ => (1.0, "", 4),
-    }
-}
-
-fn show(metric: &str, v: f64) -> String {
-    let (scale, _, d) = unit(metric);
-    format!("{:.*}", d, v * scale)
-}
-
-fn label(metric: &str) -> String {
-    let (_, u, _) = unit(metric);
-    if u.is_empty() {
-        metric.to_string()
-    } else {
-        format!("{metric} ({u})")
-    }
 }
 
 /// Mean curve of a code's replicas on a common grid of eps_a (step 0.002) up to the
@@ -186,28 +160,28 @@ pub fn failures(c: &Comparison) -> Vec<String> {
                 k.metric,
                 k.a.name(),
                 k.b.name(),
-                show(&k.metric, k.a_stat.mean),
-                show(&k.metric, k.b_stat.mean),
-                show(&k.metric, k.difference),
-                show(&k.metric, k.tolerance + k.spread),
-                show(&k.metric, k.tolerance),
-                show(&k.metric, k.spread),
+                k.metric.show(k.a_stat.mean),
+                k.metric.show(k.b_stat.mean),
+                k.metric.show(k.difference),
+                k.metric.show(k.tolerance + k.spread),
+                k.metric.show(k.tolerance),
+                k.metric.show(k.spread),
             )
         })
         .collect()
 }
 
 fn check_row(k: &Check) -> [String; 9] {
-    let stat = |s: &super::Stat| format!("{} ± {} ({})", show(&k.metric, s.mean), show(&k.metric, s.sd), s.n);
+    let stat = |s: &super::Stat| format!("{} ± {} ({})", k.metric.show(s.mean), k.metric.show(s.sd), s.n);
     [
         k.scope.clone(),
-        label(&k.metric),
+        k.metric.label(),
         format!("{} / {}", k.a.name(), k.b.name()),
         stat(&k.a_stat),
         stat(&k.b_stat),
-        show(&k.metric, k.difference),
-        show(&k.metric, k.tolerance),
-        show(&k.metric, k.spread),
+        k.metric.show(k.difference),
+        k.metric.show(k.tolerance),
+        k.metric.show(k.spread),
         format!(
             "{}{}",
             if k.pass { "pass" } else { "FAIL" },
@@ -320,18 +294,18 @@ fn csl_rows(c: &Comparison) -> Vec<[String; 6]> {
     c.csl
         .iter()
         .map(|k| {
-            let stat = |f: &dyn Fn(&crate::record::analysis::CslSlopes) -> f64, metric: &str| {
+            let stat = |f: &dyn Fn(&crate::record::analysis::CslSlopes) -> f64, metric: Metric| {
                 super::Stat::of(&k.fits.iter().map(f).collect::<Vec<_>>()).map_or("-".into(), |s| {
-                    format!("{} ± {}", show(metric, s.mean), show(metric, s.sd))
+                    format!("{} ± {}", metric.show(s.mean), metric.show(s.sd))
                 })
             };
             [
                 k.solver.name().into(),
                 k.fits.len().to_string(),
-                stat(&|f| f.m, "csl_m"),
-                stat(&|f| f.phi_cs_deg, "phi_cs_deg"),
-                stat(&|f| f.lambda, "lambda") + if k.slopes_judged { "" } else { " (not judged)" },
-                stat(&|f| f.gamma, "gamma") + if k.slopes_judged { "" } else { " (not judged)" },
+                stat(&|f| f.m, Metric::CslM),
+                stat(&|f| f.phi_cs_deg, Metric::PhiCsDeg),
+                stat(&|f| f.lambda, Metric::Lambda) + if k.slopes_judged { "" } else { " (not judged)" },
+                stat(&|f| f.gamma, Metric::Gamma) + if k.slopes_judged { "" } else { " (not judged)" },
             ]
         })
         .collect()
@@ -340,13 +314,13 @@ fn csl_rows(c: &Comparison) -> Vec<[String; 6]> {
 const CSL_HEADER: [&str; 6] = ["code", "fits (replicas)", "M", "phi_cs (deg)", "lambda", "Gamma"];
 
 fn tolerance_rows(c: &Comparison) -> Vec<[String; 3]> {
-    super::tolerances::METRICS
-        .iter()
-        .filter_map(|m| c.tolerances.metrics.get(*m).map(|t| (m, t)))
+    Metric::ALL
+        .into_iter()
+        .filter_map(|m| c.tolerances.metrics.get(m.name()).map(|t| (m, t)))
         .map(|(m, t)| {
             let v = match t.kind {
                 super::tolerances::Kind::Rel => format!("{}%", 100.0 * t.value),
-                super::tolerances::Kind::Abs => format!("{} {}", t.value, unit(m).1).trim().to_string(),
+                super::tolerances::Kind::Abs => format!("{} {}", t.value, m.display().1).trim().to_string(),
             };
             [m.to_string(), v, t.reason.clone()]
         })

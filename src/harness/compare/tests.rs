@@ -1,4 +1,5 @@
 use super::*;
+use crate::record::metric::Metric;
 
 fn record(solver: Code, scene: &str, k: usize, q_scale: f64) -> RunRecord {
     let n = 200;
@@ -35,15 +36,15 @@ fn record(solver: Code, scene: &str, k: usize, q_scale: f64) -> RunRecord {
 fn the_rule_uses_tolerance_plus_spread() {
     let t = Tolerances::default();
     // peak q: 5% tolerance. Equal means pass; 10% apart without spread fails.
-    let c = judge("s", "peak_q", Code::Rust, Code::Yade, &[1.0], &[1.04], &t).unwrap();
+    let c = judge("s", Metric::PeakQ, Code::Rust, Code::Yade, &[1.0], &[1.04], &t).unwrap();
     assert!(c.pass && !c.spread_limited);
-    let c = judge("s", "peak_q", Code::Rust, Code::Yade, &[1.0], &[1.10], &t).unwrap();
+    let c = judge("s", Metric::PeakQ, Code::Rust, Code::Yade, &[1.0], &[1.10], &t).unwrap();
     assert!(!c.pass);
     // The same 10% with a replica spread of 0.1 in each code (n = 3): 2 * 0.0816
     // = 0.163 of spread, so it passes and is marked as limited by the spread.
     let c = judge(
         "s",
-        "peak_q",
+        Metric::PeakQ,
         Code::Rust,
         Code::Yade,
         &[0.9, 1.0, 1.1],
@@ -68,9 +69,9 @@ fn a_weaker_code_fails_on_peak_q_and_is_named() {
     let failed: Vec<&Check> = cmp.checks.iter().filter(|c| !c.pass).collect();
     assert!(failed
         .iter()
-        .any(|c| c.metric == "peak_q" && c.a == Code::Rust && c.b == Code::Liggghts));
+        .any(|c| c.metric == Metric::PeakQ && c.a == Code::Rust && c.b == Code::Liggghts));
     // e, p' and the strain at the peak are the same: they pass.
-    assert!(cmp.checks.iter().any(|c| c.metric == "e_cs" && c.pass));
+    assert!(cmp.checks.iter().any(|c| c.metric == Metric::ECs && c.pass));
 }
 
 #[test]

@@ -1,27 +1,12 @@
 //! Tolerances of the cross-code comparison: a TOML file, each metric with its tolerance
 //! and the reason for it. The defaults ship in `default-tolerances.toml`.
 
+use crate::record::metric::Metric;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// The shipped defaults (the text of `src/harness/compare/default-tolerances.toml`).
 pub const DEFAULT_TEXT: &str = include_str!("default-tolerances.toml");
-
-/// Every metric the comparator judges, in report order: per run, then over the CSL.
-pub const METRICS: [&str; 12] = [
-    "peak_q",
-    "eps_a_at_peak",
-    "q_cs",
-    "p_cs",
-    "e_cs",
-    "e50",
-    "max_dilatancy",
-    "dilation_angle_deg",
-    "csl_m",
-    "phi_cs_deg",
-    "lambda",
-    "gamma",
-];
 
 /// Relative or absolute tolerance of one metric.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,7 +49,7 @@ pub struct Tolerances {
     pub spread_factor: f64,
     /// Least ratio of the largest to the smallest critical-state p' for lambda and Gamma.
     pub csl_min_p_ratio: f64,
-    /// Per metric (keys of [`METRICS`]).
+    /// Per metric (keys: [`Metric::name`]).
     pub metrics: BTreeMap<String, Tolerance>,
 }
 
@@ -118,7 +103,7 @@ impl Tolerances {
     }
 
     /// Parse and check tolerance TOML; `origin` names it in errors. Every metric of
-    /// [`METRICS`] must be present with exactly one of `rel` or `abs` (finite, >= 0)
+    /// [`Metric`] must be present with exactly one of `rel` or `abs` (finite, >= 0)
     /// and a non-empty `reason`.
     pub fn parse(text: &str, origin: &str) -> Result<Tolerances, ToleranceError> {
         let table: toml::Table = toml::from_str(text).map_err(|e| ToleranceError::Parse {
@@ -150,11 +135,12 @@ impl Tolerances {
             if ["smooth_window", "spread_factor", "csl_min_p_ratio"].contains(&key.as_str()) {
                 continue;
             }
-            if !METRICS.contains(&key.as_str()) {
+            if Metric::parse(key).is_none() {
+                let names: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
                 return Err(invalid(
                     key,
                     &"a table",
-                    &format!("unknown; the metrics are {}", METRICS.join(", ")),
+                    &format!("unknown; the metrics are {}", names.join(", ")),
                 ));
             }
             let t = value
@@ -209,7 +195,7 @@ impl Tolerances {
                 },
             );
         }
-        for m in METRICS {
+        for m in Metric::ALL.map(Metric::name) {
             if !metrics.contains_key(m) {
                 return Err(invalid(m, &"absent", "a table with rel or abs, and reason"));
             }
@@ -230,7 +216,7 @@ mod tests {
     #[test]
     fn the_defaults_parse_and_cover_every_metric() {
         let t = Tolerances::default();
-        assert_eq!(t.metrics.len(), METRICS.len());
+        assert_eq!(t.metrics.len(), Metric::ALL.len());
         assert!(t.metrics.values().all(|m| !m.reason.is_empty()));
         assert_eq!(t.metrics["peak_q"].kind, Kind::Rel);
         assert!((t.metrics["peak_q"].absolute(-2.0) - 0.1).abs() < 1e-12);

@@ -9,11 +9,10 @@
 //! 2 C / N. Columns the codes do not report (mechanical coordination, unbalanced force
 //! ratio, Love-Weber stresses) are NaN.
 
-use crate::record::analysis::{Curve, Options, TestMetrics};
+use crate::record::analysis::{Curve, Options};
 use crate::record::series::SeriesWriter;
 use crate::record::series::Stage;
 use crate::study::run::{Prepared, TRIAXIAL_COLUMNS};
-use serde::Serialize;
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -53,42 +52,7 @@ pub enum ConvertError {
     },
 }
 
-/// `summary.json` of a reference run: the keys a Rust run's summary shares.
-#[derive(Clone, Debug, Serialize)]
-pub struct ReferenceSummary {
-    /// `yade` or `liggghts`.
-    pub code: String,
-    /// The code's version line, if found.
-    pub code_version: Option<String>,
-    /// Scene name and hash (of the Rust scene the deck came from).
-    pub scene: String,
-    /// SHA-256 of the scene.
-    pub scene_hash: String,
-    /// Grains.
-    pub particles: usize,
-    /// Time step, s.
-    pub dt: f64,
-    /// Steps run (consolidation and shear).
-    pub steps: u64,
-    /// Wall time of the subprocess, s.
-    pub wall_time_s: f64,
-    /// Particle-steps per second of wall time.
-    pub particle_steps_per_s: f64,
-    /// Porosity of the prepared specimen (from the Rust preparation).
-    pub porosity_prepared: f64,
-    /// Porosity after consolidation.
-    pub porosity_consolidated: f64,
-    /// Axial and radial stress at the end of consolidation, Pa.
-    pub consolidated_stresses: [f64; 2],
-    /// Steps of each stage: preparation (0: done by the Rust solver), consolidation, shear.
-    pub stage_steps: [u64; 3],
-    /// Axial strain rate of the shear, 1/s.
-    pub strain_rate: f64,
-    /// Metrics of the shear curve (`analysis::metrics`), or null with the reason.
-    pub metrics: Option<TestMetrics>,
-    /// Why `metrics` is null.
-    pub metrics_error: Option<String>,
-}
+pub use crate::record::summary::ReferenceSummary;
 
 /// One raw row.
 #[derive(Clone, Copy, Debug)]

@@ -567,11 +567,7 @@ fn variant_of(runs: &[RunData], variant: &str) -> Vec<RunData> {
             if let (Ok(m), Some(c)) = (r.metrics.as_mut(), r.curve.as_ref()) {
                 let mut problem = None;
                 if region == Some("interior") {
-                    let e = r
-                        .summary
-                        .as_ref()
-                        .and_then(|s| s.get("e_cs_interior"))
-                        .and_then(|v| v.as_f64());
+                    let e = r.summary.as_ref().and_then(|s| s.e_cs_interior);
                     match e {
                         Some(e) if e.is_finite() => m.e_cs = e,
                         _ => problem = Some("no interior void ratio"),

@@ -9,6 +9,7 @@
 use super::{Case, Density, Group, Manifest, PaperError};
 use crate::record::analysis::{self, CsPoint, CslFit, TestMetrics};
 use crate::record::csl::num as sig;
+use crate::record::summary::{DissociationSummary, RunSummary};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -23,7 +24,7 @@ pub struct RunData {
     /// Its directory.
     pub dir: PathBuf,
     /// `summary.json`, when the run finished with its case's scene.
-    pub summary: Option<serde_json::Value>,
+    pub summary: Option<RunSummary>,
     /// The shear curve (stage 2 rows of `series.csv`) of a finished run.
     pub curve: Option<analysis::Curve>,
     /// Metrics of the shear curve (or why there are none).
@@ -36,31 +37,31 @@ impl RunData {
         self.metrics.as_ref().ok()
     }
 
-    /// A value of `summary.json` by a dotted path (`dissociation.strains.0.1`).
-    fn get(&self, path: &str) -> Option<&serde_json::Value> {
-        let mut v = self.summary.as_ref()?;
-        for k in path.split('.') {
-            v = match k.parse::<usize>() {
-                Ok(i) => v.get(i)?,
-                Err(_) => v.get(k)?,
-            };
-        }
-        Some(v)
+    /// The run's record, when it finished with its case's scene.
+    pub fn s(&self) -> Option<&RunSummary> {
+        self.summary.as_ref()
     }
 
-    /// A number of `summary.json` by a dotted path.
-    pub fn num(&self, path: &str) -> Option<f64> {
-        self.get(path)?.as_f64()
+    /// The dissociation figures of the record, if any.
+    pub fn diss(&self) -> Option<&DissociationSummary> {
+        self.s()?.dissociation.as_ref()
     }
 
-    /// A boolean of `summary.json` by a dotted path.
-    pub fn flag(&self, path: &str) -> Option<bool> {
-        self.get(path)?.as_bool()
+    /// Axial strain (`0`) or volumetric strain (`1`) at the start (`k = 0`) or end
+    /// (`1`) of dissociation; `None` when absent or not a number.
+    pub fn diss_strain(&self, k: usize, which: usize) -> Option<f64> {
+        finite(self.diss()?.strains[k][which])
+    }
+
+    /// Axial (`0`) or radial (`1`) stress at the start (`k = 0`) or end (`1`) of
+    /// dissociation, Pa.
+    pub fn diss_stress(&self, k: usize, which: usize) -> Option<f64> {
+        finite(self.diss()?.stresses[k][which])
     }
 
     /// Wall time of the run, s.
     pub fn wall(&self) -> Option<f64> {
-        self.num("wall_time_s")
+        self.s()?.wall_time_s
     }
 }
 
@@ -81,9 +82,7 @@ pub fn run_data(runs_dir: &Path, cases: &[Case]) -> Result<Vec<RunData>, PaperEr
         let rd = runs_dir.join(&c.id);
         let hash = c.hash()?;
         let summary = if super::finished(&rd, &hash) {
-            std::fs::read_to_string(rd.join("summary.json"))
-                .ok()
-                .and_then(|t| serde_json::from_str(&t).ok())
+            RunSummary::read(&rd).ok()
         } else {
             None
         };
@@ -446,6 +445,11 @@ pub fn spearman(pairs: &[(f64, f64)]) -> Option<f64> {
     let d2: f64 = rx.iter().zip(&ry).map(|(a, b)| (a - b).powi(2)).sum();
     let n = n as f64;
     Some(1.0 - 6.0 * d2 / (n * (n * n - 1.0)))
+}
+
+/// A number, `None` for NaN (a `null` of the record).
+pub fn finite(x: f64) -> Option<f64> {
+    (!x.is_nan()).then_some(x)
 }
 
 #[cfg(test)]

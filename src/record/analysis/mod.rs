@@ -228,42 +228,77 @@ impl Default for Options {
 
 /// What [`metrics`] measures on one test.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct TestMetrics {
     /// Peak deviatoric stress: the maximum of the smoothed q, Pa.
+    #[serde(deserialize_with = "crate::record::json::num")]
     pub peak_q: f64,
     /// Axial strain at the (first) peak of the smoothed q (fraction).
+    #[serde(deserialize_with = "crate::record::json::num")]
     pub eps_a_at_peak: f64,
     /// Critical-state deviatoric stress: mean of q over eps_a >= cs_from, Pa.
+    #[serde(deserialize_with = "crate::record::json::num")]
     pub q_cs: f64,
     /// Critical-state mean effective stress: mean of p over eps_a >= cs_from, Pa.
+    #[serde(deserialize_with = "crate::record::json::num")]
     pub p_cs: f64,
     /// Critical-state void ratio: mean of e over eps_a >= cs_from.
+    #[serde(deserialize_with = "crate::record::json::num")]
     pub e_cs: f64,
     /// Whether `cs_q_change <= cs_max_q_change` and `cs_e_change <= cs_max_e_change`.
     pub cs_steady: bool,
     /// |slope * window length| / q_cs of the least-squares line of q against eps_a over
     /// the critical-state window (fraction).
+    #[serde(deserialize_with = "crate::record::json::num")]
     pub cs_q_change: f64,
     /// |slope * window length| of the least-squares line of e against eps_a over the
     /// critical-state window (void ratio).
+    #[serde(deserialize_with = "crate::record::json::num")]
     pub cs_e_change: f64,
     /// Number of samples in the critical-state window.
     pub cs_samples: usize,
     /// Secant modulus from the origin at half the peak: E50 = (q_max / 2) / eps_a_50, Pa.
+    #[serde(deserialize_with = "crate::record::json::num")]
     pub e50: f64,
     /// Axial strain where the smoothed q first reaches q_max / 2, by linear
     /// interpolation between samples (fraction).
+    #[serde(deserialize_with = "crate::record::json::num")]
     pub eps_a_50: f64,
     /// Largest dilatancy d = -d eps_v / d eps_a (positive when dilating), by central
     /// differences of the smoothed eps_v at the interior samples.
+    #[serde(deserialize_with = "crate::record::json::num")]
     pub max_dilatancy: f64,
     /// Axial strain at the largest dilatancy (fraction).
+    #[serde(deserialize_with = "crate::record::json::num")]
     pub eps_a_at_max_dilatancy: f64,
     /// Peak dilation angle psi, degrees, from sin(psi) = d / (2 + d) with d the largest
     /// dilatancy (Vermeer & de Borst 1984, triaxial compression, compression-positive
     /// strains: sin(psi) = -deps_v / (2 deps_a - deps_v)). Negative when the specimen
     /// only contracts (max_dilatancy < 0), zero when max_dilatancy = 0.
+    #[serde(deserialize_with = "crate::record::json::num")]
     pub dilation_angle_deg: f64,
+}
+
+/// Every number NaN (not measured): what a reader gets for absent keys.
+impl Default for TestMetrics {
+    fn default() -> Self {
+        TestMetrics {
+            peak_q: f64::NAN,
+            eps_a_at_peak: f64::NAN,
+            q_cs: f64::NAN,
+            p_cs: f64::NAN,
+            e_cs: f64::NAN,
+            cs_steady: false,
+            cs_q_change: f64::NAN,
+            cs_e_change: f64::NAN,
+            cs_samples: 0,
+            e50: f64::NAN,
+            eps_a_50: f64::NAN,
+            max_dilatancy: f64::NAN,
+            eps_a_at_max_dilatancy: f64::NAN,
+            dilation_angle_deg: f64::NAN,
+        }
+    }
 }
 
 /// The critical state of one test (inputs of [`fit_csl`]).

@@ -85,21 +85,14 @@ fn read_shear(path: &Path) -> Result<Shear, PlotError> {
 /// Scene name and peak (eps_a, q) from a run's `summary.json`, when readable: both are
 /// decoration, so a missing or malformed summary is no error here.
 fn summary_extras(run_dir: &Path) -> (Option<String>, Option<(f64, f64)>) {
-    let Ok(text) = std::fs::read_to_string(run_dir.join("summary.json")) else {
+    let Ok(s) = crate::record::summary::RunSummary::read(run_dir) else {
         return (None, None);
     };
-    let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
-        return (None, None);
-    };
-    let scene = v.pointer("/run/scene").and_then(|s| s.as_str()).map(|s| s.to_string());
-    let peak = match (
-        v.pointer("/metrics/eps_a_at_peak").and_then(|x| x.as_f64()),
-        v.pointer("/metrics/peak_q").and_then(|x| x.as_f64()),
-    ) {
-        (Some(a), Some(q)) => Some((a, q)),
-        _ => None,
-    };
-    (scene, peak)
+    let peak = s
+        .metrics()
+        .map(|m| (m.eps_a_at_peak, m.peak_q))
+        .filter(|(a, q)| a.is_finite() && q.is_finite());
+    (s.scene, peak)
 }
 
 /// Plots of a triaxial run from its `series.csv` (columns of

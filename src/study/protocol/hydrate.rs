@@ -31,40 +31,7 @@ use crate::V3;
 use std::collections::HashMap;
 use std::f64::consts::PI;
 
-/// What the placement did, for `summary.json`.
-#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
-pub struct HydrateSummary {
-    /// `distributed` or `patchy`.
-    pub habit: String,
-    /// Target saturation Sh.
-    pub saturation: f64,
-    /// Pore volume Sh refers to, m^3.
-    pub pore_volume: f64,
-    /// Which one (`placement` or `initial`).
-    pub pore_volume_reading: String,
-    /// Hydrate particles placed (distributed).
-    pub particles: usize,
-    /// Hydrate particles moved to touch something after the growth.
-    pub moved: usize,
-    /// Hydrate particles that found nothing to touch (left free).
-    pub free: usize,
-    /// Bonds made: hydrate-mineral, hydrate-hydrate, mineral-mineral (patches).
-    pub bonds: [usize; 3],
-    /// Cluster sizes (patchy).
-    pub cluster_sizes: Vec<usize>,
-    /// Fraction of the grains in clusters (patchy Sh reached).
-    pub cluster_fraction: f64,
-    /// Hydrate saturation reached (Vh over the pore volume at placement), distributed.
-    pub saturation_reached: f64,
-    /// Hydrate density multiplier.
-    pub density_scale: f64,
-    /// Time step before and after the hydrate, s.
-    pub dt: [f64; 2],
-    /// Steps of relaxation at sigma'o after the growth.
-    pub steps: u64,
-    /// Hydrate particles that found no room at full size and grew from the small size.
-    pub grown: usize,
-}
+pub use crate::record::summary::HydrateSummary;
 
 /// The bond of the scene between particles of radii `ra`, `rb`.
 pub fn bond_spec(h: &HydrateCfg, ra: f64, rb: f64) -> BondSpec {

@@ -1,6 +1,7 @@
 //! Running a scene to its end: the step loop, `series.csv` and `summary.json`;
 //! checkpoints and `resume` ([`crate::study::run::checkpoint`]).
 
+pub use crate::record::summary::Summary;
 pub mod checkpoint;
 pub mod estimate;
 pub mod outdir;
@@ -433,51 +434,6 @@ struct PlainResume {
     vtk_entries: Vec<(f64, String)>,
     checkpoint_step: u64,
     run_id: String,
-}
-
-/// What `summary.json` holds.
-#[derive(Clone, Debug, Serialize)]
-pub struct Summary {
-    /// hydem version.
-    pub version: String,
-    /// Scene name.
-    pub scene: String,
-    /// SHA-256 of the canonical scene TOML and of the packing file, if any.
-    pub scene_hash: String,
-    /// Contact law.
-    pub law: String,
-    /// Steps run.
-    pub steps: u64,
-    /// Time step, s.
-    pub dt: f64,
-    /// Critical time step estimate, s.
-    pub dt_critical: f64,
-    /// Simulated time, s.
-    pub time: f64,
-    /// Number of particles.
-    pub particles: usize,
-    /// Touching particle-particle contacts at the end.
-    pub contacts: usize,
-    /// Touching particle-wall contacts at the end.
-    pub wall_contacts: usize,
-    /// Neighbour-list rebuilds.
-    pub neighbour_rebuilds: u64,
-    /// Worker threads.
-    pub threads: usize,
-    /// Wall-clock time of the step loop, s.
-    pub wall_time_s: f64,
-    /// particles x steps / wall time.
-    pub particle_steps_per_s: f64,
-    /// Bytes held by particles, contacts and neighbour structures at the end.
-    pub memory_bytes: usize,
-    /// memory_bytes / particles.
-    pub bytes_per_particle: f64,
-    /// Energies at the end, J.
-    pub energies: crate::solver::engine::Energies,
-    /// Warnings of the run (also printed on stderr as they arose): settings accepted
-    /// but probably not meant, targets missed.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub warnings: Vec<String>,
 }
 
 impl Summary {

@@ -194,9 +194,8 @@ pub fn existing_results(dir: &Path) -> Option<String> {
         .as_ref()
         .map(|r| format!(" of scene {}", r.scene))
         .or_else(|| {
-            let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
-            let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-            Some(format!(" of scene {}", v.get("scene")?.as_str()?))
+            let s = crate::record::summary::RunSummary::read(dir).ok()?;
+            Some(format!(" of scene {}", s.scene?))
         })
         .unwrap_or_default();
     let state = if dir.join("summary.json").exists() {

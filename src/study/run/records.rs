@@ -29,65 +29,6 @@ pub const TRIAXIAL_COLUMNS: &[&str] = &[
     "void_ratio_interior",
 ];
 
-/// What a triaxial run adds to `summary.json`.
-#[derive(Clone, Debug, Serialize)]
-pub struct TriaxialSummary {
-    /// The run's general figures (the same keys as a plain run's summary).
-    #[serde(flatten)]
-    pub run: Summary,
-    /// Porosity at the end of preparation (whole specimen).
-    pub porosity_prepared: f64,
-    /// Steps the growth paused for the grains to rearrange (wall stress above half
-    /// the cap); equal to `growth_steps` when the packing jammed.
-    pub growth_held_steps: u64,
-    /// Height and radius of the prepared specimen (the walls of `prepared.csv`), m.
-    pub prepared_walls: [f64; 2],
-    /// Porosity after consolidation (whole specimen).
-    pub porosity_consolidated: f64,
-    /// Porosity after consolidation inside a cylinder two mean diameters clear of the
-    /// walls and platens (NaN when the specimen cannot hold one): PFC's measurement
-    /// region, the reading of the paper's porosities.
-    pub porosity_interior_consolidated: f64,
-    /// Axial and radial stress at the end of consolidation, Pa.
-    pub consolidated_stresses: [f64; 2],
-    /// Steps of each stage: preparation, consolidation, shear.
-    pub stage_steps: [u64; 3],
-    /// Axial strain rate of the shear, 1/s.
-    pub strain_rate: f64,
-    /// Inertial number of the shear, rate d_mean sqrt(rho / sigma'o).
-    pub inertial_number: f64,
-    /// Critical-state void ratio inside the interior region (mean of the series'
-    /// `void_ratio_interior` over the metrics' critical-state window; NaN when the
-    /// specimen holds no interior region). `metrics.e_cs` is the whole specimen's.
-    pub e_cs_interior: f64,
-    /// Metrics of the shear curve.
-    pub metrics: Option<crate::record::analysis::TestMetrics>,
-    /// Why the metrics could not be computed, if so.
-    pub metrics_error: Option<String>,
-    /// The hydrate placed after consolidation, if any.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub hydrate: Option<crate::study::protocol::hydrate::HydrateSummary>,
-    /// Bond counts at the end, if there were bonds.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub bonds: Option<BondCounts>,
-    /// The dissociation stage, if any.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub dissociation: Option<DissociationSummary>,
-}
-
-/// Bonds at the end of a run.
-#[derive(Clone, Debug, Serialize)]
-pub struct BondCounts {
-    /// Bonds made.
-    pub made: usize,
-    /// Still intact.
-    pub intact: usize,
-    /// Broken in tension and in shear.
-    pub broken: [usize; 2],
-    /// Removed with a dissolved hydrate particle.
-    pub removed: usize,
-}
-
 impl BondCounts {
     pub(super) fn of(b: &crate::solver::bond::Bonds) -> BondCounts {
         let tension = b
@@ -104,24 +45,7 @@ impl BondCounts {
     }
 }
 
-/// What happened during dissociation.
-#[derive(Clone, Debug, Serialize)]
-pub struct DissociationSummary {
-    /// `cs`, `zs` or `k0`.
-    pub boundary: crate::compile::scene::Boundary,
-    /// Deviatoric stress asked for and reached at the start, Pa.
-    pub deviatoric: [f64; 2],
-    /// Axial and radial stress at the start and at the end, Pa.
-    pub stresses: [[f64; 2]; 2],
-    /// Axial and volumetric strain (from the start of the shear) at the start and end.
-    pub strains: [[f64; 2]; 2],
-    /// Mineral void ratio at the start and at the end.
-    pub void_ratio: [f64; 2],
-    /// Whether the deviatoric strain ran away (more than `failure_strain`): failure.
-    pub failed: bool,
-    /// Steps of the stage.
-    pub steps: u64,
-}
+pub use crate::record::summary::{BondCounts, DissociationSummary, TriaxialSummary};
 
 pub(super) fn triaxial_row(
     stage: crate::study::protocol::Stage,

@@ -17,7 +17,7 @@ pub fn table(out: &Path) -> Result<Calibration, PaperError> {
         let cost = idx.iter().fold([0.0, 0.0], |a, &k| {
             [
                 a[0] + data[k].wall().unwrap_or(0.0),
-                a[1] + data[k].num("steps").unwrap_or(0.0),
+                a[1] + data[k].s().and_then(|s| s.steps).map_or(0.0, |v| v as f64),
             ]
         });
         for variant in VARIANTS {

@@ -21,7 +21,7 @@ pub fn build(scale: super::super::Scale, runs: &[RunData]) -> PaperReport {
         numbers.push(NumberRow::new(
             &format!("porosity after 1 MPa, {} (interior)", density.name()),
             published,
-            run.and_then(|x| x.num("porosity_interior_consolidated")),
+            run.and_then(|x| x.s().and_then(|s| s.porosity_interior_consolidated)),
             "",
             Some((0.01, false)),
             &format!("inside a cylinder 2 mean diameters clear of walls and platens; ±0.01: seed scatter of the packing and the unstated measurement region{size_note}"),
@@ -29,7 +29,7 @@ pub fn build(scale: super::super::Scale, runs: &[RunData]) -> PaperReport {
         numbers.push(NumberRow::new(
             &format!("porosity after 1 MPa, {} (whole specimen)", density.name()),
             published,
-            run.and_then(|x| x.num("porosity_consolidated")),
+            run.and_then(|x| x.s().and_then(|s| s.porosity_consolidated)),
             "",
             None,
             "shown, not judged: the wall layers raise it (the paper's value is read as interior)",
@@ -63,7 +63,7 @@ pub fn build(scale: super::super::Scale, runs: &[RunData]) -> PaperReport {
         .iter()
         .map(|x| {
             let mut x = (*x).clone();
-            match (x.num("e_cs_interior"), x.metrics.as_mut()) {
+            match (x.s().and_then(|s| s.e_cs_interior), x.metrics.as_mut()) {
                 (Some(e), Ok(m)) if e.is_finite() => m.e_cs = e,
                 _ => x.metrics = Err("no interior void ratio".into()),
             }
@@ -481,9 +481,9 @@ pub fn build(scale: super::super::Scale, runs: &[RunData]) -> PaperReport {
     let cs_ok: Vec<bool> = cs
         .iter()
         .filter_map(|x| {
-            let ev = [x.num("dissociation.strains.0.1")?, x.num("dissociation.strains.1.1")?];
-            let q0 = x.num("dissociation.deviatoric.1")?;
-            let failed = x.flag("dissociation.failed")?;
+            let ev = [x.diss_strain(0, 1)?, x.diss_strain(1, 1)?];
+            let q0 = x.diss().and_then(|d| finite(d.deviatoric[1]))?;
+            let failed = x.diss().map(|d| d.failed)?;
             let fs = free_strength?;
             Some(ev[1] > ev[0] && failed == (q0 > fs))
         })
@@ -499,10 +499,10 @@ pub fn build(scale: super::super::Scale, runs: &[RunData]) -> PaperReport {
         .iter()
         .filter_map(|x| {
             let s = [
-                x.num("dissociation.stresses.0.0")?,
-                x.num("dissociation.stresses.0.1")?,
-                x.num("dissociation.stresses.1.0")?,
-                x.num("dissociation.stresses.1.1")?,
+                x.diss_stress(0, 0)?,
+                x.diss_stress(0, 1)?,
+                x.diss_stress(1, 0)?,
+                x.diss_stress(1, 1)?,
             ];
             Some(s[2] <= 0.5 * s[0] && s[3] <= 0.5 * s[1])
         })
@@ -517,8 +517,8 @@ pub fn build(scale: super::super::Scale, runs: &[RunData]) -> PaperReport {
     let k0_ok: Vec<bool> = k0
         .iter()
         .filter_map(|x| {
-            let ea = [x.num("dissociation.strains.0.0")?, x.num("dissociation.strains.1.0")?];
-            Some(ea[1] > ea[0] + 1e-3 && !x.flag("dissociation.failed")?)
+            let ea = [x.diss_strain(0, 0)?, x.diss_strain(1, 0)?];
+            Some(ea[1] > ea[0] + 1e-3 && !x.diss().map(|d| d.failed)?)
         })
         .collect();
     claims.push(Claim {
@@ -538,10 +538,10 @@ pub fn build(scale: super::super::Scale, runs: &[RunData]) -> PaperReport {
                 (_, Err(e)) => format!("finished, no metrics: {e}"),
                 _ => "finished".into(),
             },
-            particles: x.num("particles"),
-            steps: x.num("steps"),
+            particles: x.s().and_then(|s| s.particles).map(|v| v as f64),
+            steps: x.s().and_then(|s| s.steps).map(|v| v as f64),
             wall_s: x.wall(),
-            inertial_number: x.num("inertial_number"),
+            inertial_number: x.s().and_then(|s| s.inertial_number),
             peak_q: x.m().map(|m| m.peak_q),
             e50: x.m().map(|m| m.e50),
         })
@@ -561,21 +561,21 @@ fn dissociation_evidence(runs: &[&RunData], free: Option<f64>) -> String {
     let mut parts: Vec<String> = runs
         .iter()
         .map(|x| {
-            let n = |p: &str| x.num(p).map_or("-".into(), |v| format!("{:.3}", v / 1e6));
-            let e = |p: &str| x.num(p).map_or("-".into(), |v| format!("{v:.4}"));
+            let n = |v: Option<f64>| v.map_or("-".into(), |v| format!("{:.3}", v / 1e6));
+            let e = |v: Option<f64>| v.map_or("-".into(), |v| format!("{v:.4}"));
             format!(
                 "{}: q0 {} MPa, sigma_a {} -> {} MPa, sigma_r {} -> {} MPa, eps_a {} -> {}, eps_v {} -> {}, failed {}",
                 x.case.id,
-                n("dissociation.deviatoric.1"),
-                n("dissociation.stresses.0.0"),
-                n("dissociation.stresses.1.0"),
-                n("dissociation.stresses.0.1"),
-                n("dissociation.stresses.1.1"),
-                e("dissociation.strains.0.0"),
-                e("dissociation.strains.1.0"),
-                e("dissociation.strains.0.1"),
-                e("dissociation.strains.1.1"),
-                x.flag("dissociation.failed").map_or("-".into(), |b| b.to_string())
+                n(x.diss().and_then(|d| finite(d.deviatoric[1]))),
+                n(x.diss_stress(0, 0)),
+                n(x.diss_stress(1, 0)),
+                n(x.diss_stress(0, 1)),
+                n(x.diss_stress(1, 1)),
+                e(x.diss_strain(0, 0)),
+                e(x.diss_strain(1, 0)),
+                e(x.diss_strain(0, 1)),
+                e(x.diss_strain(1, 1)),
+                x.diss().map(|d| d.failed).map_or("-".into(), |b| b.to_string())
             )
         })
         .collect();
