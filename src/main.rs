@@ -59,37 +59,13 @@ fn real_main() -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Stability { out, threads, only } => {
-            use rayon::prelude::*;
-            let cases: Vec<_> = hydem::harness::stability::cases()
-                .into_iter()
-                .filter(|c| only.as_ref().is_none_or(|o| c.name.contains(o.as_str())))
-                .collect();
-            if cases.is_empty() {
-                bail!("--only: no case name contains the text given");
-            }
-            let t0 = std::time::Instant::now();
-            let rows = hydem::study::run::with_threads(threads as usize, || {
-                cases
-                    .par_iter()
-                    .map(hydem::harness::stability::run_case)
-                    .collect::<Result<Vec<_>, String>>()
-            })?
-            .map_err(|e| anyhow::anyhow!("stability: {e}"))?;
-            let table = hydem::harness::stability::table(&rows);
-            print!("{table}");
-            std::fs::create_dir_all(&out)?;
-            let md = format!(
-                "# Stability suite\n\n`hydem stability` (hydem {}), {} cases in {:.0} s wall.\n\n{table}",
-                env!("CARGO_PKG_VERSION"),
-                rows.len(),
-                t0.elapsed().as_secs_f64()
-            );
-            std::fs::write(out.join("stability.md"), md)?;
-            std::fs::write(out.join("stability.json"), serde_json::to_string_pretty(&rows)? + "\n")?;
+            let suite = hydem::harness::stability::run_suite(only.as_deref(), threads as usize, &out)
+                .map_err(anyhow::Error::msg)?;
+            print!("{}", suite.table);
             println!(
                 "{} cases in {:.0} s; table in {}",
-                rows.len(),
-                t0.elapsed().as_secs_f64(),
+                suite.rows.len(),
+                suite.wall_s,
                 out.join("stability.md").display()
             );
             Ok(ExitCode::SUCCESS)
@@ -102,12 +78,9 @@ fn real_main() -> Result<ExitCode> {
                 }
             }
             if !refs.is_empty() {
-                let rows = hydem::study::run::with_threads(threads as usize, || {
-                    hydem::harness::verify::cross::run(&refs, &out, 600.0)
-                })??;
+                let rows = hydem::harness::verify::cross::run_and_write(&refs, &out, threads as usize)
+                    .map_err(anyhow::Error::msg)?;
                 print!("{}", hydem::harness::verify::cross::table(&rows));
-                let json = out.join("verify.json");
-                std::fs::write(&json, serde_json::to_string_pretty(&rows)? + "\n")?;
                 let failed = rows.iter().filter(|r| !r.pass()).count();
                 if failed > 0 {
                     eprintln!("{failed} of {} rows outside tolerance in some code", rows.len());

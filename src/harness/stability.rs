@@ -497,3 +497,45 @@ pub fn table(rows: &[Row]) -> String {
     }
     s
 }
+/// A finished run of the suite.
+#[derive(Debug)]
+pub struct Suite {
+    /// One row per case.
+    pub rows: Vec<Row>,
+    /// The table of [`table`].
+    pub table: String,
+    /// Wall time, s.
+    pub wall_s: f64,
+}
+
+/// Run the cases whose name contains `only` (all without it) on `threads` threads (0:
+/// one per core) and write `stability.md` and `stability.json` into `out`.
+pub fn run_suite(only: Option<&str>, threads: usize, out: &std::path::Path) -> Result<Suite, String> {
+    use rayon::prelude::*;
+    let cases: Vec<Case> = cases()
+        .into_iter()
+        .filter(|c| only.is_none_or(|o| c.name.contains(o)))
+        .collect();
+    if cases.is_empty() {
+        return Err("--only: no case name contains the text given".into());
+    }
+    let t0 = std::time::Instant::now();
+    let rows = crate::study::run::with_threads(threads, || {
+        cases.par_iter().map(run_case).collect::<Result<Vec<_>, String>>()
+    })
+    .map_err(|e| e.to_string())?
+    .map_err(|e| format!("stability: {e}"))?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    let table = table(&rows);
+    let io = |e: std::io::Error| format!("{}: {e}", out.display());
+    std::fs::create_dir_all(out).map_err(io)?;
+    let md = format!(
+        "# Stability suite\n\n`hydem stability` (hydem {}), {} cases in {wall_s:.0} s wall.\n\n{table}",
+        env!("CARGO_PKG_VERSION"),
+        rows.len(),
+    );
+    std::fs::write(out.join("stability.md"), md).map_err(io)?;
+    let json = serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())? + "\n";
+    std::fs::write(out.join("stability.json"), json).map_err(io)?;
+    Ok(Suite { rows, table, wall_s })
+}

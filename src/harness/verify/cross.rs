@@ -286,3 +286,14 @@ pub fn run(codes: &[Code], out: &Path, timeout_s: f64) -> Result<Vec<CrossRow>, 
     }
     Ok(rows)
 }
+/// [`run`] on `threads` threads (0: one per core), with the rows also written to
+/// `out/verify.json`.
+pub fn run_and_write(codes: &[Code], out: &Path, threads: usize) -> Result<Vec<CrossRow>, String> {
+    let rows = crate::study::run::with_threads(threads, || run(codes, out, 600.0))
+        .map_err(|e| e.to_string())?
+        .map_err(|e| e.to_string())?;
+    let json = out.join("verify.json");
+    let text = serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())? + "\n";
+    std::fs::write(&json, text).map_err(|e| format!("{}: {e}", json.display()))?;
+    Ok(rows)
+}
