@@ -32,8 +32,8 @@ pub fn law_config(scene: &Scene) -> LawConfig {
     LawConfig {
         stiffness_rule: scene.contact.stiffness_rule,
         shear_rotation: scene.contact.shear_rotation,
-        rolling_friction: scene.contact.rolling_friction,
         damping: scene.damping.clone(),
+        settings: scene.contact.settings_given(),
     }
 }
 

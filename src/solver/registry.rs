@@ -1,15 +1,18 @@
-//! The registry of contact laws: one line per law.
+//! The registry of contact laws: one line per law, naming the settings the law
+//! declares (`ContactLaw::SETTINGS`) in braces.
 //!
-//! `register_laws!` generates [`LawName`] (the values of `contact.law` in a scene) and
-//! [`build_engine`], which monomorphises the engine for the chosen law. Dispatch
-//! happens once, when the scene is compiled ([`crate::compile::build`]); the step loop
-//! has no virtual call per contact.
+//! `register_laws!` generates [`LawName`] (the values of `contact.law` in a scene),
+//! [`ContactCfg`] (the scene's `[contact]` table, with every law's settings, unknown
+//! keys refused), and [`build_engine`], which monomorphises the engine for the chosen
+//! law. Dispatch happens once, when the scene is compiled ([`crate::compile::build`]);
+//! the step loop has no virtual call per contact.
 
-use crate::solver::contact::{Body, ContactLaw, LawConfig, Material, Stiffness};
-use crate::solver::engine::{Engine, Invalid, Simulation, StepRule, World};
+use crate::solver::contact::settings::StiffnessRule;
+use crate::solver::contact::{Body, ContactLaw, LawConfig, Material, Setting, ShearRotation, Stiffness};
+use crate::solver::engine::{invalid, Engine, Invalid, Simulation, StepRule, World};
 
 macro_rules! register_laws {
-    ($( $variant:ident => $ty:ty ),+ $(,)?) => {
+    ($( $variant:ident => $ty:ty $({ $($setting:ident),* })? ),+ $(,)?) => {
         /// Contact laws selectable with `contact.law` in a scene file.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
         #[serde(rename_all = "snake_case")]
@@ -24,6 +27,50 @@ macro_rules! register_laws {
             /// The law's name as written in scene files.
             pub fn as_str(self) -> &'static str {
                 match self { $(LawName::$variant => <$ty as ContactLaw>::NAME),+ }
+            }
+            /// The settings the law declares.
+            pub fn settings(self) -> &'static [Setting] {
+                match self { $(LawName::$variant => <$ty as ContactLaw>::SETTINGS),+ }
+            }
+        }
+
+        /// `[contact]`: the law, how stiffnesses are read, how the tangential spring
+        /// rotates, and the settings the laws declare (each given only with its law).
+        #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct ContactCfg {
+            /// Contact law: `linear`, `hertz_mindlin` or `linear_rolling`.
+            #[serde(default)]
+            pub law: LawName,
+            /// `ball` (series rule) or `contact` (value used as is).
+            #[serde(default)]
+            pub stiffness_rule: StiffnessRule,
+            /// `rotate` (PFC, YADE) or `project` (LIGGGHTS).
+            #[serde(default)]
+            pub shear_rotation: ShearRotation,
+            $($($(
+                /// A setting declared by a law (its `SETTINGS`: range, meaning).
+                #[serde(default, skip_serializing_if = "Option::is_none")]
+                pub $setting: Option<f64>,
+            )*)?)+
+        }
+
+        impl ContactCfg {
+            /// Every law setting given, as (name, value), in the registry's order.
+            pub fn settings_given(&self) -> Vec<(&'static str, f64)> {
+                let mut out = Vec::new();
+                $($($(
+                    if let Some(v) = self.$setting {
+                        out.push((stringify!($setting), v));
+                    }
+                )*)?)+
+                out
+            }
+
+            /// The names the registry lines give, per law.
+            #[cfg(test)]
+            fn registered(law: LawName) -> &'static [&'static str] {
+                match law { $(LawName::$variant => &[$($(stringify!($setting)),*)?]),+ }
             }
         }
 
@@ -63,15 +110,79 @@ macro_rules! register_laws {
     };
 }
 
+/// Check the law settings of `c`: each setting of its law in range (and given, when
+/// required), no setting of another law given. Errors name the field as
+/// `contact.<name>`.
+pub fn check_settings(c: &ContactCfg) -> Result<(), Invalid> {
+    let own = c.law.settings();
+    for s in own {
+        let given = c
+            .settings_given()
+            .into_iter()
+            .find(|(n, _)| *n == s.name)
+            .map(|(_, v)| v);
+        match given {
+            None if s.required => {
+                return Err(invalid(
+                    format!("contact.{}", s.name),
+                    "absent",
+                    format!(
+                        "a number in [{}, {}] with law = \"{}\" ({})",
+                        s.min,
+                        s.max,
+                        c.law.as_str(),
+                        s.what
+                    ),
+                ))
+            }
+            Some(v) if !(s.min..=s.max).contains(&v) => {
+                return Err(invalid(
+                    format!("contact.{}", s.name),
+                    v,
+                    format!("in [{}, {}]", s.min, s.max),
+                ))
+            }
+            _ => {}
+        }
+    }
+    for (name, v) in c.settings_given() {
+        if !own.iter().any(|s| s.name == name) {
+            let owners: Vec<&str> = LawName::ALL
+                .iter()
+                .filter(|l| l.settings().iter().any(|s| s.name == name))
+                .map(|l| l.as_str())
+                .collect();
+            return Err(invalid(
+                format!("contact.{name}"),
+                v,
+                format!(
+                    "absent with law = \"{}\" (a setting of {})",
+                    c.law.as_str(),
+                    owners.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 register_laws! {
     Linear => crate::solver::contact::linear::Linear,
     HertzMindlin => crate::solver::contact::hertz::HertzMindlin,
-    LinearRolling => crate::solver::contact::rolling::LinearRolling,
+    LinearRolling => crate::solver::contact::rolling::LinearRolling { rolling_friction },
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn registry_lines_name_the_settings_their_laws_declare() {
+        for &law in LawName::ALL {
+            let declared: Vec<&str> = law.settings().iter().map(|s| s.name).collect();
+            assert_eq!(ContactCfg::registered(law), &declared[..], "{}", law.as_str());
+        }
+    }
 
     #[test]
     fn law_names_match_serde() {

@@ -9,9 +9,8 @@ pub mod presets;
 pub use hydrate::{BondCfg, BondLaw, Boundary, DissociationCfg, Habit, HydrateCfg, PoreVolume};
 
 pub use crate::solver::contact::settings::{DampingCfg, StiffnessRule};
-use crate::solver::contact::ShearRotation;
 pub use crate::solver::engine::short_number;
-pub use crate::solver::registry::LawName;
+pub use crate::solver::registry::{ContactCfg, LawName};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -373,25 +372,6 @@ fn default_output_interval() -> u64 {
     1000
 }
 
-/// `[contact]`.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
-#[serde(deny_unknown_fields)]
-pub struct ContactCfg {
-    /// Contact law: `linear` or `hertz_mindlin`.
-    #[serde(default)]
-    pub law: LawName,
-    /// `ball` (series rule) or `contact` (value used as is).
-    #[serde(default)]
-    pub stiffness_rule: StiffnessRule,
-    /// `rotate` (PFC, YADE) or `project` (LIGGGHTS).
-    #[serde(default)]
-    pub shear_rotation: ShearRotation,
-    /// Rolling friction coefficient mu_r of `law = "linear_rolling"` (dimensionless,
-    /// [0, 1]; the rolling moment is limited to mu_r R* F_n); absent for other laws.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rolling_friction: Option<f64>,
-}
-
 /// `[[materials]]`.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -630,29 +610,7 @@ fn meaningless(s: &Scene) -> Result<(), SceneError> {
     if let Some(t) = &s.triaxial {
         uniform_std("triaxial", t.distribution, t.diameter_std)?;
     }
-    match (s.contact.law, s.contact.rolling_friction) {
-        (LawName::LinearRolling, None) => {
-            return Err(invalid(
-                "contact.rolling_friction",
-                "absent",
-                "a number in [0, 1] with law = \"linear_rolling\" (the rolling friction coefficient)",
-            ))
-        }
-        (LawName::LinearRolling, Some(m)) if !(0.0..=1.0).contains(&m) => {
-            return Err(invalid("contact.rolling_friction", m, "in [0, 1]"))
-        }
-        (LawName::LinearRolling, _) | (_, None) => {}
-        (law, Some(m)) => {
-            return Err(invalid(
-                "contact.rolling_friction",
-                m,
-                format!(
-                    "absent with law = \"{}\" (only linear_rolling has rolling resistance)",
-                    law.as_str()
-                ),
-            ))
-        }
-    }
+    crate::solver::registry::check_settings(&s.contact)?;
     if s.contact.law == LawName::HertzMindlin && s.contact.stiffness_rule != StiffnessRule::default() {
         return Err(invalid(
             "contact.stiffness_rule",

@@ -129,10 +129,35 @@ pub struct LawConfig {
     pub stiffness_rule: settings::StiffnessRule,
     /// How the tangential spring follows a rotating contact plane.
     pub shear_rotation: ShearRotation,
-    /// Rolling friction coefficient mu_r (`linear_rolling`; `None` for other laws).
-    pub rolling_friction: Option<f64>,
     /// Damping section of the scene.
     pub damping: DampingCfg,
+    /// The law's own settings as given in `[contact]` (name, value), each one a
+    /// [`Setting`] the law declares; checked against their ranges before the law is
+    /// made.
+    pub settings: Vec<(&'static str, f64)>,
+}
+
+impl LawConfig {
+    /// The value of the law's setting `name`, if given.
+    pub fn setting(&self, name: &str) -> Option<f64> {
+        self.settings.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+    }
+}
+
+/// A setting a law declares ([`ContactLaw::SETTINGS`]): a number in `[contact]` of
+/// the scene, named as the law's registry line names it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Setting {
+    /// Key in `[contact]`, e.g. `rolling_friction`.
+    pub name: &'static str,
+    /// Smallest allowed value (inclusive).
+    pub min: f64,
+    /// Largest allowed value (inclusive).
+    pub max: f64,
+    /// Whether a scene of the law must give it.
+    pub required: bool,
+    /// What it is, for messages: `the rolling friction coefficient`.
+    pub what: &'static str,
 }
 
 /// A contact law. See the module docs and `docs/adding-a-contact-law.md`.
@@ -154,6 +179,9 @@ pub trait ContactLaw: Send + Sync + Sized + 'static {
     /// Whether `force` can return a non-zero `moment` (bonds, rolling resistance);
     /// when false the engine skips adding it.
     const MOMENTS: bool = false;
+    /// The settings the law reads from `[contact]` (the registry line names the same
+    /// keys, so that the scene schema has them).
+    const SETTINGS: &'static [Setting] = &[];
 
     /// Build the law from the scene's contact and damping options.
     fn new(cfg: &LawConfig) -> Self;

@@ -15,7 +15,8 @@
 
 use super::linear::{Linear, LinearHistory, LinearParams};
 use super::{
-    rotate_tangential, Body, ContactForce, ContactGeom, ContactLaw, LawConfig, Material, ShearRotation, Stiffness,
+    rotate_tangential, Body, ContactForce, ContactGeom, ContactLaw, LawConfig, Material, Setting, ShearRotation,
+    Stiffness,
 };
 use crate::V3;
 
@@ -52,12 +53,19 @@ impl ContactLaw for LinearRolling {
     type History = RollingHistory;
     const NAME: &'static str = "linear_rolling";
     const MOMENTS: bool = true;
+    const SETTINGS: &'static [Setting] = &[Setting {
+        name: "rolling_friction",
+        min: 0.0,
+        max: 1.0,
+        required: true,
+        what: "the rolling friction coefficient",
+    }];
 
     fn new(cfg: &LawConfig) -> Self {
         LinearRolling {
             linear: Linear::new(cfg),
             rotation: cfg.shear_rotation,
-            mu_r: cfg.rolling_friction.unwrap_or(0.0),
+            mu_r: cfg.setting("rolling_friction").unwrap_or(0.0),
         }
     }
 
@@ -117,7 +125,7 @@ mod tests {
 
     fn law(mu_r: f64) -> LinearRolling {
         LinearRolling::new(&LawConfig {
-            rolling_friction: Some(mu_r),
+            settings: vec![("rolling_friction", mu_r)],
             ..LawConfig::default()
         })
     }
