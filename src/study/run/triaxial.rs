@@ -33,8 +33,8 @@ use hydrate_stage::*;
 mod shear_stage;
 use shear_stage::*;
 
-/// The stage a checkpoint was written in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// The stage a checkpoint was written in (in run order).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum Phase {
     /// Isotropic consolidation.
     Consolidate,
@@ -529,47 +529,21 @@ fn stages(
     t: &crate::compile::scene::TriaxialCfg,
 ) -> Result<TriaxialSummary, RunError> {
     let scene = &loaded.scene;
-    let target = t.confining;
-    let friction = scene.material(&t.material).map_or(0.0, |m| m.friction);
-    if ctx.prog.phase == Phase::Consolidate {
-        consolidate(ctx, t)?;
-        let e = ctx.e.as_mut();
-        ctx.prog.stage_steps[1] = e.world().step - ctx.prog.stage_steps[0];
-        e.compute_forces();
-        let st = pr::state(e, &ctx.prog.reference).ok();
-        ctx.prog.porosity_consolidated = st.as_ref().map(|s| s.porosity).unwrap_or(f64::NAN);
-        ctx.prog.porosity_interior = interior_porosity(e.world());
-        if let Some(s) = &st {
-            ctx.prog.reference = Reference::at(s);
+    let mut dissociation = None;
+    for stage in plan(scene) {
+        if stage.phase() < ctx.prog.phase {
+            continue; // done before the checkpoint this run resumed from
         }
-        e.advance();
-        ctx.progress.update("consolidate", 1.0, "done");
-        ctx.progress.stage_done();
-        // 3. Shear at constant axial strain rate with the material's friction, the
-        // cylinder held at the confining stress.
-        if t.consolidation_friction.is_some() {
-            pr::set_friction(ctx.e.as_mut(), &t.material, friction);
-        }
-        // 2b. Hydrate, placed in the consolidated specimen (the walls hold sigma'o).
-        if let Some(h) = scene.hydrate.as_ref().filter(|_| pr::hydrate::has_hydrate(scene)) {
-            hydrate(ctx, scene, t, h)?;
-        }
-        start_shear(ctx, scene, t);
-        ctx.prog.phase = Phase::Shear;
-        ctx.checkpoint_at_stage_start()?;
-    }
-    if ctx.prog.phase == Phase::Shear {
-        shear(ctx, scene, t, target)?;
-        if scene.dissociation.is_some() {
-            start_dissociation(ctx)?;
-            ctx.prog.phase = Phase::Dissociate;
+        if stage.phase() > ctx.prog.phase {
+            // A new phase: its entry, then a checkpoint a resumed run starts from.
+            stage.enter(ctx, scene, t)?;
+            ctx.prog.phase = stage.phase();
             ctx.checkpoint_at_stage_start()?;
         }
+        if let Some(d) = stage.run(ctx, scene, t)? {
+            dissociation = Some(d);
+        }
     }
-    let dissociation = match &scene.dissociation {
-        Some(d) => Some(dissociate(ctx, d)?),
-        None => None,
-    };
     let sh = ctx.prog.shear.clone().expect("the shear ran");
     let wall = ctx.prog.wall_before + ctx.started.elapsed().as_secs_f64();
     let (metrics, metrics_error) = match (
@@ -625,6 +599,107 @@ fn stages(
         eprintln!("hydem: warning: plots not written: {err}");
     }
     Ok(summary)
+}
+
+/// A stage of the triaxial protocol after the preparation; a scene compiles into the
+/// list of those it needs ([`plan`]), which [`stages`] runs in order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum StageKind {
+    /// Isotropic consolidation by the servo.
+    Consolidate,
+    /// Hydrate placed in the consolidated specimen (scenes with hydrate only).
+    Hydrate,
+    /// Strain-controlled shear.
+    Shear,
+    /// Hydrate dissociation (scenes with `[dissociation]` only).
+    Dissociate,
+}
+
+/// The stages of `scene`, in order: only what it needs.
+fn plan(scene: &crate::compile::scene::Scene) -> Vec<StageKind> {
+    let mut out = vec![StageKind::Consolidate];
+    if scene.hydrate.is_some() && pr::hydrate::has_hydrate(scene) {
+        out.push(StageKind::Hydrate);
+    }
+    out.push(StageKind::Shear);
+    if scene.dissociation.is_some() {
+        out.push(StageKind::Dissociate);
+    }
+    out
+}
+
+impl StageKind {
+    /// The phase a checkpoint taken in this stage records (the hydrate's is the
+    /// consolidation's: no checkpoint falls within it).
+    fn phase(self) -> Phase {
+        match self {
+            StageKind::Consolidate | StageKind::Hydrate => Phase::Consolidate,
+            StageKind::Shear => Phase::Shear,
+            StageKind::Dissociate => Phase::Dissociate,
+        }
+    }
+
+    /// What starts a new phase, before its first checkpoint.
+    fn enter(
+        self,
+        ctx: &mut Ctx,
+        scene: &crate::compile::scene::Scene,
+        t: &crate::compile::scene::TriaxialCfg,
+    ) -> Result<(), RunError> {
+        match self {
+            StageKind::Shear => start_shear(ctx, scene, t),
+            StageKind::Dissociate => start_dissociation(ctx)?,
+            StageKind::Consolidate | StageKind::Hydrate => {}
+        }
+        Ok(())
+    }
+
+    /// The stage itself, to its end (from a checkpoint in it, on a resumed run); the
+    /// dissociation returns its figures.
+    fn run(
+        self,
+        ctx: &mut Ctx,
+        scene: &crate::compile::scene::Scene,
+        t: &crate::compile::scene::TriaxialCfg,
+    ) -> Result<Option<DissociationSummary>, RunError> {
+        match self {
+            StageKind::Consolidate => {
+                consolidate(ctx, t)?;
+                consolidated(ctx, scene, t);
+            }
+            StageKind::Hydrate => {
+                let h = scene.hydrate.as_ref().expect("planned with hydrate");
+                hydrate(ctx, scene, t, h)?;
+            }
+            StageKind::Shear => shear(ctx, scene, t, t.confining)?,
+            StageKind::Dissociate => {
+                let d = scene.dissociation.as_ref().expect("planned with dissociation");
+                return Ok(Some(dissociate(ctx, d)?));
+            }
+        }
+        Ok(None)
+    }
+}
+
+/// The end of the consolidation: its figures, the reference state of the shear, and
+/// the material's friction back for what follows.
+fn consolidated(ctx: &mut Ctx, scene: &crate::compile::scene::Scene, t: &crate::compile::scene::TriaxialCfg) {
+    let e = ctx.e.as_mut();
+    ctx.prog.stage_steps[1] = e.world().step - ctx.prog.stage_steps[0];
+    e.compute_forces();
+    let st = pr::state(e, &ctx.prog.reference).ok();
+    ctx.prog.porosity_consolidated = st.as_ref().map(|s| s.porosity).unwrap_or(f64::NAN);
+    ctx.prog.porosity_interior = interior_porosity(e.world());
+    if let Some(s) = &st {
+        ctx.prog.reference = Reference::at(s);
+    }
+    e.advance();
+    ctx.progress.update("consolidate", 1.0, "done");
+    ctx.progress.stage_done();
+    if t.consolidation_friction.is_some() {
+        let friction = scene.material(&t.material).map_or(0.0, |m| m.friction);
+        pr::set_friction(ctx.e.as_mut(), &t.material, friction);
+    }
 }
 
 /// Stage 2: the servo drives both walls to sigma'o until the tolerance and the
