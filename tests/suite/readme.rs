@@ -97,6 +97,11 @@ fn the_readme_commands_work_as_written_in_a_fresh_copy() {
     let work = outer_target.join("readme-check");
     let tree = work.join("tree");
     let _ = std::fs::remove_dir_all(&tree);
+    // The copy's build shares the outer build directory, and cargo gives both trees'
+    // artifacts the same names: the copy's test binary (whose sources are in `tree`)
+    // replaces the outer one. With `tree` gone when this test ends, the next outer
+    // `cargo test` finds that binary's sources missing and rebuilds it from its own.
+    let _cleanup = RemoveOnDrop(tree.clone());
     for f in tree_files(&root) {
         let dst = tree.join(&f);
         std::fs::create_dir_all(dst.parent().unwrap()).unwrap();
@@ -165,5 +170,14 @@ fn the_readme_commands_work_as_written_in_a_fresh_copy() {
                 "{stdout}"
             );
         }
+    }
+}
+
+/// Removes a directory when dropped (also when the test panics).
+struct RemoveOnDrop(PathBuf);
+
+impl Drop for RemoveOnDrop {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
     }
 }
