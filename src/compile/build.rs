@@ -37,17 +37,19 @@ pub fn law_config(scene: &Scene) -> LawConfig {
     }
 }
 
-/// Resolve a scene material: absent properties become NaN (the law checks what it
-/// needs), `ks` defaults to `kn`.
+/// A scene material for the solver: density, friction and the law fields given
+/// (each law reads and checks those it declares; the linear law's `ks` defaults to
+/// its `kn` there).
 pub fn material_of(m: &MaterialCfg) -> Material {
+    let given = [("kn", m.kn), ("ks", m.ks), ("young", m.young), ("poisson", m.poisson)];
     Material {
         name: m.name.clone(),
         density: m.density,
-        kn: m.kn.unwrap_or(f64::NAN),
-        ks: m.ks.or(m.kn).unwrap_or(f64::NAN),
         friction: m.friction,
-        young: m.young.unwrap_or(f64::NAN),
-        poisson: m.poisson.unwrap_or(f64::NAN),
+        fields: given
+            .into_iter()
+            .filter_map(|(k, v)| v.map(|v| (k.to_string(), v)))
+            .collect(),
     }
 }
 

@@ -102,13 +102,15 @@ pub fn check<L: ContactLaw>(spec: &Spec) -> Report {
     let mut report = Report::default();
     let mat = crate::compile::build::material_of(&spec.material);
     let law: L = law_with(DampingCfg::default());
+    let props = law.props(&mat, false);
     report.push(
         "material accepted",
-        law.check_material(&mat, false)
-            .map_err(|(f, v, a)| format!("{f} = {v}: {a}")),
+        props.map(|_| ()).map_err(|(f, v, a)| format!("{f} = {v}: {a}")),
     );
+    let props = props.unwrap_or_default();
     let body = Body {
         material: &mat,
+        props: &props,
         radius: R,
         mass: mass(),
     };
@@ -415,7 +417,7 @@ mod tests {
     //! The suite must catch broken laws: two deliberately wrong variants of the linear
     //! law fail exactly the checks they should.
     use super::*;
-    use crate::solver::contact::linear::{Linear, LinearHistory, LinearParams};
+    use crate::solver::contact::linear::{Linear, LinearHistory, LinearParams, LinearProps};
     use crate::solver::contact::{ContactForce, Material, ShearRotation, Stiffness};
 
     /// Linear law whose friction limit is ten times too high.
@@ -426,16 +428,18 @@ mod tests {
     macro_rules! delegate {
         ($t:ident, $cfg:ident => $make:expr, $p:ident => $params:expr) => {
             impl ContactLaw for $t {
+                type Props = LinearProps;
                 type Params = LinearParams;
                 type History = LinearHistory;
                 const NAME: &'static str = "broken";
+                const MATERIAL_FIELDS: &'static [&'static str] = Linear::MATERIAL_FIELDS;
                 fn new($cfg: &LawConfig) -> Self {
                     $t($make)
                 }
-                fn check_material(&self, m: &Material, w: bool) -> Result<(), (&'static str, f64, &'static str)> {
-                    self.0.check_material(m, w)
+                fn props(&self, m: &Material, w: bool) -> Result<LinearProps, (&'static str, f64, &'static str)> {
+                    self.0.props(m, w)
                 }
-                fn params(&self, a: &Body, b: &Body) -> LinearParams {
+                fn params(&self, a: &Body<LinearProps>, b: &Body<LinearProps>) -> LinearParams {
                     let $p = self.0.params(a, b);
                     $params
                 }

@@ -85,18 +85,25 @@ macro_rules! register_laws {
         /// name the field (relative to the material) and the allowed range.
         pub fn check_material(law: LawName, cfg: &LawConfig, m: &Material, is_wall: bool) -> Result<(), (&'static str, f64, &'static str)> {
             match law {
-                $(LawName::$variant => <$ty as ContactLaw>::new(cfg).check_material(m, is_wall)),+
+                $(LawName::$variant => <$ty as ContactLaw>::new(cfg).props(m, is_wall).map(|_| ())),+
             }
         }
 
         /// The stiffness of a contact between `a` and `b` under `law` at `overlap` (m),
         /// from the law's own parameters and bound: for controllers (the servo) that
-        /// need a contact stiffness before an engine exists.
-        pub fn contact_stiffness(law: LawName, cfg: &LawConfig, a: &Body, b: &Body, overlap: f64) -> Stiffness {
+        /// need a contact stiffness before an engine exists. Check the materials first
+        /// ([`check_material`]): one the law cannot read counts as its default.
+        pub fn contact_stiffness(law: LawName, cfg: &LawConfig, a: &Side, b: &Side, overlap: f64) -> Stiffness {
             match law {
                 $(LawName::$variant => {
                     let l = <$ty as ContactLaw>::new(cfg);
-                    l.stiffness_bound(&l.params(a, b), overlap)
+                    let (pa, pb) = (
+                        l.props(a.material, false).unwrap_or_default(),
+                        l.props(b.material, b.radius.is_infinite()).unwrap_or_default(),
+                    );
+                    let ba = Body { material: a.material, props: &pa, radius: a.radius, mass: a.mass };
+                    let bb = Body { material: b.material, props: &pb, radius: b.radius, mass: b.mass };
+                    l.stiffness_bound(&l.params(&ba, &bb), overlap)
                 }),+
             }
         }
@@ -108,6 +115,18 @@ macro_rules! register_laws {
             }
         }
     };
+}
+
+/// One side of a contact for [`contact_stiffness`]: a material, a radius (m) and a
+/// mass (kg); a wall has both infinite.
+#[derive(Clone, Copy, Debug)]
+pub struct Side<'a> {
+    /// The material.
+    pub material: &'a Material,
+    /// Radius, m.
+    pub radius: f64,
+    /// Mass, kg.
+    pub mass: f64,
 }
 
 /// Check the law settings of `c`: each setting of its law in range (and given, when

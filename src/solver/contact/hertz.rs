@@ -17,6 +17,15 @@ use super::{
 };
 use crate::V3;
 
+/// The Hertz-Mindlin law's properties of one material.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HertzProps {
+    /// Young's modulus, Pa.
+    pub young: f64,
+    /// Poisson's ratio.
+    pub poisson: f64,
+}
+
 /// The Hertz-Mindlin law with its scene options.
 #[derive(Clone, Debug)]
 pub struct HertzMindlin {
@@ -53,9 +62,11 @@ pub struct HertzHistory {
 const SQRT_5_6: f64 = 0.912_870_929_175_276_8;
 
 impl ContactLaw for HertzMindlin {
+    type Props = HertzProps;
     type Params = HertzParams;
     type History = HertzHistory;
     const NAME: &'static str = "hertz_mindlin";
+    const MATERIAL_FIELDS: &'static [&'static str] = &["young", "poisson"];
 
     fn new(cfg: &LawConfig) -> Self {
         HertzMindlin {
@@ -68,18 +79,20 @@ impl ContactLaw for HertzMindlin {
         }
     }
 
-    fn check_material(&self, m: &Material, _is_wall: bool) -> Result<(), (&'static str, f64, &'static str)> {
-        if !(m.young > 0.0 && m.young.is_finite()) {
-            return Err(("young", m.young, "a finite value > 0 Pa (hertz_mindlin needs it)"));
+    fn props(&self, m: &Material, _is_wall: bool) -> Result<HertzProps, (&'static str, f64, &'static str)> {
+        let young = m.field("young").unwrap_or(f64::NAN);
+        let poisson = m.field("poisson").unwrap_or(f64::NAN);
+        if !(young > 0.0 && young.is_finite()) {
+            return Err(("young", young, "a finite value > 0 Pa (hertz_mindlin needs it)"));
         }
-        if !(m.poisson > -1.0 && m.poisson < 0.5) {
-            return Err(("poisson", m.poisson, "in (-1, 0.5) (hertz_mindlin needs it)"));
+        if !(poisson > -1.0 && poisson < 0.5) {
+            return Err(("poisson", poisson, "in (-1, 0.5) (hertz_mindlin needs it)"));
         }
-        Ok(())
+        Ok(HertzProps { young, poisson })
     }
 
-    fn params(&self, a: &Body, b: &Body) -> HertzParams {
-        let (ma, mb) = (a.material, b.material);
+    fn params(&self, a: &Body<HertzProps>, b: &Body<HertzProps>) -> HertzParams {
+        let (ma, mb) = (a.props, b.props);
         let e_star = 1.0 / ((1.0 - ma.poisson.powi(2)) / ma.young + (1.0 - mb.poisson.powi(2)) / mb.young);
         let g_star = 1.0
             / (2.0 * (2.0 - ma.poisson) * (1.0 + ma.poisson) / ma.young
@@ -89,7 +102,7 @@ impl ContactLaw for HertzMindlin {
             g_star,
             r_star: Body::effective_radius(a, b),
             m_star: Body::effective_mass(a, b),
-            mu: ma.friction.min(mb.friction),
+            mu: a.material.friction.min(b.material.friction),
         }
     }
 

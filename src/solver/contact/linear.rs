@@ -47,6 +47,16 @@ pub struct LinearParams {
     pub cs: f64,
 }
 
+/// The linear law's properties of one material: body stiffnesses, N/m (`ks` is `kn`
+/// when not given).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LinearProps {
+    /// Normal stiffness, N/m.
+    pub kn: f64,
+    /// Shear stiffness, N/m.
+    pub ks: f64,
+}
+
 /// History of a linear contact: the tangential spring force on A, N.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinearHistory {
@@ -77,9 +87,11 @@ pub fn combine(rule: StiffnessRule, ka: f64, kb: f64, a_is_wall: bool, b_is_wall
 }
 
 impl ContactLaw for Linear {
+    type Props = LinearProps;
     type Params = LinearParams;
     type History = LinearHistory;
     const NAME: &'static str = "linear";
+    const MATERIAL_FIELDS: &'static [&'static str] = &["kn", "ks"];
 
     fn new(cfg: &LawConfig) -> Self {
         Linear {
@@ -93,21 +105,23 @@ impl ContactLaw for Linear {
         }
     }
 
-    fn check_material(&self, m: &Material, _is_wall: bool) -> Result<(), (&'static str, f64, &'static str)> {
-        if !(m.kn > 0.0 && m.kn.is_finite()) {
-            return Err(("kn", m.kn, "a finite value > 0 N/m (the linear law needs it)"));
+    fn props(&self, m: &Material, _is_wall: bool) -> Result<LinearProps, (&'static str, f64, &'static str)> {
+        let kn = m.field("kn").unwrap_or(f64::NAN);
+        let ks = m.field("ks").unwrap_or(kn);
+        if !(kn > 0.0 && kn.is_finite()) {
+            return Err(("kn", kn, "a finite value > 0 N/m (the linear law needs it)"));
         }
-        if !(m.ks >= 0.0 && m.ks.is_finite()) {
-            return Err(("ks", m.ks, "a finite value >= 0 N/m (the linear law needs it)"));
+        if !(ks >= 0.0 && ks.is_finite()) {
+            return Err(("ks", ks, "a finite value >= 0 N/m (the linear law needs it)"));
         }
-        Ok(())
+        Ok(LinearProps { kn, ks })
     }
 
-    fn params(&self, a: &Body, b: &Body) -> LinearParams {
+    fn params(&self, a: &Body<LinearProps>, b: &Body<LinearProps>) -> LinearParams {
         let aw = a.radius.is_infinite();
         let bw = b.radius.is_infinite();
-        let kn = combine(self.rule, a.material.kn, b.material.kn, aw, bw);
-        let ks = combine(self.rule, a.material.ks, b.material.ks, aw, bw);
+        let kn = combine(self.rule, a.props.kn, b.props.kn, aw, bw);
+        let ks = combine(self.rule, a.props.ks, b.props.ks, aw, bw);
         let m = Body::effective_mass(a, b);
         LinearParams {
             kn,
@@ -192,14 +206,17 @@ mod tests {
         cfg.damping.shear_gamma = Some(500.0);
         let law = Linear::new(&cfg);
         let m = crate::compile::build::material_of(&crate::harness::verify::material("grain", 1e7, 1e7, 0.5));
+        let props = law.props(&m, false).unwrap();
         let (a, b) = (
             Body {
                 material: &m,
+                props: &props,
                 radius: 1e-3,
                 mass: 2e-6,
             },
             Body {
                 material: &m,
+                props: &props,
                 radius: 1e-3,
                 mass: 6e-6,
             },
@@ -210,6 +227,7 @@ mod tests {
         assert!((p.cs - 500.0 * m_star).abs() < 1e-15, "cs {}", p.cs);
         let wall = Body {
             material: &m,
+            props: &props,
             radius: f64::INFINITY,
             mass: f64::INFINITY,
         };

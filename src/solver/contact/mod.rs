@@ -17,45 +17,50 @@ pub mod settings;
 use crate::V3;
 use settings::DampingCfg;
 
-/// Resolved material properties (SI units). Laws read what they need.
+/// A material as the scene gives it (SI units): what every law reads (density,
+/// friction) and the fields given for the laws (`kn`, `young`, ...), which each law
+/// resolves into its own typed properties ([`ContactLaw::props`]).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Material {
     /// Name from the scene.
     pub name: String,
     /// Density, kg/m^3 (unused for walls).
     pub density: f64,
-    /// Normal stiffness, N/m (linear law). NaN when not given.
-    pub kn: f64,
-    /// Shear stiffness, N/m (linear law). NaN when not given.
-    pub ks: f64,
     /// Coulomb friction coefficient (dimensionless).
     pub friction: f64,
-    /// Young's modulus, Pa (Hertz-Mindlin). NaN when not given.
-    pub young: f64,
-    /// Poisson's ratio (Hertz-Mindlin). NaN when not given.
-    pub poisson: f64,
+    /// The law fields given, (name, value): only those present.
+    pub fields: Vec<(String, f64)>,
 }
 
-/// One side of a contact as the law sees it when computing parameters.
-/// A wall has infinite radius and mass; a fixed particle has its own mass (a dashpot
-/// then acts as if it were free).
+impl Material {
+    /// The value of field `name`, if given.
+    pub fn field(&self, name: &str) -> Option<f64> {
+        self.fields.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
+}
+
+/// One side of a contact as the law sees it when computing parameters: the material,
+/// the law's own properties of it, the size and mass. A wall has infinite radius and
+/// mass; a fixed particle has its own mass (a dashpot then acts as if it were free).
 #[derive(Clone, Copy, Debug)]
-pub struct Body<'a> {
+pub struct Body<'a, P> {
     /// Material of this body.
     pub material: &'a Material,
+    /// The law's properties of that material.
+    pub props: &'a P,
     /// Radius, m (`f64::INFINITY` for a wall).
     pub radius: f64,
     /// Mass, kg (`f64::INFINITY` for a wall).
     pub mass: f64,
 }
 
-impl Body<'_> {
+impl<P> Body<'_, P> {
     /// Effective mass m_a m_b / (m_a + m_b), kg; a wall counts as infinite.
-    pub fn effective_mass(a: &Body, b: &Body) -> f64 {
+    pub fn effective_mass(a: &Self, b: &Self) -> f64 {
         1.0 / (inv(a.mass) + inv(b.mass))
     }
     /// Effective radius r_a r_b / (r_a + r_b), m; a wall counts as infinite.
-    pub fn effective_radius(a: &Body, b: &Body) -> f64 {
+    pub fn effective_radius(a: &Self, b: &Self) -> f64 {
         1.0 / (inv(a.radius) + inv(b.radius))
     }
 }
@@ -162,6 +167,9 @@ pub struct Setting {
 
 /// A contact law. See the module docs and `docs/adding-a-contact-law.md`.
 pub trait ContactLaw: Send + Sync + Sized + 'static {
+    /// The law's properties of one material (kn and ks for the linear law, E and nu
+    /// for Hertz-Mindlin), resolved once from the material's fields.
+    type Props: Copy + Send + Sync + Default + std::fmt::Debug;
     /// Per-contact parameters, computed once when the pair enters the neighbour list.
     type Params: Copy + Send + Sync + Default + std::fmt::Debug + serde::Serialize + serde::de::DeserializeOwned;
     /// Per-contact history (tangential spring, ...), typed; `Default` is "no contact".
@@ -186,12 +194,16 @@ pub trait ContactLaw: Send + Sync + Sized + 'static {
     /// Build the law from the scene's contact and damping options.
     fn new(cfg: &LawConfig) -> Self;
 
-    /// Check that a material has the properties this law needs.
-    /// Errors name the field (relative to the material) and the allowed range.
-    fn check_material(&self, m: &Material, is_wall: bool) -> Result<(), (&'static str, f64, &'static str)>;
+    /// The material fields the law reads (`[[materials]]` keys).
+    const MATERIAL_FIELDS: &'static [&'static str];
+
+    /// The law's properties of a material, from the fields it declares. Errors name
+    /// the field (relative to the material), its value (NaN: missing) and the allowed
+    /// range.
+    fn props(&self, m: &Material, is_wall: bool) -> Result<Self::Props, (&'static str, f64, &'static str)>;
 
     /// Parameters of a contact between `a` and `b`.
-    fn params(&self, a: &Body, b: &Body) -> Self::Params;
+    fn params(&self, a: &Body<Self::Props>, b: &Body<Self::Props>) -> Self::Params;
 
     /// Force on A for the current geometry; updates the history. Called only when
     /// `g.overlap > 0`; the engine resets the history to `Default` on separation.

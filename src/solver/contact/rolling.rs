@@ -13,7 +13,7 @@
 //! A stand-in for the grain shape that spheres lack (Estrada et al. 2011, Phys. Rev.
 //! E 84): with `mu_r = 0` it is the linear law. `contact.rolling_friction` sets mu_r.
 
-use super::linear::{Linear, LinearHistory, LinearParams};
+use super::linear::{Linear, LinearHistory, LinearParams, LinearProps};
 use super::{
     rotate_tangential, Body, ContactForce, ContactGeom, ContactLaw, LawConfig, Material, Setting, ShearRotation,
     Stiffness,
@@ -49,10 +49,12 @@ pub struct RollingHistory {
 }
 
 impl ContactLaw for LinearRolling {
+    type Props = LinearProps;
     type Params = RollingParams;
     type History = RollingHistory;
     const NAME: &'static str = "linear_rolling";
     const MOMENTS: bool = true;
+    const MATERIAL_FIELDS: &'static [&'static str] = Linear::MATERIAL_FIELDS;
     const SETTINGS: &'static [Setting] = &[Setting {
         name: "rolling_friction",
         min: 0.0,
@@ -69,11 +71,11 @@ impl ContactLaw for LinearRolling {
         }
     }
 
-    fn check_material(&self, m: &Material, is_wall: bool) -> Result<(), (&'static str, f64, &'static str)> {
-        self.linear.check_material(m, is_wall)
+    fn props(&self, m: &Material, is_wall: bool) -> Result<LinearProps, (&'static str, f64, &'static str)> {
+        self.linear.props(m, is_wall)
     }
 
-    fn params(&self, a: &Body, b: &Body) -> RollingParams {
+    fn params(&self, a: &Body<LinearProps>, b: &Body<LinearProps>) -> RollingParams {
         let linear = self.linear.params(a, b);
         let r = Body::effective_radius(a, b);
         RollingParams {
@@ -145,13 +147,16 @@ mod tests {
     fn the_rolling_moment_is_elastic_then_limited_at_mu_r_r_fn() {
         let m = crate::compile::build::material_of(&crate::harness::verify::material("grain", 1e7, 1e7, 0.5));
         let (r, mass) = (0.36e-3, 1e-6);
+        let props = law(0.1).props(&m, false).unwrap();
         let grain = Body {
             material: &m,
+            props: &props,
             radius: r,
             mass,
         };
         let wall = Body {
             material: &m,
+            props: &props,
             radius: f64::INFINITY,
             mass: f64::INFINITY,
         };
@@ -202,7 +207,7 @@ mod tests {
         assert_eq!(a, b);
     }
 
-    fn law_zero_params(a: &Body, b: &Body) -> RollingParams {
+    fn law_zero_params(a: &Body<LinearProps>, b: &Body<LinearProps>) -> RollingParams {
         law(0.0).params(a, b)
     }
 }

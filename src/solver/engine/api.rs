@@ -205,6 +205,8 @@ impl<L: ContactLaw> Engine for Simulation<L> {
     }
 
     fn retime(&mut self) -> Result<f64, Invalid> {
+        // Particles of a material not used so far (hydrate) may have come.
+        self.resolve_props()?;
         self.dt_crit = self.estimate_critical_dt(self.damping_beta, self.damping_gamma);
         let dt = match (self.dt_factor, self.dt_fixed) {
             (Some(f), _) => f * self.dt_crit,
@@ -362,6 +364,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
             return Err("engine state inconsistent (list lengths or indices)".into());
         }
         self.world = s.world;
+        self.resolve_props().map_err(|e| e.to_string())?;
         self.dt_crit = s.dt_crit;
         self.pairs = s.pairs;
         self.pair_params = s.pair_params;

@@ -288,6 +288,8 @@ pub struct Simulation<L: ContactLaw> {
     /// Shared state.
     pub world: World,
     law: L,
+    // the law's properties of each material of the world (same order)
+    props: Vec<L::Props>,
     dt_crit: f64,
     // particle pairs within the skin, sorted by (i, j)
     pairs: Vec<[u32; 2]>,
@@ -344,23 +346,8 @@ impl<L: ContactLaw> Simulation<L> {
     /// materials resolved) with its time-step rule: every material in use is checked
     /// against the law, then the critical step is estimated and the step set.
     pub fn new(law: L, world: World, rule: StepRule) -> Result<Self, Invalid> {
-        // Every material in use must have what the law needs.
-        for (k, m) in world.materials.iter().enumerate() {
-            let used_by_particle = world.particles.material.iter().any(|&pm| pm as usize == k);
-            let used_by_wall = world.walls.iter().any(|w| w.material as usize == k);
-            if used_by_particle || used_by_wall {
-                law.check_material(m, !used_by_particle)
-                    .map_err(|(field, value, allowed)| {
-                        let value = if value.is_nan() {
-                            "missing".to_string()
-                        } else {
-                            value.to_string()
-                        };
-                        invalid(format!("materials[{k}].{field}"), value, allowed)
-                    })?;
-            }
-        }
         let mut sim = Simulation::with_world(rule, law, world);
+        sim.resolve_props()?;
         sim.dt_crit = sim.estimate_critical_dt(rule.damping_beta, rule.damping_gamma);
         if !sim.dt_crit.is_finite() && rule.dt.is_none() {
             return Err(invalid(
@@ -389,12 +376,39 @@ impl<L: ContactLaw> Simulation<L> {
         Ok(sim)
     }
 
+    /// The law's properties of every material (`props`): a material in use must have
+    /// what the law needs (the error names `materials[k].<field>`); one not in use
+    /// yet gets them if it can (or the default, and is checked once it is used).
+    pub(super) fn resolve_props(&mut self) -> Result<(), Invalid> {
+        let w = &self.world;
+        let mut props = Vec::with_capacity(w.materials.len());
+        for (k, m) in w.materials.iter().enumerate() {
+            let used_by_particle = w.particles.material.iter().any(|&pm| pm as usize == k);
+            let used_by_wall = w.walls.iter().any(|wall| wall.material as usize == k);
+            props.push(match self.law.props(m, !used_by_particle) {
+                Ok(p) => p,
+                Err(_) if !(used_by_particle || used_by_wall) => L::Props::default(),
+                Err((field, value, allowed)) => {
+                    let value = if value.is_nan() {
+                        "missing".to_string()
+                    } else {
+                        value.to_string()
+                    };
+                    return Err(invalid(format!("materials[{k}].{field}"), value, allowed));
+                }
+            });
+        }
+        self.props = props;
+        Ok(())
+    }
+
     /// The engine around `world` with the law and the time-step rule; empty neighbour
     /// lists (built at the first step).
     fn with_world(rule: StepRule, law: L, world: World) -> Self {
         Simulation {
             world,
             law,
+            props: Vec::new(),
             dt_crit: 0.0,
             pairs: Vec::new(),
             pair_params: Vec::new(),

@@ -51,6 +51,7 @@ impl<L: ContactLaw> Simulation<L> {
             }
             let a = Body {
                 material: &mats[p.material[i] as usize],
+                props: &self.props[p.material[i] as usize],
                 radius: p.radius[i],
                 mass: p.mass[i],
             };
@@ -58,6 +59,7 @@ impl<L: ContactLaw> Simulation<L> {
             for &(m, r, mass) in &partners {
                 let b = Body {
                     material: &mats[m as usize],
+                    props: &self.props[m as usize],
                     radius: r,
                     mass,
                 };
@@ -103,8 +105,10 @@ impl<L: ContactLaw> Simulation<L> {
             }
         }
         let mats = &w.materials;
+        let props = &self.props;
         let body = |i: usize| Body {
             material: &mats[p.material[i] as usize],
+            props: &props[p.material[i] as usize],
             radius: p.radius[i],
             mass: p.mass[i],
         };
@@ -140,6 +144,7 @@ impl<L: ContactLaw> Simulation<L> {
             .map(|&(wi, i)| {
                 let wall_body = Body {
                     material: &mats[w.walls[wi as usize].material as usize],
+                    props: &props[w.walls[wi as usize].material as usize],
                     radius: f64::INFINITY,
                     mass: f64::INFINITY,
                 };

@@ -18,7 +18,6 @@ use crate::compile::build::build_engine;
 use crate::compile::build::EngineError;
 use crate::compile::generate;
 use crate::compile::scene::{invalid, CylinderCfg, ParticleCfg, PlaneCfg, Scene, SceneError, TriaxialCfg, WallCfg};
-use crate::solver::contact::Body;
 use crate::solver::engine::{Engine, World};
 use crate::solver::registry;
 use crate::study::measure::{self, Reference, TriaxialState};
@@ -209,12 +208,12 @@ pub fn wall_contact_stiffness(scene: &Scene, t: &TriaxialCfg) -> Result<f64, Sce
         mats.push(m);
     }
     let r = 0.25 * (t.diameter_min + t.diameter_max);
-    let a = Body {
+    let a = registry::Side {
         material: &mats[0],
         radius: r,
         mass: mats[0].density * 4.0 / 3.0 * PI * r * r * r,
     };
-    let b = Body {
+    let b = registry::Side {
         material: &mats[1],
         radius: f64::INFINITY,
         mass: f64::INFINITY,
