@@ -601,6 +601,17 @@ fn stages(
     Ok(summary)
 }
 
+/// What a cycle of a stage says: go on, done, or done by failure (dissociation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Flow {
+    /// Another cycle.
+    Continue,
+    /// The stage reached its end.
+    Done,
+    /// The stage ended by failure (the dissociation's runaway strain).
+    Failed,
+}
+
 /// A stage of the triaxial protocol after the preparation; a scene compiles into the
 /// list of those it needs ([`plan`]), which [`stages`] runs in order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -654,30 +665,43 @@ impl StageKind {
         Ok(())
     }
 
-    /// The stage itself, to its end (from a checkpoint in it, on a resumed run); the
-    /// dissociation returns its figures.
+    /// The stage itself, to its end (from a checkpoint in it, on a resumed run): its
+    /// cycles one after the other, the periodic checkpoint between two (the one place
+    /// every stage's checkpoint is taken); the dissociation returns its figures.
     fn run(
         self,
         ctx: &mut Ctx,
         scene: &crate::compile::scene::Scene,
         t: &crate::compile::scene::TriaxialCfg,
     ) -> Result<Option<DissociationSummary>, RunError> {
-        match self {
-            StageKind::Consolidate => {
-                consolidate(ctx, t)?;
-                consolidated(ctx, scene, t);
-            }
-            StageKind::Hydrate => {
-                let h = scene.hydrate.as_ref().expect("planned with hydrate");
-                hydrate(ctx, scene, t, h)?;
-            }
-            StageKind::Shear => shear(ctx, scene, t, t.confining)?,
-            StageKind::Dissociate => {
-                let d = scene.dissociation.as_ref().expect("planned with dissociation");
-                return Ok(Some(dissociate(ctx, d)?));
-            }
+        if self == StageKind::Hydrate {
+            // One placement, no cycles: a checkpoint never falls inside it.
+            let h = scene.hydrate.as_ref().expect("planned with hydrate");
+            hydrate(ctx, scene, t, h)?;
+            return Ok(None);
         }
-        Ok(None)
+        let max_steps = shear_step_limit(ctx, scene);
+        let diss = scene.dissociation.as_ref();
+        let flow = loop {
+            ctx.checkpoint_if_due()?;
+            let flow = match (self, diss) {
+                (StageKind::Consolidate, _) => consolidate_cycle(ctx, t)?,
+                (StageKind::Shear, _) => shear_cycle(ctx, scene, t, t.confining, max_steps)?,
+                (StageKind::Dissociate, Some(d)) => dissociate_cycle(ctx, d)?,
+                (StageKind::Dissociate, None) | (StageKind::Hydrate, _) => Flow::Done,
+            };
+            if flow != Flow::Continue {
+                break flow;
+            }
+        };
+        Ok(match (self, diss) {
+            (StageKind::Consolidate, _) => {
+                consolidated(ctx, scene, t);
+                None
+            }
+            (StageKind::Dissociate, Some(d)) => Some(dissociation_summary(ctx, d, flow == Flow::Failed)),
+            _ => None,
+        })
     }
 }
 
@@ -702,13 +726,13 @@ fn consolidated(ctx: &mut Ctx, scene: &crate::compile::scene::Scene, t: &crate::
     }
 }
 
-/// Stage 2: the servo drives both walls to sigma'o until the tolerance and the
-/// unbalanced force ratio hold, or the step limit.
-fn consolidate(ctx: &mut Ctx, t: &crate::compile::scene::TriaxialCfg) -> Result<(), RunError> {
+/// One cycle of stage 2 (CHECK_EVERY steps): the servo drives both walls to
+/// sigma'o; done when the tolerance and the unbalanced force ratio hold, or at the
+/// step limit.
+fn consolidate_cycle(ctx: &mut Ctx, t: &crate::compile::scene::TriaxialCfg) -> Result<Flow, RunError> {
     let target = t.confining;
     let limit = ctx.prog.consolidation_limit;
-    ctx.prog.consolidated = loop {
-        ctx.checkpoint_if_due()?;
+    {
         let servo = &mut ctx.prog.servo;
         let e = ctx.e.as_mut();
         for _ in 1..crate::study::protocol::CHECK_EVERY {
@@ -748,8 +772,9 @@ fn consolidate(ctx: &mut Ctx, t: &crate::compile::scene::TriaxialCfg) -> Result<
                     ),
                 );
             }
-            break [sa, sr];
+            ctx.prog.consolidated = [sa, sr];
+            return Ok(Flow::Done);
         }
-    };
-    Ok(())
+    }
+    Ok(Flow::Continue)
 }

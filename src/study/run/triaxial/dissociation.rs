@@ -106,22 +106,19 @@ pub(super) fn start_dissociation(ctx: &mut Ctx) -> Result<(), RunError> {
     Ok(())
 }
 
-/// Stage 4: shrink the hydrate particles to nothing under the boundary of `d`, from
-/// the stresses reached by the shear; rows go to the series.
-pub(super) fn dissociate(
-    ctx: &mut Ctx,
-    d: &crate::compile::scene::DissociationCfg,
-) -> Result<DissociationSummary, RunError> {
+/// One cycle of stage 4 (a block of steps and a row): shrink the hydrate particles to
+/// nothing under the boundary of `d`, from the stresses reached by the shear; done
+/// after the stage's duration and settling, failed when the deviatoric strain runs
+/// away.
+pub(super) fn dissociate_cycle(ctx: &mut Ctx, d: &crate::compile::scene::DissociationCfg) -> Result<Flow, RunError> {
     let total = d.duration + d.settle;
-    let mut failed = false;
-    loop {
-        ctx.checkpoint_if_due()?;
+    {
         let mut s = ctx.prog.dissociation.take().expect("dissociation started");
         let e = ctx.e.as_mut();
         let elapsed = e.world().time - s.t0;
         if elapsed >= total {
             ctx.prog.dissociation = Some(s);
-            break;
+            return Ok(Flow::Done);
         }
         if !s.removed {
             if elapsed >= d.duration {
@@ -173,13 +170,21 @@ pub(super) fn dissociate(
         let runaway = (s.last.eps_a - s.last.eps_v / 3.0) - (s.start.eps_a - s.start.eps_v / 3.0) > d.failure_strain;
         ctx.prog.dissociation = Some(s);
         if runaway {
-            failed = true;
-            break;
+            return Ok(Flow::Failed);
         }
     }
+    Ok(Flow::Continue)
+}
+
+/// The figures of the dissociation stage at its end.
+pub(super) fn dissociation_summary(
+    ctx: &mut Ctx,
+    d: &crate::compile::scene::DissociationCfg,
+    failed: bool,
+) -> DissociationSummary {
     ctx.progress.stage_done();
     let s = ctx.prog.dissociation.as_ref().expect("dissociation started");
-    Ok(DissociationSummary {
+    DissociationSummary {
         boundary: d.boundary,
         deviatoric: [d.deviatoric, s.start.q],
         stresses: [[s.start.sigma_a, s.start.sigma_r], [s.last.sigma_a, s.last.sigma_r]],
@@ -187,5 +192,5 @@ pub(super) fn dissociate(
         void_ratio: [s.start.void_ratio, s.last.void_ratio],
         failed,
         steps: ctx.e.world().step - s.step0,
-    })
+    }
 }

@@ -27,18 +27,24 @@ pub(super) fn start_shear(ctx: &mut Ctx, scene: &crate::compile::scene::Scene, t
     });
 }
 
-/// Stage 3: shear at constant axial strain rate to `axial_strain` (or to the
-/// dissociation's deviatoric stress), the cylinder held at `target`.
-pub(super) fn shear(
+/// The step limit of the shear from the time step as it starts (or resumes).
+pub(super) fn shear_step_limit(ctx: &Ctx, scene: &crate::compile::scene::Scene) -> u64 {
+    (scene.simulation.duration / ctx.e.world().dt).ceil() as u64
+}
+
+/// One cycle of stage 3 (a row and the steps to the next): shear at constant axial
+/// strain rate to `axial_strain` (or to the dissociation's deviatoric stress), the
+/// cylinder held at `target`; done at the end strain, the step limit `max_steps` or
+/// the dissociation's q.
+pub(super) fn shear_cycle(
     ctx: &mut Ctx,
     scene: &crate::compile::scene::Scene,
     t: &crate::compile::scene::TriaxialCfg,
     target: f64,
-) -> Result<(), RunError> {
+    max_steps: u64,
+) -> Result<Flow, RunError> {
     let stop_at_q = scene.dissociation.as_ref().map(|d| d.deviatoric);
-    let max_steps = (scene.simulation.duration / ctx.e.world().dt).ceil() as u64;
-    loop {
-        ctx.checkpoint_if_due()?;
+    {
         let mut sh = ctx.prog.shear.take().expect("shear started");
         ctx.e.compute_forces();
         ctx.e.world_mut().walls[pr::TOP].velocity = V3::new(0.0, 0.0, -sh.v_platen);
@@ -110,7 +116,7 @@ pub(super) fn shear(
                 );
             }
             ctx.prog.shear = Some(sh);
-            return Ok(());
+            return Ok(Flow::Done);
         }
         // Ten times finer rows over the first 1% of strain, where E50 is read: the
         // secant at q_max/2 would otherwise be set by the spacing of the rows.
@@ -124,4 +130,5 @@ pub(super) fn shear(
         }
         ctx.prog.shear = Some(sh);
     }
+    Ok(Flow::Continue)
 }
