@@ -184,15 +184,16 @@ fn a_constant_servo_gain_reaches_both_decks() {
     let tmp = tempfile::tempdir().unwrap();
     let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/tiny-gamma.toml");
     let text = std::fs::read_to_string(golden).unwrap();
-    let text = text.replace("[triaxial]\n", "[triaxial]\nservo_velocity_gain = 2e-9\n");
+    // A gain whose decimal form is short (the templates print floats as Rust does).
+    let text = text.replace("[triaxial]\n", "[triaxial]\nservo_velocity_gain = 0.5\n");
     let scene = tmp.path().join("gain.toml");
     std::fs::write(&scene, text).unwrap();
     for (code, file, lines) in [
-        ("yade", "deck.py", &["    g = 2e-9  # constant gain G"][..]),
+        ("yade", "deck.py", &["    g = 0.5  # constant gain G"][..]),
         (
             "liggghts",
             "in.deck",
-            &["variable        gtop equal 2e-9\n", "variable        gcyl equal 2e-9\n"][..],
+            &["variable        gtop equal 0.5\n", "variable        gcyl equal 0.5\n"][..],
         ),
     ] {
         let out = tmp.path().join(code);
