@@ -18,9 +18,6 @@ pub enum Code {
 }
 
 impl Code {
-    /// The reference codes, in report order.
-    pub const REFERENCES: [Code; 2] = [Code::Yade, Code::Liggghts];
-
     /// Lower-case name, as on the command line and in summaries.
     pub fn name(self) -> &'static str {
         match self {

@@ -134,12 +134,9 @@ pub struct Side<'a> {
 /// `contact.<name>`.
 pub fn check_settings(c: &ContactCfg) -> Result<(), Invalid> {
     let own = c.law.settings();
+    let given_all = c.settings_given();
     for s in own {
-        let given = c
-            .settings_given()
-            .into_iter()
-            .find(|(n, _)| *n == s.name)
-            .map(|(_, v)| v);
+        let given = given_all.iter().find(|(n, _)| *n == s.name).map(|&(_, v)| v);
         match given {
             None if s.required => {
                 return Err(invalid(
@@ -164,7 +161,7 @@ pub fn check_settings(c: &ContactCfg) -> Result<(), Invalid> {
             _ => {}
         }
     }
-    for (name, v) in c.settings_given() {
+    for (name, v) in given_all {
         if !own.iter().any(|s| s.name == name) {
             let owners: Vec<&str> = LawName::ALL
                 .iter()

@@ -22,10 +22,11 @@ use std::path::Path;
 
 pub use crate::record::code::Code;
 
-/// The deck's main file name of a code (`Rust` runs no deck: its scene file).
+/// The deck's main file name of a reference code (empty for the native solver, which
+/// runs no deck).
 pub fn deck_file(code: Code) -> &'static str {
     match code {
-        Code::Rust => "scene.toml",
+        Code::Rust => "",
         Code::Yade => "deck.py",
         Code::Liggghts => "in.deck",
     }

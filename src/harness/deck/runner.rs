@@ -13,6 +13,12 @@ use std::time::{Duration, Instant};
 /// Why a reference run failed. Every variant names the code, the cause and the log.
 #[derive(Debug, thiserror::Error)]
 pub enum RunnerError {
+    /// The native solver was asked to run a deck.
+    #[error("{code} runs its scenes itself, not through a deck")]
+    NotAReference {
+        /// The code.
+        code: Code,
+    },
     /// The executable is not there.
     #[error("{code}: executable `{exe}` not found ({msg}); install it with ci/install-references.sh or set {var}")]
     Missing {
@@ -95,6 +101,9 @@ pub fn executable(code: Code) -> (String, &'static str) {
 /// Run the deck `dir/<deck_file(code)>` with `threads` threads (YADE `-jN`; LIGGGHTS
 /// runs serial) and a timeout in seconds.
 pub fn run(code: Code, dir: &Path, threads: usize, timeout_s: f64) -> Result<Finished, RunnerError> {
+    if code.reference().is_none() {
+        return Err(RunnerError::NotAReference { code });
+    }
     let (exe, var) = executable(code);
     let log = dir.join(format!("{}.log", code.name()));
     let log_err = |e: std::io::Error| RunnerError::Log {
@@ -106,7 +115,7 @@ pub fn run(code: Code, dir: &Path, threads: usize, timeout_s: f64) -> Result<Fin
     let err = out.try_clone().map_err(log_err)?;
     let mut cmd = Command::new(&exe);
     match code {
-        Code::Rust => cmd.args(["run", crate::harness::deck::deck_file(code)]),
+        Code::Rust => return Err(RunnerError::NotAReference { code }),
         Code::Yade => cmd
             .args(["-n", "-x"])
             .arg(format!("-j{}", threads.max(1)))
@@ -155,7 +164,7 @@ pub fn run(code: Code, dir: &Path, threads: usize, timeout_s: f64) -> Result<Fin
 fn version_line(code: Code, log: &Path) -> Option<String> {
     let text = std::fs::read_to_string(log).ok()?;
     let key = match code {
-        Code::Rust => "hydem ",
+        Code::Rust => return None,
         Code::Yade => "Yade ",
         Code::Liggghts => "LIGGGHTS (",
     };
