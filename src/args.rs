@@ -28,6 +28,15 @@ pub(super) enum PaperAction {
     },
 }
 
+/// A stage a triaxial run can stop after (`hydem run --stop-after`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(super) enum StopAfter {
+    /// The preparation (radius expansion).
+    Prepare,
+    /// The hydrate stage (placed and bonded).
+    Hydrate,
+}
+
 #[derive(Subcommand)]
 pub(super) enum Command {
     /// Run a scene (a preset name or a TOML file); the embedded default without one.
@@ -48,9 +57,16 @@ pub(super) enum Command {
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
         vtk_every: Option<u64>,
         /// Triaxial scenes: start from the specimen of this run directory (prepared.json,
-        /// prepared.csv) instead of preparing one, as the reference decks do.
+        /// prepared.csv) instead of preparing one, as the reference decks do; from a
+        /// hydrated start point (hydrated.json, of `--stop-after hydrate`) the run
+        /// shears it at once.
         #[arg(long, value_name = "RUN_DIR")]
         prepared: Option<PathBuf>,
+        /// Triaxial scenes: stop after this stage and write its start point for the next
+        /// (prepare: prepared.csv and prepared.json; hydrate: hydrated.json, the bonded
+        /// specimen at rest that the YADE deck and `--prepared` start from).
+        #[arg(long, value_name = "STAGE")]
+        stop_after: Option<StopAfter>,
         /// Write the whole state to OUT/checkpoint.bin every N steps (atomically);
         /// `hydem resume OUT` continues a killed run from it, bit for bit.
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]

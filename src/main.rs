@@ -24,6 +24,7 @@ fn real_main() -> Result<ExitCode> {
             quiet,
             vtk_every,
             prepared,
+            stop_after,
             checkpoint_every,
             force,
         } => {
@@ -34,6 +35,9 @@ fn real_main() -> Result<ExitCode> {
                     "--prepared: the scene {name} has no [triaxial] section to start from a prepared specimen"
                 );
             }
+            if stop_after.is_some() && loaded.scene.triaxial.is_none() {
+                anyhow::bail!("--stop-after: the scene {name} has no [triaxial] section (no stages to stop after)");
+            }
             let opts = hydem::study::run::RunOptions {
                 out_dir: out.clone(),
                 threads: threads as usize,
@@ -43,8 +47,29 @@ fn real_main() -> Result<ExitCode> {
                 checkpoint_every,
                 replace: force,
                 force,
+                stop_after_hydrate: false,
             };
-            if loaded.scene.triaxial.is_some() {
+            if stop_after == Some(StopAfter::Prepare) {
+                let p = hydem::study::run::prepare_triaxial(&loaded, &opts)?;
+                println!(
+                    "{}: prepared {} grains at porosity {:.4}; prepared.csv and prepared.json in {}",
+                    p.scene,
+                    p.count,
+                    p.porosity,
+                    out.display()
+                );
+            } else if stop_after == Some(StopAfter::Hydrate) {
+                let h = hydem::study::run::hydrate_triaxial(&loaded, &opts)?;
+                println!(
+                    "{}: hydrated start point with {} particles and {} bonds ({} hydrate, dt {:.3e} s) in {}",
+                    h.scene,
+                    h.particles.len(),
+                    h.bonds.len(),
+                    h.hydrate.habit,
+                    h.dt,
+                    out.join(hydem::record::hydrated::FILE).display()
+                );
+            } else if loaded.scene.triaxial.is_some() {
                 print_triaxial(&hydem::study::run::run_triaxial(&loaded, &opts)?, &out);
             } else {
                 print_plain(&hydem::study::run::run_scene(&loaded, &opts)?, &out);
@@ -184,12 +209,15 @@ fn real_main() -> Result<ExitCode> {
                 prepared.as_deref(),
                 threads as usize,
             )?;
+            let specimen = if p.porosity.is_nan() {
+                format!("{} particles of a hydrated start point", p.count)
+            } else {
+                format!("{} grains, porosity {:.4}", p.count, p.porosity)
+            };
             println!(
-                "{} deck of {} ({} grains, porosity {:.4}) written to {}: {}",
+                "{} deck of {} ({specimen}) written to {}: {}",
                 deck.code,
                 p.scene,
-                p.count,
-                p.porosity,
                 out.display(),
                 deck.files.iter().map(|f| f.0.as_str()).collect::<Vec<_>>().join(", ")
             );
@@ -327,7 +355,11 @@ fn real_main() -> Result<ExitCode> {
             dirs.dedup();
             let (records, load_problems) = compare::load_runs(&dirs, &tol);
             problems.extend(load_problems);
-            let cmp = compare::judge_runs(records, tol, problems);
+            let skipped = compare::skipped(&plan);
+            for k in &skipped {
+                log(&format!("{} {}: not run ({})", k.scene, k.code.name(), k.why));
+            }
+            let cmp = compare::judge_runs(records, tol, problems, skipped);
             let meta = compare::report::Meta {
                 hydem: env!("CARGO_PKG_VERSION").into(),
                 command: std::env::args().collect::<Vec<_>>().join(" "),

@@ -25,6 +25,14 @@ pub enum Metric {
     MaxDilatancy,
     /// Peak dilation angle, degrees.
     DilationAngleDeg,
+    /// Bonds broken during the shear.
+    BondBreaks,
+    /// Fraction of the bonds intact at 5% axial strain.
+    #[serde(rename = "bonds_intact_5")]
+    BondsIntact5,
+    /// Fraction of the bonds intact at 20% axial strain.
+    #[serde(rename = "bonds_intact_20")]
+    BondsIntact20,
     /// CSL slope M = q / p.
     CslM,
     /// Critical-state friction angle, degrees.
@@ -37,7 +45,7 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric, in report order: per run, then over the CSL.
-    pub const ALL: [Metric; 12] = [
+    pub const ALL: [Metric; 15] = [
         Metric::PeakQ,
         Metric::EpsAAtPeak,
         Metric::QCs,
@@ -46,6 +54,9 @@ impl Metric {
         Metric::E50,
         Metric::MaxDilatancy,
         Metric::DilationAngleDeg,
+        Metric::BondBreaks,
+        Metric::BondsIntact5,
+        Metric::BondsIntact20,
         Metric::CslM,
         Metric::PhiCsDeg,
         Metric::Lambda,
@@ -63,6 +74,9 @@ impl Metric {
             Metric::E50 => "e50",
             Metric::MaxDilatancy => "max_dilatancy",
             Metric::DilationAngleDeg => "dilation_angle_deg",
+            Metric::BondBreaks => "bond_breaks",
+            Metric::BondsIntact5 => "bonds_intact_5",
+            Metric::BondsIntact20 => "bonds_intact_20",
             Metric::CslM => "csl_m",
             Metric::PhiCsDeg => "phi_cs_deg",
             Metric::Lambda => "lambda",
@@ -88,6 +102,8 @@ impl Metric {
             Metric::EpsAAtPeak => (100.0, "%", 2),
             Metric::ECs | Metric::MaxDilatancy | Metric::CslM | Metric::Lambda | Metric::Gamma => (1.0, "", 4),
             Metric::DilationAngleDeg | Metric::PhiCsDeg => (1.0, "deg", 2),
+            Metric::BondBreaks => (1.0, "", 1),
+            Metric::BondsIntact5 | Metric::BondsIntact20 => (1.0, "", 3),
         }
     }
 
@@ -116,6 +132,9 @@ impl Metric {
             Metric::E50 => m.e50,
             Metric::MaxDilatancy => m.max_dilatancy,
             Metric::DilationAngleDeg => m.dilation_angle_deg,
+            Metric::BondBreaks => m.bond_breaks,
+            Metric::BondsIntact5 => m.bonds_intact_5,
+            Metric::BondsIntact20 => m.bonds_intact_20,
             _ => return None,
         })
     }

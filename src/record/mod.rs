@@ -5,6 +5,7 @@ pub mod analysis;
 pub mod clock;
 pub mod code;
 pub mod csl;
+pub mod hydrated;
 pub mod json;
 pub mod metric;
 pub mod plot;

@@ -73,6 +73,9 @@ pub struct RunSummary {
     pub metrics_error: Option<String>,
     /// The dissociation stage, if the run had one.
     pub dissociation: Option<DissociationSummary>,
+    /// The hydrate placed, if any (a hydrate run; a reference run from a hydrated start
+    /// point has it too).
+    pub hydrate: Option<HydrateSummary>,
 }
 
 impl RunSummary {
@@ -282,6 +285,9 @@ pub struct ReferenceSummary {
     pub metrics: Option<TestMetrics>,
     /// Why `metrics` is null.
     pub metrics_error: Option<String>,
+    /// The hydrate of the start point, for a deck from a hydrated start point.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hydrate: Option<HydrateSummary>,
 }
 
 /// What happened during dissociation (`summary.json`'s `dissociation`), written and

@@ -432,3 +432,117 @@ velocity = [1e-3, 0.0, 0.0]
     // The time step of the bonded pair includes the bond (re-estimated on demand).
     assert!(e.retime().is_ok());
 }
+
+/// The hydrated start point (`--stop-after hydrate`): what it holds, that a run from it
+/// shears the same bonded specimen at once, that it is an output like any other (a
+/// rerun into its directory is refused), and that a scene without hydrate is refused
+/// before any step.
+#[test]
+fn a_run_stops_after_the_hydrate_stage_and_shears_from_its_start_point() {
+    let tmp = tempfile::tempdir().unwrap();
+    let start = tmp.path().join("start");
+    let a = hydem(600)
+        .args([
+            "run",
+            "hydrate-dist-sh20-small-xc",
+            "--stop-after",
+            "hydrate",
+            "-q",
+            "-j",
+            "1",
+            "-o",
+        ])
+        .arg(&start)
+        .assert()
+        .success();
+    let out = String::from_utf8_lossy(&a.get_output().stdout).to_string();
+    assert!(out.contains("hydrated start point with"), "{out}");
+    assert!(!start.join("summary.json").exists(), "a stopped run writes no summary");
+    let h: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(start.join("hydrated.json")).unwrap()).unwrap();
+    assert_eq!(h["format"], "hydem-hydrated-1");
+    let particles = h["particles"].as_array().unwrap();
+    let bonds = h["bonds"].as_array().unwrap();
+    let made = h["hydrate"]["bonds"].as_array().unwrap();
+    let made: u64 = made.iter().map(|v| v.as_u64().unwrap()).sum();
+    assert_eq!(bonds.len() as u64, made, "every bond made is in the start point");
+    let hydrate = particles.iter().filter(|p| p["material"] == "hydrate").count();
+    assert_eq!(hydrate as u64, h["hydrate"]["particles"].as_u64().unwrap());
+    // The hydrate's mass carries its density_scale (20): 20 x 2650 kg/m^3.
+    let p = particles.iter().find(|p| p["material"] == "hydrate").unwrap();
+    let r = p["radius"].as_f64().unwrap();
+    let rho = p["mass"].as_f64().unwrap() / (4.0 / 3.0 * std::f64::consts::PI * r.powi(3));
+    assert!((rho / (20.0 * 2650.0) - 1.0).abs() < 1e-9, "hydrate density {rho}");
+    for b in bonds {
+        let (i, j) = (b["a"].as_u64().unwrap(), b["b"].as_u64().unwrap());
+        assert!(i < j && (j as usize) < particles.len(), "bond {i}-{j}");
+        assert_eq!(b["spec"]["law"], "cohesive");
+        assert!((b["stiffness"][0].as_f64().unwrap() / 5e6 - 1.0).abs() < 1e-9);
+    }
+    // A rerun into the start point's directory is refused: it holds results.
+    let o = hydem(60)
+        .args([
+            "run",
+            "hydrate-dist-sh20-small-xc",
+            "--stop-after",
+            "hydrate",
+            "-q",
+            "-o",
+        ])
+        .arg(&start)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("hydrated start point"), "{err}");
+    // The shear from it: the first row is the start point, with all its bonds.
+    let run = tmp.path().join("shear");
+    hydem(600)
+        .args(["run", "hydrate-dist-sh20-small-xc", "-q", "-j", "1", "--prepared"])
+        .arg(&start)
+        .arg("-o")
+        .arg(&run)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(run.join("series.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let first: Vec<f64> = text
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert_eq!(first[col("stage")], 2.0, "the run starts with the shear");
+    assert_eq!(first[col("bonds")] as usize, bonds.len());
+    assert!(first[col("eps_a")].abs() < 1e-12);
+    assert!(
+        run.join("hydrated.json").is_file(),
+        "the start point is kept beside the run"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["bonds"]["made"].as_u64().unwrap() as usize, bonds.len());
+    assert!(summary["metrics"]["bond_breaks"].as_f64().unwrap() > 0.0, "{summary}");
+    // Same start, same numbers.
+    let again = tmp.path().join("shear-again");
+    hydem(600)
+        .args(["run", "hydrate-dist-sh20-small-xc", "-q", "-j", "2", "--prepared"])
+        .arg(&start)
+        .arg("-o")
+        .arg(&again)
+        .assert()
+        .success();
+    assert_eq!(text, std::fs::read_to_string(again.join("series.csv")).unwrap());
+    // No hydrate, nothing to stop after: refused at once, no directory of results.
+    let o = hydem(20)
+        .args(["run", "loose-1mpa-small-xc", "--stop-after", "hydrate", "-q", "-o"])
+        .arg(tmp.path().join("none"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--stop-after") && err.contains("hydrate"), "{err}");
+    assert!(!tmp.path().join("none").join("series.csv").exists());
+}

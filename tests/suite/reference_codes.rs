@@ -6,7 +6,7 @@
 //! 1. The two-body checks of `hydem verify` in all three codes, each within the Rust
 //!    check's tolerance of the analytical value (0.5%).
 //! 2. `hydem compare` on `dense-1mpa-small-xc` and `loose-1mpa-small-xc` with all three
-//!    codes, three replicas each, writes the CI comparison report into `target/report/`
+//!    codes, and the two hydrate `-xc` scenes (item 5), three replicas each, writes the CI comparison report into `target/report/`
 //!    (from scratch: no earlier run is reused) and exits 0; the report shows every code's
 //!    curves; its HTML renders in headless Chromium (`ci/screenshot-report.sh`).
 //! 3. A deliberately perturbed run (friction 0.3 instead of 0.5 in the Rust solver's
@@ -14,6 +14,10 @@
 //!    compare exits 1 and each failure names the metric and the codes, rust against
 //!    yade and rust against liggghts, never yade against liggghts (measured: E50 663
 //!    against 2,026 and 1,944 MPa fails, and e_cs 0.820 against YADE's 0.857).
+//! 5. The hydrate scenes of the report (`hydrate-dist-sh20-small-xc`,
+//!    `hydrate-patchy-sh20-small-xc`: cohesive bonds, rust and yade from the same hydrated
+//!    start points; LIGGGHTS listed as not expressible) pass with the bond metrics, and a
+//!    Rust run with the bond strength halved fails against YADE, named.
 //! 4. `dense-1mpa-small-xc` (304 grains) from the report: the same three specimens
 //!    consolidated and sheared by each code; the void ratio and the mean q judged by the
 //!    comparator's rule (difference of the replica means within the tolerance plus two
@@ -159,6 +163,8 @@ fn report() -> &'static (i32, String, std::path::PathBuf) {
                 "compare",
                 "dense-1mpa-small-xc",
                 "loose-1mpa-small-xc",
+                "hydrate-dist-sh20-small-xc",
+                "hydrate-patchy-sh20-small-xc",
                 "--codes",
                 "rust,yade,liggghts",
             ])
@@ -202,8 +208,109 @@ fn compare_passes_on_the_small_scenes_with_all_three_codes() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
     let checks = json["comparison"]["checks"].as_array().unwrap();
-    // 8 metrics x 3 pairs x 2 scenes, and M and phi_cs over the CSL for 3 pairs.
-    assert_eq!(checks.len(), 8 * 3 * 2 + 2 * 3, "checks: {}", checks.len());
+    // Sand: 8 metrics x 3 pairs x 2 scenes, and M and phi_cs over the CSL of these two
+    // scenes for 3 pairs. Hydrate: the 8 and the 3 bond metrics for rust and yade (LIGGGHTS
+    // cannot express them: listed, not run) x 2 scenes; they stay out of the CSL.
+    assert_eq!(checks.len(), 8 * 3 * 2 + 2 * 3 + 11 * 2, "checks: {}", checks.len());
+    for scene in ["hydrate-dist-sh20-small-xc", "hydrate-patchy-sh20-small-xc"] {
+        let svg = std::fs::read_to_string(dir.join(format!("{scene}-q.svg"))).unwrap();
+        for c in ["rust (mean of 3)", "yade (mean of 3)"] {
+            assert!(svg.contains(c), "{scene}-q.svg has no curve {c}");
+        }
+        for m in ["bond_breaks", "bonds_intact_5", "bonds_intact_20"] {
+            assert!(
+                checks.iter().any(|c| c["scope"] == scene && c["metric"] == m),
+                "no {m} check of {scene}"
+            );
+        }
+        let skipped = json["comparison"]["skipped"].as_array().unwrap();
+        assert!(
+            skipped.iter().any(|k| k["scene"] == scene && k["code"] == "liggghts"),
+            "{scene} in LIGGGHTS is not listed as not expressible"
+        );
+    }
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        md.contains("## Not expressible (not run)"),
+        "the report does not list what was not run"
+    );
+}
+
+#[test]
+fn a_halved_bond_strength_in_one_code_makes_compare_fail_and_name_it() {
+    if !codes_available() {
+        return;
+    }
+    let (_, _, dir) = report();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene_dir = dir.join("runs").join("hydrate-dist-sh20-small-xc");
+    let text = String::from_utf8(
+        hydem(30)
+            .args(["scene", "show", "hydrate-dist-sh20-small-xc"])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    // The bonds' strengths from 10 MPa to 5 MPa in the Rust solver only; the same start
+    // points (the bonds are made with the run's own [hydrate.bond]).
+    let halved = text
+        .replacen("normal_strength = 1e7", "normal_strength = 5e6", 1)
+        .replacen("shear_strength = 1e7", "shear_strength = 5e6", 1);
+    assert_eq!(
+        halved.matches("_strength = 5e6").count(),
+        2,
+        "strengths not found in:\n{text}"
+    );
+    let scene = tmp.path().join("halved.toml");
+    std::fs::write(&scene, halved).unwrap();
+    let mut cmd = hydem(120);
+    cmd.args(["compare", "--runs"]);
+    for k in 0..3 {
+        let rust = tmp.path().join(format!("rust-halved-r{k}"));
+        hydem(600)
+            .arg("run")
+            .arg(&scene)
+            .args(["-q", "-j", "1", "--prepared"])
+            .arg(scene_dir.join(format!("specimen-r{k}")))
+            .arg("-o")
+            .arg(&rust)
+            .assert()
+            .success();
+        std::fs::write(rust.join("replica"), format!("{k}\n")).unwrap();
+        cmd.arg(&rust).arg(scene_dir.join(format!("yade-r{k}")));
+    }
+    let out = cmd.arg("-o").arg(tmp.path().join("report")).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "exit {:?}: {stderr}", out.status.code());
+    let fails: Vec<&str> = stderr.lines().filter(|l| l.contains("FAIL")).collect();
+    println!("{}", fails.join("\n"));
+    assert!(
+        fails
+            .iter()
+            .any(|l| l.contains("between rust and yade") && l.contains("hydrate-dist-sh20-small-xc")),
+        "no failure of rust against yade: {stderr}"
+    );
+    // The same runs at the scene's own strength pass (the report's compare), so the
+    // failure is the strength's.
+    let unchanged = hydem(120)
+        .args(["compare", "--runs"])
+        .args((0..3).flat_map(|k| {
+            [
+                scene_dir.join(format!("rust-r{k}")),
+                scene_dir.join(format!("yade-r{k}")),
+            ]
+        }))
+        .arg("-o")
+        .arg(tmp.path().join("report-unchanged"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        unchanged.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&unchanged.stderr)
+    );
 }
 
 #[test]

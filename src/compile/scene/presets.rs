@@ -211,6 +211,16 @@ pub const PRESETS: &[Preset] = &[
         toml: include_str!("../../../scenes/hydrate-dist-sh20-small.toml"),
     },
     Preset {
+        name: "hydrate-dist-sh20-small-xc",
+        about: "cross-code distributed hydrate Sh = 20% (cohesive bonds, hydem and YADE), D 3 x H 6 mm, 1 MPa",
+        toml: include_str!("../../../scenes/hydrate-dist-sh20-small-xc.toml"),
+    },
+    Preset {
+        name: "hydrate-patchy-sh20-small-xc",
+        about: "cross-code patchy hydrate Sh = 20%, 4 clusters (cohesive bonds, hydem and YADE), D 4 x H 8 mm, 1 MPa",
+        toml: include_str!("../../../scenes/hydrate-patchy-sh20-small-xc.toml"),
+    },
+    Preset {
         name: "hydrate-dist-sh50-small",
         about: "distributed hydrate Sh = 50% in the loose specimen (n = 0.532), D 4 x H 8 mm, 1 MPa",
         toml: include_str!("../../../scenes/hydrate-dist-sh50-small.toml"),

@@ -81,6 +81,8 @@ pub struct RunRecord {
     pub strain_rate: f64,
     /// Inertial number of the shear, when the run recorded it.
     pub inertial_number: Option<f64>,
+    /// Whether the specimen holds hydrate (such scenes stay out of the CSL of the sand).
+    pub hydrate: bool,
     /// The shear curve.
     #[serde(skip)]
     pub curve: Curve,
@@ -121,6 +123,7 @@ pub fn load_run(dir: &Path, options: &analysis::Options) -> Result<RunRecord, Co
         wall_time_s: s.wall_time_s.unwrap_or(f64::NAN),
         strain_rate: s.strain_rate.unwrap_or(f64::NAN),
         inertial_number: s.inertial_number,
+        hydrate: s.hydrate.is_some(),
         curve,
         metrics,
     })
@@ -128,10 +131,11 @@ pub fn load_run(dir: &Path, options: &analysis::Options) -> Result<RunRecord, Co
 
 /// The shear rows (stage 2) of a `series.csv`, with eps_a strictly increasing.
 pub fn read_shear_curve(path: &Path) -> Result<Curve, String> {
-    let cols = crate::record::series::read_columns(path, &["stage", "eps_a", "eps_v", "p", "q", "void_ratio"])?;
+    let cols =
+        crate::record::series::read_columns(path, &["stage", "eps_a", "eps_v", "p", "q", "void_ratio", "bonds"])?;
     let mut c = Curve::default();
-    let rows = (0..cols[0].len()).map(|i| [0, 1, 2, 3, 4, 5].map(|k| cols[k][i]));
-    for [stage, ea, ev, p, q, e] in rows {
+    let rows = (0..cols[0].len()).map(|i| [0, 1, 2, 3, 4, 5, 6].map(|k| cols[k][i]));
+    for [stage, ea, ev, p, q, e, bonds] in rows {
         if !Stage::Shear.is(stage) || c.eps_a.last().is_some_and(|&last| ea <= last) {
             continue;
         }
@@ -140,6 +144,7 @@ pub fn read_shear_curve(path: &Path) -> Result<Curve, String> {
         c.p.push(p);
         c.q.push(q);
         c.e.push(e);
+        c.bonds.push(bonds);
     }
     Ok(c)
 }
@@ -232,6 +237,8 @@ pub struct Comparison {
     pub csl: Vec<CodeCsl>,
     /// Runs or metrics that failed.
     pub problems: Vec<Problem>,
+    /// Scenes a code cannot express (not run).
+    pub skipped: Vec<Skipped>,
     /// Tolerances used.
     pub tolerances: Tolerances,
 }
@@ -289,9 +296,16 @@ pub(crate) fn by_scene(runs: &[RunRecord]) -> BTreeMap<&str, BTreeMap<Code, Vec<
     out
 }
 
-/// Judge finished runs: metrics per scene and code, the CSL per code over the scenes,
-/// every pair of codes present. `problems` carries what already failed to run.
-pub fn judge_runs(mut runs: Vec<RunRecord>, tolerances: Tolerances, mut problems: Vec<Problem>) -> Comparison {
+/// Judge finished runs: metrics per scene and code, the CSL per code over the
+/// hydrate-free scenes, every pair of codes present. `problems` carries what already
+/// failed to run; `skipped` the scenes a code cannot express (not judged, not a
+/// problem: its deck writer refuses them by name).
+pub fn judge_runs(
+    mut runs: Vec<RunRecord>,
+    tolerances: Tolerances,
+    mut problems: Vec<Problem>,
+    skipped: Vec<Skipped>,
+) -> Comparison {
     runs.sort_by(|x, y| (&x.scene, x.solver, x.replica, &x.dir).cmp(&(&y.scene, y.solver, y.replica, &y.dir)));
     for r in &runs {
         if let Err(why) = &r.metrics {
@@ -330,7 +344,7 @@ pub fn judge_runs(mut runs: Vec<RunRecord>, tolerances: Tolerances, mut problems
             }
         }
         for &s in &solvers {
-            if !codes.contains_key(&s) {
+            if !codes.contains_key(&s) && !skipped.iter().any(|k| k.scene == *scene && k.code == s) {
                 problems.push(Problem {
                     what: format!("{scene} {}", s.name()),
                     why: "no run of this scene".into(),
@@ -338,8 +352,11 @@ pub fn judge_runs(mut runs: Vec<RunRecord>, tolerances: Tolerances, mut problems
             }
         }
     }
-    // CSL per code and replica index: one fit per index present in every scene.
+    // CSL per code and replica index: one fit per index present in every scene of the
+    // sand (a hydrate-bearing specimen has a critical state of its own).
     let mut csl = Vec::new();
+    let mut by_scene = by_scene;
+    by_scene.retain(|_, codes| !codes.values().flatten().any(|r| r.hydrate));
     if by_scene.len() >= 2 {
         for &s in &solvers {
             let mut fits = Vec::new();
@@ -399,8 +416,38 @@ pub fn judge_runs(mut runs: Vec<RunRecord>, tolerances: Tolerances, mut problems
         checks,
         csl,
         problems,
+        skipped,
         tolerances,
     }
+}
+
+/// A scene a code cannot express (its deck writer refuses it by name): not run, not
+/// judged, listed in the report.
+#[derive(Clone, Debug, Serialize)]
+pub struct Skipped {
+    /// Scene name.
+    pub scene: String,
+    /// The code.
+    pub code: Code,
+    /// Its deck writer's refusal.
+    pub why: String,
+}
+
+/// The scenes of the plan that a reference code cannot express.
+pub fn skipped(plan: &Plan) -> Vec<Skipped> {
+    let mut out = Vec::new();
+    for l in &plan.scenes {
+        for &c in plan.solvers.iter().filter(|c| **c != Code::Rust) {
+            if let Err(e) = crate::harness::deck::check_expressible(c, &l.scene) {
+                out.push(Skipped {
+                    scene: l.scene.name.clone().unwrap_or_default(),
+                    code: c,
+                    why: e.to_string(),
+                });
+            }
+        }
+    }
+    out
 }
 
 /// What `hydem compare` runs.
@@ -463,6 +510,23 @@ pub fn write_replica(prepared_dir: &Path, dir: &Path, k: usize, delta: f64) -> R
     std::fs::write(dir.join("prepared.json"), json + "\n").map_err(|e| format!("{}: {e}", dir.display()))
 }
 
+/// Write replica `k` of a hydrated start point (`hydrated.json` of `start_dir`) into
+/// `dir`: every particle centre moved as [`write_replica`] moves the grains (the bonds
+/// are made unloaded where the replica puts them, in every code).
+pub fn write_hydrated_replica(start_dir: &Path, dir: &Path, k: usize, delta: f64) -> Result<(), String> {
+    let mut h = crate::record::hydrated::HydratedStart::read(start_dir)?;
+    if k > 0 {
+        let mut rng = crate::solver::rng::Rng::new(0x5eed_0000 + k as u64);
+        for p in h.particles.iter_mut() {
+            for c in 0..3 {
+                p.pos[c] += delta * rng.range(-1.0, 1.0);
+            }
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    h.write(dir).map_err(|e| format!("{}: {e}", dir.display()))
+}
+
 /// Whether `dir` holds a finished run of the scene with this hash.
 pub(crate) fn finished(dir: &Path, hash: &str) -> bool {
     RunSummary::read(dir).is_ok_and(|s| s.scene_hash.as_deref() == Some(hash))
@@ -516,6 +580,7 @@ fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Code, k: usize) -> Result<
                 checkpoint_every: None,
                 replace: true,
                 force: false,
+                stop_after_hydrate: false,
             };
             crate::study::run::run_triaxial(loaded, &opts).map_err(|e| e.to_string())?;
         }
@@ -547,7 +612,12 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
                 "prepare".into()
             });
             let hash = crate::study::run::scene_hash(&l);
-            let ready = crate::study::run::read_prepared(&prep).is_ok_and(|(p, _): (Prepared, _)| p.scene_hash == hash);
+            let hydrate = crate::study::protocol::hydrate::has_hydrate(&l.scene);
+            let ready = if hydrate {
+                crate::record::hydrated::HydratedStart::read(&prep).is_ok_and(|h| h.scene_hash == hash)
+            } else {
+                crate::study::run::read_prepared(&prep).is_ok_and(|(p, _): (Prepared, _)| p.scene_hash == hash)
+            };
             if !ready {
                 log(&format!(
                     "{name}: preparing the specimen{}",
@@ -566,16 +636,28 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
                     checkpoint_every: None,
                     replace: true,
                     force: false,
+                    stop_after_hydrate: false,
                 };
-                crate::study::run::prepare_triaxial(&l, &opts).map_err(|e| e.to_string())?;
+                if hydrate {
+                    // The specimen of a hydrate scene: consolidated, hydrate placed and bonded.
+                    crate::study::run::hydrate_triaxial(&l, &opts).map_err(|e| e.to_string())?;
+                } else {
+                    crate::study::run::prepare_triaxial(&l, &opts).map_err(|e| e.to_string())?;
+                }
             }
         }
+        let hydrate = crate::study::protocol::hydrate::has_hydrate(&loaded.scene);
         for k in 0..plan.replicas {
             let specimen = base.join(format!("specimen-r{k}"));
-            if plan.seeds {
-                write_replica(&base.join(format!("prepare-r{k}")), &specimen, 0, 0.0)?;
+            let (from, j, delta) = if plan.seeds {
+                (base.join(format!("prepare-r{k}")), 0, 0.0)
             } else {
-                write_replica(&base.join("prepare"), &specimen, k, plan.perturbation)?;
+                (base.join("prepare"), k, plan.perturbation)
+            };
+            if hydrate {
+                write_hydrated_replica(&from, &specimen, j, delta)?;
+            } else {
+                write_replica(&from, &specimen, j, delta)?;
             }
         }
         Ok(())
@@ -602,6 +684,9 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
                 plan.solvers
                     .iter()
                     .filter(move |s| (**s == Code::Rust) == phase)
+                    .filter(move |s| {
+                        **s == Code::Rust || crate::harness::deck::check_expressible(**s, &l.scene).is_ok()
+                    })
                     .flat_map(move |&s| (0..plan.replicas).map(move |k| (l, s, k)))
             })
             .filter(|(l, s, k)| phase || *s == Code::Rust || rust_ok.contains(&(l.scene.name.clone(), *k)))
@@ -637,6 +722,9 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
             // Reference runs whose Rust run failed never started: say so.
             for &l in &ok_scenes {
                 for &s in plan.solvers.iter().filter(|s| **s != Code::Rust) {
+                    if crate::harness::deck::check_expressible(s, &l.scene).is_err() {
+                        continue;
+                    }
                     for k in 0..plan.replicas {
                         if !rust_ok.contains(&(l.scene.name.clone(), k)) {
                             problems.push(Problem {

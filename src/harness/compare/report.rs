@@ -319,6 +319,11 @@ fn tolerance_rows(c: &Comparison) -> Vec<[String; 3]> {
         .filter_map(|m| c.tolerances.metrics.get(m.name()).map(|t| (m, t)))
         .map(|(m, t)| {
             let v = match t.kind {
+                super::tolerances::Kind::Rel if t.floor > 0.0 => {
+                    format!("{}% + {} {}", 100.0 * t.value, t.floor, m.display().1)
+                        .trim()
+                        .to_string()
+                }
                 super::tolerances::Kind::Rel => format!("{}%", 100.0 * t.value),
                 super::tolerances::Kind::Abs => format!("{} {}", t.value, m.display().1).trim().to_string(),
             };
@@ -421,6 +426,13 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
         }
         md.push('\n');
     }
+    if !c.skipped.is_empty() {
+        md.push_str("## Not expressible (not run)\n\n");
+        for k in &c.skipped {
+            let _ = writeln!(md, "- {} in {}: {}", k.scene, k.code.name(), k.why);
+        }
+        md.push('\n');
+    }
     let _ = write!(md, "## Checks\n\n{}\n", md_table(CHECK_HEADER, &checks));
     if !c.csl.is_empty() {
         let _ = write!(
@@ -478,6 +490,19 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
         h.push_str("<h2>Could not run or compute</h2><ul>\n");
         for p in &c.problems {
             let _ = writeln!(h, "<li>{}: {}</li>", html_escape(&p.what), html_escape(&p.why));
+        }
+        h.push_str("</ul>\n");
+    }
+    if !c.skipped.is_empty() {
+        h.push_str("<h2>Not expressible (not run)</h2><ul>\n");
+        for k in &c.skipped {
+            let _ = writeln!(
+                h,
+                "<li>{} in {}: {}</li>",
+                html_escape(&k.scene),
+                k.code.name(),
+                html_escape(&k.why)
+            );
         }
         h.push_str("</ul>\n");
     }

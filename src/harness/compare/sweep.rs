@@ -171,6 +171,7 @@ pub fn run(
             checkpoint_every: None,
             replace: true,
             force: false,
+            stop_after_hydrate: false,
         };
         if let Err(e) = crate::study::run::prepare_triaxial(base, &opts) {
             problems.push(Problem {
@@ -208,6 +209,7 @@ pub fn run(
                     checkpoint_every: None,
                     replace: true,
                     force: false,
+                    stop_after_hydrate: false,
                 };
                 crate::study::run::run_triaxial(&v, &opts)
                     .map(|_| ())
@@ -319,6 +321,7 @@ pub fn run(
                     checkpoint_every: None,
                     replace: true,
                     force: false,
+                    stop_after_hydrate: false,
                 };
                 crate::study::run::run_triaxial(&v, &opts).map_err(|e| e.to_string())?;
             }

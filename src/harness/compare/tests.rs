@@ -27,6 +27,7 @@ fn record(solver: Code, scene: &str, k: usize, q_scale: f64) -> RunRecord {
         wall_time_s: 1.0,
         strain_rate: 1.0,
         inertial_number: None,
+        hydrate: false,
         curve: c,
         metrics,
     }
@@ -64,7 +65,7 @@ fn a_weaker_code_fails_on_peak_q_and_is_named() {
         record(Code::Liggghts, "a", 0, 0.8),
         record(Code::Liggghts, "a", 1, 0.81),
     ];
-    let cmp = judge_runs(runs, Tolerances::default(), Vec::new());
+    let cmp = judge_runs(runs, Tolerances::default(), Vec::new(), Vec::new());
     assert_eq!(cmp.exit_code(), 1);
     let failed: Vec<&Check> = cmp.checks.iter().filter(|c| !c.pass).collect();
     assert!(failed

@@ -25,6 +25,11 @@ pub struct Tolerance {
     pub kind: Kind,
     /// Its value (>= 0).
     pub value: f64,
+    /// With both `rel` and `abs` given: the absolute part (in the metric's unit) added to
+    /// the relative one (a count near zero, where a fraction of it allows nothing); 0
+    /// otherwise.
+    #[serde(default)]
+    pub floor: f64,
     /// Why it is this size.
     pub reason: String,
 }
@@ -33,7 +38,7 @@ impl Tolerance {
     /// The tolerance in the metric's unit, for a first-code mean `reference`.
     pub fn absolute(&self, reference: f64) -> f64 {
         match self.kind {
-            Kind::Rel => self.value * reference.abs(),
+            Kind::Rel => self.value * reference.abs() + self.floor,
             Kind::Abs => self.value,
         }
     }
@@ -103,8 +108,8 @@ impl Tolerances {
     }
 
     /// Parse and check tolerance TOML; `origin` names it in errors. Every metric of
-    /// [`Metric`] must be present with exactly one of `rel` or `abs` (finite, >= 0)
-    /// and a non-empty `reason`.
+    /// [`Metric`] must be present with `rel`, `abs` or both (`rel` of the first code's
+    /// mean plus `abs`; finite, >= 0) and a non-empty `reason`.
     pub fn parse(text: &str, origin: &str) -> Result<Tolerances, ToleranceError> {
         let table: toml::Table = toml::from_str(text).map_err(|e| ToleranceError::Parse {
             path: origin.into(),
@@ -155,15 +160,25 @@ impl Tolerances {
                     ));
                 }
             }
-            let (kind, v) = match (t.get("rel"), t.get("abs")) {
-                (Some(v), None) => (Kind::Rel, v),
-                (None, Some(v)) => (Kind::Abs, v),
-                _ => {
-                    return Err(invalid(
-                        key,
-                        &"both or neither of rel and abs",
-                        "exactly one of rel, abs",
-                    ));
+            let (kind, v, floor) = match (t.get("rel"), t.get("abs")) {
+                (Some(v), None) => (Kind::Rel, v, None),
+                (None, Some(v)) => (Kind::Abs, v, None),
+                (Some(v), Some(f)) => (Kind::Rel, v, Some(f)),
+                (None, None) => {
+                    return Err(invalid(key, &"neither rel nor abs", "rel, abs, or both (rel + abs)"));
+                }
+            };
+            let floor = match floor {
+                None => 0.0,
+                Some(f) => {
+                    let x = f
+                        .as_float()
+                        .or_else(|| f.as_integer().map(|i| i as f64))
+                        .ok_or_else(|| invalid(&format!("{key}.abs"), f, "a number >= 0"))?;
+                    if !(x.is_finite() && x >= 0.0) {
+                        return Err(invalid(&format!("{key}.abs"), &x, "a finite number >= 0"));
+                    }
+                    x
                 }
             };
             let field = format!("{key}.{}", if kind == Kind::Rel { "rel" } else { "abs" });
@@ -191,6 +206,7 @@ impl Tolerances {
                 Tolerance {
                     kind,
                     value: x,
+                    floor,
                     reason: reason.to_string(),
                 },
             );
@@ -220,6 +236,9 @@ mod tests {
         assert!(t.metrics.values().all(|m| !m.reason.is_empty()));
         assert_eq!(t.metrics["peak_q"].kind, Kind::Rel);
         assert!((t.metrics["peak_q"].absolute(-2.0) - 0.1).abs() < 1e-12);
+        // rel and abs together: 10% of the mean plus the absolute part.
+        let both = Tolerances::parse(&DEFAULT_TEXT.replace("rel = 0.05", "rel = 0.05\nabs = 0.5"), "t").unwrap();
+        assert!((both.metrics["peak_q"].absolute(-2.0) - 0.6).abs() < 1e-12);
     }
 
     #[test]
@@ -230,7 +249,8 @@ mod tests {
                 base.replace("smooth_window = 0.01", "smooth_window = -1"),
                 "smooth_window",
             ),
-            (base.replace("rel = 0.05", "rel = 0.05\nabs = 1"), "peak_q"),
+            (base.replace("rel = 0.05", "rel = 0.05\nabs = -1"), "peak_q.abs"),
+            (base.replacen("rel = 0.05\n", "", 1), "peak_q"),
             (
                 base.replacen("reason = \"same packing", "why = \"same packing", 1),
                 "peak_q.why",

@@ -16,10 +16,24 @@ use crate::study::run::{Prepared, TRIAXIAL_COLUMNS};
 use std::f64::consts::PI;
 use std::path::Path;
 
-/// The raw columns, in order.
+/// The raw columns, in order; a deck with bonds adds [`BONDS_COLUMN`] at the end.
 pub const RAW_COLUMNS: &[&str] = &[
     "stage", "step", "time", "top_z", "bottom_z", "radius", "f_top", "f_bottom", "f_radial", "contacts", "kinetic",
 ];
+/// The intact bonds, last column of a deck with bonds.
+pub const BONDS_COLUMN: &str = "bonds";
+
+/// Volumes of the solids in the specimen, m^3: the mineral grains (the void ratio's
+/// solids) and the hydrate (void, filled); and the start point's hydrate record.
+#[derive(Clone, Debug)]
+pub struct Solids {
+    /// Grains.
+    pub mineral: f64,
+    /// Hydrate particles.
+    pub hydrate: f64,
+    /// What the hydrate stage of the start point did (a deck from a hydrated start point).
+    pub record: Option<crate::record::summary::HydrateSummary>,
+}
 
 /// What went wrong reading a reference code's output.
 #[derive(Debug, thiserror::Error)]
@@ -68,6 +82,7 @@ struct Raw {
     f_radial: f64,
     contacts: f64,
     kinetic: f64,
+    bonds: f64,
 }
 
 fn read_raw(path: &Path) -> Result<Vec<Raw>, ConvertError> {
@@ -78,13 +93,21 @@ fn read_raw(path: &Path) -> Result<Vec<Raw>, ConvertError> {
     })?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').map(str::trim).collect();
-    if header != RAW_COLUMNS {
+    let with_bonds = header.len() == RAW_COLUMNS.len() + 1 && header.last() == Some(&BONDS_COLUMN);
+    if header[..header.len().min(RAW_COLUMNS.len())] != *RAW_COLUMNS
+        || !(header.len() == RAW_COLUMNS.len() || with_bonds)
+    {
         return Err(ConvertError::Parse {
             path: p,
             line: 1,
-            msg: format!("header `{}`, expected `{}`", header.join(","), RAW_COLUMNS.join(",")),
+            msg: format!(
+                "header `{}`, expected `{}` (and `,{BONDS_COLUMN}` with bonds)",
+                header.join(","),
+                RAW_COLUMNS.join(",")
+            ),
         });
     }
+    let width = header.len();
     let mut out = Vec::new();
     for (k, line) in lines.enumerate() {
         if line.trim().is_empty() {
@@ -103,8 +126,8 @@ fn read_raw(path: &Path) -> Result<Vec<Raw>, ConvertError> {
                     .map_err(|e| parse(format!("`{}`: {e}", s.trim())))
             })
             .collect::<Result<_, _>>()?;
-        if v.len() != RAW_COLUMNS.len() {
-            return Err(parse(format!("{} values, expected {}", v.len(), RAW_COLUMNS.len())));
+        if v.len() != width {
+            return Err(parse(format!("{} values, expected {width}", v.len())));
         }
         if v.iter().any(|x| !x.is_finite()) {
             return Err(parse("a value is not finite (the run diverged?)".into()));
@@ -121,22 +144,25 @@ fn read_raw(path: &Path) -> Result<Vec<Raw>, ConvertError> {
             f_radial: v[8],
             contacts: v[9],
             kinetic: v[10],
+            bonds: if with_bonds { v[11] } else { 0.0 },
         });
     }
     Ok(out)
 }
 
 /// Convert `dir/reference-series.csv` into `dir/series.csv` and `dir/summary.json`.
-/// `solid` is the grains' volume (m^3), `prepared` the specimen the deck started from.
+/// `solids` are the grains' and hydrate's volumes, `prepared` the specimen the deck
+/// started from.
 pub fn triaxial(
     dir: &Path,
     code: &str,
     code_version: Option<String>,
     prepared: &Prepared,
-    solid: f64,
+    solids: Solids,
     strain_rate: f64,
     wall_time_s: f64,
 ) -> Result<ReferenceSummary, ConvertError> {
+    let solid = solids.mineral;
     let raw = read_raw(&dir.join("reference-series.csv"))?;
     let series_path = dir.join("series.csv");
     let werr = |e: std::io::Error| ConvertError::Write {
@@ -190,8 +216,12 @@ pub fn triaxial(
             h,
             r.radius,
             r.kinetic,
-            0.0,
-            0.0,
+            if solids.hydrate > 0.0 {
+                solids.hydrate / (volume - solid)
+            } else {
+                0.0
+            },
+            r.bonds,
             // The decks write no particle positions per row: no interior region.
             f64::NAN,
         ];
@@ -204,6 +234,7 @@ pub fn triaxial(
             curve.p.push(p);
             curve.q.push(q);
             curve.e.push(void_ratio);
+            curve.bonds.push(r.bonds);
         }
     }
     stage_steps[2] = stage_steps[2].saturating_sub(stage_steps[1]);
@@ -247,6 +278,7 @@ pub fn triaxial(
         strain_rate,
         metrics,
         metrics_error,
+        hydrate: solids.record.clone(),
     };
     let path = dir.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).expect("plain data serialises");

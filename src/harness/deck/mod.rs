@@ -118,6 +118,15 @@ fn unsupported(code: Code, feature: impl Into<String>) -> DeckError {
     }
 }
 
+/// Whether `code`'s deck writer can express a scene at all (the refusals of every
+/// deck, before any run); the comparator skips what it cannot.
+pub fn check_expressible(code: Code, scene: &Scene) -> Result<(), DeckError> {
+    if code == Code::Rust {
+        return Ok(());
+    }
+    check_common(code, scene)
+}
+
 /// What every deck refuses: the decks implement the linear law with constant
 /// stiffness, viscous damping per unit effective mass, and (YADE only) Cundall local
 /// damping.
@@ -154,10 +163,50 @@ fn check_common(code: Code, scene: &Scene) -> Result<(), DeckError> {
     if scene.simulation.gravity.iter().any(|g| *g != 0.0) {
         return Err(unsupported(code, "simulation.gravity (the decks have no gravity)"));
     }
-    if scene.hydrate.is_some() || scene.dissociation.is_some() {
+    if scene.dissociation.is_some() {
         return Err(unsupported(
             code,
-            "[hydrate] and [dissociation]: the decks do not yet place hydrate, bond or dissociate (docs/hydrate.md)",
+            "[dissociation]: the decks do not shrink hydrate (docs/hydrate.md: YADE's polygonal cylinder of boxes \
+             has no radial servo of the stresses a dissociation holds, and no deck is written for it yet)",
+        ));
+    }
+    if scene.hydrate.is_some() {
+        check_hydrate(code, scene)?;
+    }
+    Ok(())
+}
+
+/// What a hydrate deck needs: YADE, the force-only cohesive bond, Cundall damping (or
+/// none), a fixed time step. The deck starts from a hydrated start point.
+fn check_hydrate(code: Code, scene: &Scene) -> Result<(), DeckError> {
+    if code == Code::Liggghts {
+        return Err(unsupported(
+            code,
+            "[hydrate]: LIGGGHTS has no breakable bond in its Debian build; its patchy deck (rigid clusters) is not \
+             written yet (docs/decks.md)",
+        ));
+    }
+    let Some(h) = scene.hydrate.as_ref() else { return Ok(()) };
+    if h.bond.law != crate::solver::bond::BondLaw::Cohesive {
+        return Err(unsupported(
+            code,
+            "hydrate.bond.law = \"parallel\": YADE's CohFrictMat bond carries no PFC parallel-bond moments; take \
+             law = \"cohesive\" (the force-only bond both codes have)",
+        ));
+    }
+    let d = &scene.damping;
+    if d.normal_gamma.unwrap_or(0.0) > 0.0 || d.shear_gamma.unwrap_or(0.0) > 0.0 {
+        return Err(unsupported(
+            code,
+            "viscous contact damping (damping.normal_gamma, shear_gamma) with bonds: CohFrictMat has no dashpot; \
+             take Cundall local damping (damping.local)",
+        ));
+    }
+    if scene.simulation.dt.is_none() {
+        return Err(unsupported(
+            code,
+            "simulation.dt_factor with bonds: hydem lengthens its step as bonds break and the deck cannot follow; \
+             give a fixed simulation.dt",
         ));
     }
     Ok(())
@@ -429,6 +478,9 @@ pub struct TriaxialCtx {
     output_every_early: u64,
     cylinder_segments: u32,
     skin: f64,
+    /// A deck from a hydrated start point (YADE): it shears at once.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    hydrated: Option<HydratedCtx>,
 }
 
 /// The triaxial deck of `code` for a scene with a `[triaxial]` section, starting from
@@ -566,7 +618,144 @@ fn triaxial_context(
             .simulation
             .skin
             .unwrap_or(crate::solver::engine::DEFAULT_SKIN * r_mean),
+        hydrated: None,
     })
+}
+
+/// The hydrated specimen of a YADE deck: its particle and bond files.
+#[derive(Serialize)]
+struct HydratedCtx {
+    /// `x y z r mass kn ks friction kn_wall ks_wall` per particle (the material's own
+    /// kn, ks: YADE applies the series rule; the wall contact's values after the rule).
+    particles_file: &'static str,
+    /// `a b kn ks normal_adhesion shear_adhesion` per bond (0-based particle indices;
+    /// whole-bond stiffnesses N/m and strengths N).
+    bonds_file: &'static str,
+    particles: usize,
+    bonds: usize,
+    /// Error sums of the servo at the start point (top platen, cylinder), Pa.
+    servo_sums: [f64; 2],
+}
+
+/// The triaxial deck of `code` from a hydrated start point (`hydrated.json` of
+/// `hydem run --stop-after hydrate`): the deck shears the bonded specimen at once.
+/// Writes the deck, `particles.txt`, `bonds.txt` and `context.json`.
+pub fn triaxial_hydrated(
+    code: Code,
+    scene: &Scene,
+    start: &crate::record::hydrated::HydratedStart,
+) -> Result<Deck, DeckError> {
+    check_common(code, scene)?;
+    if scene.hydrate.is_none() && !start.bonds.is_empty() {
+        return Err(unsupported(
+            code,
+            "a hydrated start point with bonds for a scene without [hydrate] (its [hydrate.bond] gives the bonds)",
+        ));
+    }
+    let t = scene
+        .triaxial
+        .as_ref()
+        .ok_or_else(|| unsupported(code, "a scene without [triaxial] in a triaxial deck"))?;
+    if code != Code::Yade {
+        return Err(unsupported(
+            code,
+            "a hydrated start point (only the YADE deck shears one)",
+        ));
+    }
+    let z0 = start.walls.bottom;
+    let rows: Vec<PackingRow> = start
+        .particles
+        .iter()
+        .map(|p| PackingRow {
+            pos: crate::V3::new(p.pos[0], p.pos[1], p.pos[2] - z0),
+            r: p.radius,
+            material: Some(p.material.clone()),
+            line: 0,
+        })
+        .collect();
+    let grains: Vec<PackingRow> = rows
+        .iter()
+        .filter(|r| r.material.as_deref() != start.hydrate_material.as_deref())
+        .cloned()
+        .collect();
+    let prepared = hydrated_prepared(scene, start);
+    let mut ctx = triaxial_context(code, scene, t, &prepared, &grains)?;
+    ctx.count = rows.len();
+    let rule = scene.contact.stiffness_rule;
+    let wall = material(scene, &t.wall_material);
+    let mut particles =
+        String::from("# x y z r mass kn ks friction kn_wall ks_wall (SI): hydrated start point (hydem)\n");
+    for (p, r) in start.particles.iter().zip(&rows) {
+        let m = scene.material(&p.material).ok_or_else(|| {
+            unsupported(
+                code,
+                format!(
+                    "particle material `{}` absent from the scene's [[materials]]",
+                    p.material
+                ),
+            )
+        })?;
+        particles += &format!(
+            "{:.16e} {:.16e} {:.16e} {:.16e} {:.16e} {:.16e} {:.16e} {:.16e} {:.16e} {:.16e}\n",
+            r.pos.x,
+            r.pos.y,
+            r.pos.z,
+            r.r,
+            p.mass,
+            kn(m),
+            ks(m),
+            m.friction,
+            combine(rule, kn(m), kn(wall), false, true),
+            combine(rule, ks(m), ks(wall), false, true)
+        );
+    }
+    let mut bonds = String::from("# a b kn ks normal_adhesion shear_adhesion (0-based; N/m, N): the bonds (hydem)\n");
+    if let Some(h) = scene.hydrate.as_ref() {
+        for b in &start.bonds {
+            let (ra, rb) = (rows[b.a].r, rows[b.b].r);
+            let spec = crate::study::protocol::hydrate::bond_spec(h, ra, rb);
+            let sb = crate::record::hydrated::StartBond::of(spec, b.a, b.b, ra, rb, b.distance);
+            bonds += &format!(
+                "{} {} {:.16e} {:.16e} {:.16e} {:.16e}\n",
+                sb.a, sb.b, sb.stiffness[0], sb.stiffness[1], sb.strength[0], sb.strength[1]
+            );
+        }
+    }
+    ctx.hydrated = Some(HydratedCtx {
+        particles_file: "particles.txt",
+        bonds_file: "bonds.txt",
+        particles: rows.len(),
+        bonds: start.bonds.len(),
+        servo_sums: start.servo_sums,
+    });
+    let context_json = serde_json::to_string_pretty(&ctx).expect("plain data serialises") + "\n";
+    Ok(Deck {
+        code,
+        files: vec![
+            (
+                crate::harness::deck::deck_file(code).into(),
+                render(code, "yade/triaxial.py.j2", YADE_TRIAXIAL, &ctx)?,
+            ),
+            ("particles.txt".into(), particles),
+            ("bonds.txt".into(), bonds),
+            ("context.json".into(), context_json),
+        ],
+    })
+}
+
+/// The start point's walls and step as a [`Prepared`] (what the deck context and the
+/// conversion read): every particle counted, the scene's fixed step.
+pub fn hydrated_prepared(scene: &Scene, start: &crate::record::hydrated::HydratedStart) -> Prepared {
+    Prepared {
+        scene: start.scene.clone(),
+        scene_hash: start.scene_hash.clone(),
+        count: start.particles.len(),
+        height: start.walls.top - start.walls.bottom,
+        radius: start.walls.radius,
+        dt: scene.simulation.dt.unwrap_or(start.dt),
+        porosity: f64::NAN,
+        growth_held_steps: 0,
+    }
 }
 
 /// `x y z r` lines with 17 significant digits (YADE's `ymport.text`).

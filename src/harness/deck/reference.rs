@@ -63,6 +63,28 @@ pub fn write_deck(
 ) -> Result<(Deck, Prepared, Vec<PackingRow>), ReferenceError> {
     // Refuse what the code cannot express before spending time on a preparation.
     super::check_common(code, &loaded.scene)?;
+    if crate::study::protocol::hydrate::has_hydrate(&loaded.scene) {
+        let start = hydrated_start(loaded, out, prepared_dir, threads)?;
+        let deck = super::triaxial_hydrated(code, &loaded.scene, &start)?;
+        deck.write(out)?;
+        // The start point beside the deck: the record of what it sheared.
+        start.write(out).map_err(|e| DeckError::Io {
+            path: out.join(crate::record::hydrated::FILE).display().to_string(),
+            msg: e.to_string(),
+        })?;
+        let prepared = super::hydrated_prepared(&loaded.scene, &start);
+        let rows = start
+            .particles
+            .iter()
+            .map(|p| PackingRow {
+                pos: crate::V3::new(p.pos[0], p.pos[1], p.pos[2] - start.walls.bottom),
+                r: p.radius,
+                material: Some(p.material.clone()),
+                line: 0,
+            })
+            .collect();
+        return Ok((deck, prepared, rows));
+    }
     let (prepared, rows) = match prepared_dir {
         Some(dir) => {
             let (p, rows) = read_prepared(dir)?;
@@ -86,6 +108,7 @@ pub fn write_deck(
                 checkpoint_every: None,
                 replace: true,
                 force: false,
+                stop_after_hydrate: false,
             };
             crate::study::run::prepare_triaxial(loaded, &opts)?;
             read_prepared(&dir)?
@@ -94,6 +117,37 @@ pub fn write_deck(
     let deck = super::triaxial(code, &loaded.scene, &prepared, &rows)?;
     deck.write(out)?;
     Ok((deck, prepared, rows))
+}
+
+/// The hydrated start point of a scene with hydrate: `hydrated.json` of `prepared_dir`
+/// if given, else of a Rust run to the end of its hydrate stage now, into
+/// `out/prepare`.
+fn hydrated_start(
+    loaded: &LoadedScene,
+    out: &Path,
+    prepared_dir: Option<&Path>,
+    threads: usize,
+) -> Result<crate::record::hydrated::HydratedStart, ReferenceError> {
+    use crate::record::hydrated::HydratedStart;
+    match prepared_dir {
+        Some(dir) => HydratedStart::read(dir).map_err(|msg| ReferenceError::Prepared {
+            dir: dir.display().to_string(),
+            msg: format!(
+                "{msg} (a scene with hydrate starts from a hydrated start point: `hydem run SCENE --stop-after \
+                 hydrate -o DIR`, then --prepared DIR)"
+            ),
+        }),
+        None => {
+            let opts = RunOptions {
+                out_dir: out.join("prepare"),
+                threads,
+                quiet: true,
+                replace: true,
+                ..RunOptions::default()
+            };
+            Ok(crate::study::run::hydrate_triaxial(loaded, &opts)?)
+        }
+    }
 }
 
 /// Write the deck, run the code (timeout in seconds) and convert its output.
@@ -106,17 +160,29 @@ pub fn run(
     timeout_s: f64,
 ) -> Result<ReferenceSummary, ReferenceError> {
     let (_, prepared, rows) = write_deck(code, loaded, out, prepared_dir, threads)?;
+    let start_record = crate::record::hydrated::HydratedStart::read(out)
+        .ok()
+        .map(|h| h.hydrate);
     let finished = runner::run(code, out, threads, timeout_s)?;
-    let solid: f64 = rows.iter().map(|r| 4.0 / 3.0 * PI * r.r.powi(3)).sum();
+    // Hydrate counts as void (the mineral void ratio, as the Rust run's).
+    let hydrate = loaded.scene.hydrate.as_ref().and_then(|h| h.material.clone());
+    let is_hydrate = |r: &PackingRow| hydrate.is_some() && r.material == hydrate;
+    let volume = |r: &PackingRow| 4.0 / 3.0 * PI * r.r.powi(3);
+    let solid: f64 = rows.iter().filter(|r| !is_hydrate(r)).map(volume).sum();
+    let hydrate_volume: f64 = rows.iter().filter(|r| is_hydrate(r)).map(volume).sum();
     let t = loaded.scene.triaxial.as_ref().expect("checked by the deck writer");
-    let radii: Vec<f64> = rows.iter().map(|r| r.r).collect();
+    let radii: Vec<f64> = rows.iter().filter(|r| !is_hydrate(r)).map(|r| r.r).collect();
     let (rate, _) = crate::study::protocol::shear_rate(&loaded.scene, t, &radii);
     convert::triaxial(
         out,
         code.name(),
         finished.version.clone(),
         &prepared,
-        solid,
+        convert::Solids {
+            mineral: solid,
+            hydrate: hydrate_volume,
+            record: start_record,
+        },
         rate,
         finished.wall_time_s,
     )

@@ -543,6 +543,7 @@ pub fn run_case(case: &Case, runs_dir: &Path) -> Outcome {
                 checkpoint_every: Some(CHECKPOINT_EVERY),
                 replace: true,
                 force: false,
+                stop_after_hydrate: false,
             };
             crate::study::run::run_triaxial(&loaded, &opts).map_err(|e: RunError| e.to_string())?;
         }

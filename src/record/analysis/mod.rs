@@ -190,6 +190,9 @@ pub struct Curve {
     pub p: Vec<f64>,
     /// Void ratio (volume of voids / volume of solids; hydrate counts as void).
     pub e: Vec<f64>,
+    /// Intact bonds at each sample; empty when the run has no bonds (hydrate-free).
+    #[serde(default)]
+    pub bonds: Vec<f64>,
 }
 
 /// Options of [`metrics`].
@@ -277,6 +280,19 @@ pub struct TestMetrics {
     /// only contracts (max_dilatancy < 0), zero when max_dilatancy = 0.
     #[serde(deserialize_with = "crate::record::json::num")]
     pub dilation_angle_deg: f64,
+    /// Bonds broken during the shear: intact bonds at its first sample less those at
+    /// its last (NaN without bonds).
+    #[serde(deserialize_with = "crate::record::json::num")]
+    pub bond_breaks: f64,
+    /// Fraction of the bonds intact at the start of the shear still intact at
+    /// eps_a = 5% (linear interpolation between samples; NaN without bonds or short
+    /// of 5%).
+    #[serde(deserialize_with = "crate::record::json::num")]
+    pub bonds_intact_5: f64,
+    /// The same at eps_a = 20% (the last sample when the shear ends within 0.5% short of
+    /// it, as a run to 20% does).
+    #[serde(deserialize_with = "crate::record::json::num")]
+    pub bonds_intact_20: f64,
 }
 
 /// Every number NaN (not measured): what a reader gets for absent keys.
@@ -297,8 +313,38 @@ impl Default for TestMetrics {
             max_dilatancy: f64::NAN,
             eps_a_at_max_dilatancy: f64::NAN,
             dilation_angle_deg: f64::NAN,
+            bond_breaks: f64::NAN,
+            bonds_intact_5: f64::NAN,
+            bonds_intact_20: f64::NAN,
         }
     }
+}
+
+/// Bond breaks over the curve and the fractions intact at 5% and 20% axial strain.
+fn bond_metrics(c: &Curve) -> [f64; 3] {
+    let b = &c.bonds;
+    let x = &c.eps_a;
+    if b.len() != x.len() || b.is_empty() || b[0].is_nan() || b[0] <= 0.0 {
+        return [f64::NAN; 3];
+    }
+    let at = |target: f64| {
+        let last = x[x.len() - 1];
+        // A shear to 20% ends at the first row at or past it, or a rounding short.
+        let target = if target > last && target - last <= 0.005 {
+            last
+        } else {
+            target
+        };
+        match x.iter().position(|&v| v >= target) {
+            None => f64::NAN,
+            Some(0) => 1.0,
+            Some(k) => {
+                let f = (target - x[k - 1]) / (x[k] - x[k - 1]);
+                (b[k - 1] + f * (b[k] - b[k - 1])) / b[0]
+            }
+        }
+    };
+    [b[0] - b[b.len() - 1], at(0.05), at(0.20)]
 }
 
 /// The critical state of one test (inputs of [`fit_csl`]).
@@ -495,6 +541,7 @@ pub fn metrics(c: &Curve, o: &Options) -> Result<TestMetrics, AnalysisError> {
     }
     let dilation_angle_deg = dilation_angle_deg(max_dilatancy);
 
+    let [bond_breaks, bonds_intact_5, bonds_intact_20] = bond_metrics(c);
     Ok(TestMetrics {
         peak_q,
         eps_a_at_peak: x[i_peak],
@@ -510,6 +557,9 @@ pub fn metrics(c: &Curve, o: &Options) -> Result<TestMetrics, AnalysisError> {
         max_dilatancy,
         eps_a_at_max_dilatancy,
         dilation_angle_deg,
+        bond_breaks,
+        bonds_intact_5,
+        bonds_intact_20,
     })
 }
 
@@ -533,6 +583,13 @@ fn validate_curve(c: &Curve) -> Result<(), AnalysisError> {
         ("p", &c.p),
         ("e", &c.e),
     ];
+    if !c.bonds.is_empty() && c.bonds.len() != n {
+        return Err(AnalysisError::LengthMismatch {
+            field: "bonds",
+            len: c.bonds.len(),
+            expected: n,
+        });
+    }
     for (field, col) in cols {
         if col.len() != n {
             return Err(AnalysisError::LengthMismatch {

@@ -18,8 +18,34 @@ fn curve(x: Vec<f64>, q: impl Fn(f64) -> f64, ev: impl Fn(f64) -> f64) -> Curve 
         q: x.iter().map(|&v| q(v)).collect(),
         p: x.iter().map(|&v| s3 + q(v) / 3.0).collect(),
         e: x.iter().map(|_| 0.6).collect(),
+        bonds: Vec::new(),
         eps_a: x,
     }
+}
+
+#[test]
+fn bond_metrics_count_breaks_and_read_the_fractions_at_5_and_20_percent() {
+    let x: Vec<f64> = (0..=50).map(|i| i as f64 * 0.004).collect();
+    let mut c = curve(x.clone(), |e| 1e6 * (1.0 - (-e / 0.01).exp()), |_| 0.0);
+    // 100 bonds at the start, losing 4 per 1% of strain: 80 at 5%, 20 at 20%.
+    c.bonds = x.iter().map(|&e| 100.0 - 400.0 * e).collect();
+    let m = metrics(&c, &Options::default()).unwrap();
+    assert!((m.bond_breaks - 80.0).abs() < 1e-9, "{}", m.bond_breaks);
+    assert!((m.bonds_intact_5 - 0.8).abs() < 1e-9, "{}", m.bonds_intact_5);
+    assert!((m.bonds_intact_20 - 0.2).abs() < 1e-9, "{}", m.bonds_intact_20);
+    // Without bonds: NaN, not zero.
+    c.bonds = vec![0.0; x.len()];
+    let m = metrics(&c, &Options::default()).unwrap();
+    assert!(m.bond_breaks.is_nan() && m.bonds_intact_5.is_nan() && m.bonds_intact_20.is_nan());
+    // A curve that ends at 10%: no value at 20%.
+    let short: Vec<f64> = x.iter().copied().filter(|&e| e <= 0.1 + 1e-12).collect();
+    let mut c = curve(short.clone(), |e| 1e6 * (1.0 - (-e / 0.01).exp()), |_| 0.0);
+    c.bonds = short.iter().map(|&e| 100.0 - 400.0 * e).collect();
+    let [_, at5, at20] = super::bond_metrics(&c);
+    assert!((at5 - 0.8).abs() < 1e-9 && at20.is_nan());
+    // A bonds column of another length is refused.
+    c.bonds.pop();
+    assert!(metrics(&c, &Options::default()).is_err());
 }
 
 fn no_smoothing() -> Options {

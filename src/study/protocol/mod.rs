@@ -97,6 +97,78 @@ pub fn build_prepared(
     assemble(scene, t, &particles, height, radius)
 }
 
+/// Start a triaxial shear from a hydrated start point (`hydrated.json`): its particles
+/// with their materials and masses at rest, the platens and the cylinder where it left
+/// them, and bonds on its pairs with the parameters of this scene's `[hydrate.bond]`
+/// (the rule that made them; so a variant scene starts from the same specimen).
+pub fn build_hydrated(
+    scene: &Scene,
+    t: &TriaxialCfg,
+    start: &crate::record::hydrated::HydratedStart,
+) -> Result<Box<dyn Engine>, EngineError> {
+    let z0 = start.walls.bottom;
+    let particles: Vec<(V3, f64)> = start
+        .particles
+        .iter()
+        .map(|p| (V3::new(p.pos[0], p.pos[1], p.pos[2] - z0), p.radius))
+        .collect();
+    let materials: Vec<&str> = start.particles.iter().map(|p| p.material.as_str()).collect();
+    for (k, m) in materials.iter().enumerate() {
+        if scene.material(m).is_none() {
+            return Err(invalid(
+                format!("hydrated start particles[{k}].material"),
+                m,
+                "a material of the scene's [[materials]]",
+            )
+            .into());
+        }
+    }
+    let mut e = assemble_with(
+        scene,
+        t,
+        &particles,
+        &materials,
+        start.walls.top - z0,
+        start.walls.radius,
+    )?;
+    let h = scene.hydrate.as_ref();
+    if !start.bonds.is_empty() && h.is_none() {
+        return Err(invalid(
+            "hydrate",
+            "absent",
+            "a [hydrate] section with its [hydrate.bond]: the hydrated start point has bonds",
+        )
+        .into());
+    }
+    let w = e.world_mut();
+    let mut slot_of = vec![0usize; start.particles.len()];
+    for s in 0..w.particles.len() {
+        slot_of[w.particles.id[s] as usize] = s;
+    }
+    for (k, sp) in start.particles.iter().enumerate() {
+        let (s, p) = (slot_of[k], &mut w.particles);
+        p.mass[s] = sp.mass;
+        p.inv_mass[s] = 1.0 / sp.mass;
+        p.inertia[s] = 0.4 * sp.mass * sp.radius * sp.radius;
+        p.inv_inertia[s] = 1.0 / p.inertia[s];
+    }
+    w.hydrate_material = start
+        .hydrate_material
+        .as_ref()
+        .and_then(|name| w.materials.iter().position(|m| &m.name == name))
+        .map(|m| m as u16);
+    if let Some(h) = h {
+        for b in &start.bonds {
+            let (sa, sb) = (slot_of[b.a], slot_of[b.b]);
+            let spec = hydrate::bond_spec(h, w.particles.radius[sa], w.particles.radius[sb]);
+            w.bonds.push(sa as u32, sb as u32, spec);
+        }
+    }
+    e.invalidate_neighbours();
+    e.retime()?;
+    Ok(e)
+}
+
 /// The engine of a triaxial specimen: grains (centre, full radius; all of the
 /// specimen's material, at rest), the bottom platen at z = 0, the top one at `height`,
 /// the cylinder of `radius` about the z axis.
@@ -107,16 +179,30 @@ fn assemble(
     height: f64,
     radius: f64,
 ) -> Result<Box<dyn Engine>, EngineError> {
+    let materials = vec![t.material.as_str(); particles.len()];
+    assemble_with(scene, t, particles, &materials, height, radius)
+}
+
+/// [`assemble`] with a material per particle.
+fn assemble_with(
+    scene: &Scene,
+    t: &TriaxialCfg,
+    particles: &[(V3, f64)],
+    materials: &[&str],
+    height: f64,
+    radius: f64,
+) -> Result<Box<dyn Engine>, EngineError> {
     let mut s = scene.clone();
     s.triaxial = None;
     s.generate = None;
     s.packing = None;
     s.particles = particles
         .iter()
-        .map(|(x, r)| ParticleCfg {
+        .zip(materials)
+        .map(|((x, r), m)| ParticleCfg {
             position: [x.x, x.y, x.z],
             radius: *r,
-            material: t.material.clone(),
+            material: m.to_string(),
             velocity: [0.0; 3],
             angular_velocity: [0.0; 3],
             fixed: false,

@@ -114,6 +114,9 @@ pub struct RunOptions {
     /// Run even when the estimate says the run needs more memory than is available or
     /// more than [`estimate::MAX_STEPS`] steps.
     pub force: bool,
+    /// Triaxial scenes with hydrate: stop once the hydrate is placed and bonded and write
+    /// the hydrated start point (`hydrated.json`, see [`crate::record::hydrated`]).
+    pub stop_after_hydrate: bool,
 }
 
 /// The run loop's state in a checkpoint.
@@ -229,7 +232,7 @@ impl Claim {
             inputs.push((loaded.base_dir.join(&p.file), "the scene's packing file".to_string()));
         }
         if let Some(prep) = &opts.prepared {
-            for f in ["prepared.csv", "prepared.json"] {
+            for f in ["prepared.csv", "prepared.json", crate::record::hydrated::FILE] {
                 inputs.push((prep.join(f), "the prepared specimen (--prepared)".to_string()));
             }
         }
@@ -378,6 +381,7 @@ pub fn resume(dir: &Path, threads: usize, quiet: bool) -> Result<Resumed, RunErr
         checkpoint_every: (cp.every > 0).then_some(cp.every),
         replace: false,
         force: true,
+        stop_after_hydrate: false,
     };
     let series_bytes = cp
         .files
@@ -416,7 +420,9 @@ pub fn resume(dir: &Path, threads: usize, quiet: bool) -> Result<Resumed, RunErr
                 };
                 match triaxial::run(&loaded, &opts, false, Some(r))? {
                     Outcome::Done(s) => Ok(Resumed::Triaxial(s)),
-                    Outcome::Prepared(_) => unreachable!("a resumed run is past its preparation"),
+                    Outcome::Prepared(_) | Outcome::Hydrated => {
+                        unreachable!("a resumed run is past its preparation and runs to its end")
+                    }
                 }
             }
         }
@@ -733,4 +739,6 @@ impl Progress {
 enum Outcome {
     Prepared(Prepared),
     Done(Box<TriaxialSummary>),
+    /// Stopped after the hydrate stage (`hydrated.json` written).
+    Hydrated,
 }

@@ -36,6 +36,8 @@ pub const OUTPUTS: &[&str] = &[
     "prepared.csv",
     "prepared.json",
     "breaks.csv",
+    "clusters.csv",
+    crate::record::hydrated::FILE,
     "checkpoint.bin",
     "checkpoint.bin.tmp",
     "checkpoint-final.bin",
@@ -200,6 +202,8 @@ pub fn existing_results(dir: &Path) -> Option<String> {
         .unwrap_or_default();
     let state = if dir.join("summary.json").exists() {
         "the results of a finished run"
+    } else if dir.join(crate::record::hydrated::FILE).exists() {
+        "a hydrated start point (--stop-after hydrate)"
     } else if dir.join(CHECKPOINT).exists() {
         "an unfinished run with a checkpoint (continue it with `hydem resume`)"
     } else {

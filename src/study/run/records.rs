@@ -108,9 +108,35 @@ pub(super) fn triaxial_row(
 /// Run the triaxial protocol of a scene: prepare, consolidate, shear; `series.csv`
 /// grows as the run goes.
 pub fn run_triaxial(loaded: &LoadedScene, opts: &RunOptions) -> Result<TriaxialSummary, RunError> {
+    let opts = &RunOptions {
+        stop_after_hydrate: false,
+        ..opts.clone()
+    };
     match with_threads(opts.threads, || triaxial::run(loaded, opts, false, None))?? {
         Outcome::Done(s) => Ok(*s),
-        Outcome::Prepared(_) => unreachable!("the whole protocol was asked for"),
+        Outcome::Prepared(_) | Outcome::Hydrated => unreachable!("the whole protocol was asked for"),
+    }
+}
+
+/// The triaxial protocol of a scene with hydrate to the end of its hydrate stage:
+/// writes the hydrated start point (`hydrated.json`) beside the rows so far, and
+/// returns it. `hydem run --prepared DIR` and the YADE deck shear from it.
+pub fn hydrate_triaxial(
+    loaded: &LoadedScene,
+    opts: &RunOptions,
+) -> Result<crate::record::hydrated::HydratedStart, RunError> {
+    let opts = &RunOptions {
+        stop_after_hydrate: true,
+        ..opts.clone()
+    };
+    match with_threads(opts.threads, || triaxial::run(loaded, opts, false, None))?? {
+        Outcome::Hydrated => {
+            crate::record::hydrated::HydratedStart::read(&opts.out_dir).map_err(|msg| RunError::Prepared {
+                dir: opts.out_dir.display().to_string(),
+                msg,
+            })
+        }
+        Outcome::Prepared(_) | Outcome::Done(_) => unreachable!("the run stops after its hydrate stage"),
     }
 }
 
@@ -120,7 +146,7 @@ pub fn run_triaxial(loaded: &LoadedScene, opts: &RunOptions) -> Result<TriaxialS
 pub fn prepare_triaxial(loaded: &LoadedScene, opts: &RunOptions) -> Result<Prepared, RunError> {
     match with_threads(opts.threads, || triaxial::run(loaded, opts, true, None))?? {
         Outcome::Prepared(p) => Ok(p),
-        Outcome::Done(_) => unreachable!("only the preparation was asked for"),
+        Outcome::Done(_) | Outcome::Hydrated => unreachable!("only the preparation was asked for"),
     }
 }
 

@@ -68,6 +68,9 @@ pub struct TriaxialProgress {
     breaks_bytes: u64,
     /// Warnings so far (see `Summary::warnings`).
     warnings: Vec<String>,
+    /// The run started from a hydrated start point: no consolidation, no hydrate stage.
+    #[serde(default)]
+    from_hydrated: bool,
 }
 
 impl TriaxialProgress {
@@ -145,6 +148,8 @@ struct Ctx {
     guards: GuardCfg,
     prog: TriaxialProgress,
     started: Instant,
+    /// Stop once the hydrate is bonded and write the start point (`--stop-after hydrate`).
+    stop_after_hydrate: bool,
 }
 
 /// Check the guards, then write a row of the current state (forces computed).
@@ -232,7 +237,7 @@ pub(super) fn run(
     let vtk_every = opts.vtk_every.unwrap_or(u64::MAX).max(1);
     // A fresh run holds its directory here; a resumed one holds it in `resume`.
     let mut claim = None;
-    let mut ctx = match resume {
+    let ctx = match resume {
         Some(r) => {
             let mut saver = Saver::new(loaded, opts, &r.run_id);
             saver.schedule.last = r.checkpoint_step;
@@ -258,10 +263,53 @@ pub(super) fn run(
                 guards: scene.guards.clone(),
                 prog: r.progress,
                 started: Instant::now(),
+                stop_after_hydrate: false,
             }
         }
         None => {
             let c = claim.insert(Claim::fresh(loaded, opts)?);
+            let hydrated = match &opts.prepared {
+                Some(dir) if crate::record::hydrated::HydratedStart::present(dir) => Some(
+                    crate::record::hydrated::HydratedStart::read(dir).map_err(|msg| RunError::Prepared {
+                        dir: dir.display().to_string(),
+                        msg,
+                    })?,
+                ),
+                _ => None,
+            };
+            if opts.stop_after_hydrate && !pr::hydrate::has_hydrate(scene) {
+                return Err(RunError::Engine(
+                    crate::compile::scene::invalid(
+                        "--stop-after",
+                        "hydrate",
+                        "a scene with hydrate ([hydrate] with saturation > 0, or patchy)",
+                    )
+                    .into(),
+                ));
+            }
+            if hydrated.is_some() && prepare_only {
+                return Err(RunError::Engine(
+                    crate::compile::scene::invalid(
+                        "--stop-after",
+                        "prepare",
+                        "not with --prepared of a hydrated start point (it is past its preparation)",
+                    )
+                    .into(),
+                ));
+            }
+            if hydrated.is_some() && opts.stop_after_hydrate {
+                return Err(RunError::Engine(
+                    crate::compile::scene::invalid(
+                        "--stop-after",
+                        "hydrate",
+                        "not with --prepared of a hydrated start point (it is past its hydrate stage)",
+                    )
+                    .into(),
+                ));
+            }
+            if let Some(start) = hydrated {
+                return from_hydrated(loaded, opts, &t, servo, start, c);
+            }
             let from_file = match &opts.prepared {
                 Some(dir) => Some(super::read_prepared(dir)?),
                 None => None,
@@ -314,8 +362,10 @@ pub(super) fn run(
                     breaks_written: 0,
                     breaks_bytes: 0,
                     warnings: Vec::new(),
+                    from_hydrated: false,
                 },
                 started: Instant::now(),
+                stop_after_hydrate: opts.stop_after_hydrate,
             };
             for w in crate::compile::scene::lint(scene) {
                 super::warn(&mut ctx.prog.warnings, w);
@@ -330,11 +380,105 @@ pub(super) fn run(
             ctx
         }
     };
-    let summary = guard_final(&mut ctx, |ctx| stages(ctx, loaded, &t))?;
-    // The run is complete: its checkpoint is of no further use.
+    finish(ctx, loaded, &t, opts, claim)
+}
+
+/// Run the stages left, then let go of the directory.
+fn finish(
+    mut ctx: Ctx,
+    loaded: &LoadedScene,
+    t: &crate::compile::scene::TriaxialCfg,
+    opts: &RunOptions,
+    claim: Option<Claim>,
+) -> Result<Outcome, RunError> {
+    let summary = guard_final(&mut ctx, |ctx| stages(ctx, loaded, t))?;
+    // The run is complete (or stopped where it was asked to): its checkpoint is of no
+    // further use.
     let _ = std::fs::remove_file(opts.out_dir.join(crate::study::run::checkpoint::FILE));
     drop(claim);
-    Ok(Outcome::Done(Box::new(summary)))
+    Ok(match summary {
+        Some(s) => Outcome::Done(Box::new(s)),
+        None => Outcome::Hydrated,
+    })
+}
+
+/// A run from a hydrated start point: the specimen as the file has it, at rest; the
+/// shear (and dissociation) only. The start point is copied into the run directory
+/// (the decks of the other codes read it there).
+fn from_hydrated(
+    loaded: &LoadedScene,
+    opts: &RunOptions,
+    t: &crate::compile::scene::TriaxialCfg,
+    mut servo: Servo,
+    start: crate::record::hydrated::HydratedStart,
+    claim: &mut Claim,
+) -> Result<Outcome, RunError> {
+    let scene = &loaded.scene;
+    let mut est = super::first_estimate(loaded, opts)?;
+    est.set_particles(start.particles.len());
+    let e = pr::build_hydrated(scene, t, &start)?;
+    let run_id = claim.start(loaded, opts, est, e.as_ref())?;
+    start.write(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
+    let series_path = opts.out_dir.join("series.csv");
+    let header: Vec<String> = TRIAXIAL_COLUMNS.iter().map(|s| s.to_string()).collect();
+    let series = SeriesWriter::create(&series_path, &header).map_err(io_err(&series_path))?;
+    let vtk = match opts.vtk_every {
+        Some(_) => Some(crate::record::vtk::VtkWriter::new(&opts.out_dir).map_err(io_err(&opts.out_dir))?),
+        None => None,
+    };
+    servo.sums = start.servo_sums;
+    let w = start.walls;
+    let mut ctx = Ctx {
+        e,
+        series,
+        series_path,
+        breaks: BreakLog::create(&opts.out_dir),
+        vtk,
+        vtk_every: opts.vtk_every.unwrap_or(u64::MAX).max(1),
+        saver: Saver::new(loaded, opts, &run_id),
+        progress: Progress::new(opts.quiet),
+        guards: scene.guards.clone(),
+        prog: TriaxialProgress {
+            phase: Phase::Consolidate,
+            servo,
+            reference: Reference {
+                height0: w.top - w.bottom,
+                radius0: w.radius,
+            },
+            growth_held: 0,
+            porosity_prepared: f64::NAN,
+            prepared_walls: [f64::NAN; 2],
+            consolidation_limit: 0,
+            porosity_consolidated: f64::NAN,
+            porosity_interior: f64::NAN,
+            consolidated: [f64::NAN; 2],
+            stage_steps: [0; 3],
+            hydrate: Some(start.hydrate.clone()),
+            shear: None,
+            dissociation: None,
+            wall_before: 0.0,
+            breaks_written: 0,
+            breaks_bytes: 0,
+            warnings: Vec::new(),
+            from_hydrated: true,
+        },
+        started: Instant::now(),
+        stop_after_hydrate: false,
+    };
+    for warning in crate::compile::scene::lint(scene) {
+        super::warn(&mut ctx.prog.warnings, warning);
+    }
+    if !start.bonds.is_empty() && !pr::hydrate::has_hydrate(scene) {
+        super::warn(
+            &mut ctx.prog.warnings,
+            "the hydrated start point has bonds but the scene no hydrate: they are made with its [hydrate.bond]"
+                .to_string(),
+        );
+    }
+    // Servo updates count from the start, as in the decks (the shear's first row is
+    // the start point itself).
+    ctx.prog.servo.origin = ctx.e.world().step;
+    finish(ctx, loaded, t, opts, None)
 }
 
 /// Run `f`; when a guard stops it, write the final checkpoint before passing the error
@@ -527,12 +671,15 @@ fn stages(
     ctx: &mut Ctx,
     loaded: &LoadedScene,
     t: &crate::compile::scene::TriaxialCfg,
-) -> Result<TriaxialSummary, RunError> {
+) -> Result<Option<TriaxialSummary>, RunError> {
     let scene = &loaded.scene;
     let mut dissociation = None;
     for stage in plan(scene) {
         if stage.phase() < ctx.prog.phase {
             continue; // done before the checkpoint this run resumed from
+        }
+        if ctx.prog.from_hydrated && matches!(stage, StageKind::Consolidate | StageKind::Hydrate) {
+            continue; // the start point is past them
         }
         if stage.phase() > ctx.prog.phase {
             // A new phase: its entry, then a checkpoint a resumed run starts from.
@@ -543,7 +690,11 @@ fn stages(
         if let Some(d) = stage.run(ctx, scene, t)? {
             dissociation = Some(d);
         }
+        if stage == StageKind::Hydrate && ctx.stop_after_hydrate {
+            return Ok(None); // the start point is written (hydrate_stage)
+        }
     }
+
     let sh = ctx.prog.shear.clone().expect("the shear ran");
     let wall = ctx.prog.wall_before + ctx.started.elapsed().as_secs_f64();
     let (metrics, metrics_error) = match (
@@ -598,7 +749,7 @@ fn stages(
     if let Err(err) = crate::record::plot::triaxial_plots(&out_dir) {
         eprintln!("hydem: warning: plots not written: {err}");
     }
-    Ok(summary)
+    Ok(Some(summary))
 }
 
 /// What a cycle of a stage says: go on, done, or done by failure (dissociation).

@@ -15,6 +15,7 @@ pub(super) fn hydrate(
     let initial_pore =
         ctx.prog.porosity_prepared * std::f64::consts::PI * prepared_radius * prepared_radius * prepared_height;
     let target = t.confining;
+    let mut clusters = Vec::new();
     let summary = match h.habit {
         Habit::Distributed => {
             let Ctx {
@@ -40,7 +41,8 @@ pub(super) fn hydrate(
             s
         }
         Habit::Patchy => {
-            let (s, clusters) = pr::hydrate::place_patchy(ctx.e.as_mut(), h)?;
+            let (s, members) = pr::hydrate::place_patchy(ctx.e.as_mut(), h)?;
+            clusters = members;
             let path = ctx.saver.dir.join("clusters.csv");
             let mut text = String::from("cluster,id\n");
             for (c, ids) in clusters.iter().enumerate() {
@@ -52,6 +54,29 @@ pub(super) fn hydrate(
             s
         }
     };
+    if ctx.stop_after_hydrate {
+        // The start point: bonds just made (unloaded), before any step with them.
+        let w = ctx.e.world();
+        let (height, radius, _, _) = pr::wall_stresses(w);
+        let bottom = match &w.walls[pr::BOTTOM].shape {
+            crate::solver::world::WallShape::Plane { point, .. } => point.z,
+            crate::solver::world::WallShape::Cylinder { .. } => 0.0,
+        };
+        let start = crate::record::hydrated::HydratedStart::capture(
+            w,
+            &scene.name.clone().unwrap_or_default(),
+            &ctx.saver.scene_hash,
+            crate::record::hydrated::StartWalls {
+                bottom,
+                top: bottom + height,
+                radius,
+            },
+            ctx.prog.servo.sums,
+            &clusters,
+            summary.clone(),
+        );
+        start.write(&ctx.saver.dir).map_err(io_err(&ctx.saver.dir))?;
+    }
     ctx.e.compute_forces();
     ctx.row(Stage::Hydrate)?;
     // The shear's strains count from the specimen with its hydrate.

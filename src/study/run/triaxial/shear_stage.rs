@@ -74,6 +74,7 @@ pub(super) fn shear_cycle(
         sh.curve.p.push(row[7]);
         sh.curve.q.push(row[8]);
         sh.curve.e.push(row[10]);
+        sh.curve.bonds.push(row[20]);
         sh.e_interior.push(row[TRIAXIAL_COLUMNS.len() - 1]);
         let servo = &mut ctx.prog.servo;
         let e = ctx.e.as_mut();
