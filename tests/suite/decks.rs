@@ -211,3 +211,31 @@ fn a_constant_servo_gain_reaches_both_decks() {
         assert!(!deck.contains("servo.gain"), "{code}: template text left in the deck");
     }
 }
+
+/// What a deck cannot express about hydrate is refused by name at once, before any
+/// preparation: hydrate in LIGGGHTS, PFC's parallel bond and dissociation in YADE.
+#[test]
+fn hydrate_a_deck_cannot_express_is_refused_by_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases = [
+        ("liggghts", "hydrate-dist-sh20-small-xc", "[hydrate]"),
+        ("yade", "hydrate-dist-sh20-small", "hydrate.bond.law = \"parallel\""),
+        ("yade", "dissociation-cs-low-small", "[dissociation]"),
+    ];
+    for (code, scene, what) in cases {
+        let dir = tmp.path().join(format!("{code}-{scene}"));
+        let t0 = std::time::Instant::now();
+        let o = hydem(60).args(["deck", code, scene, "-o"]).arg(&dir).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{code} {scene}: accepted");
+        assert!(err.contains(what), "{code} {scene}: {err}");
+        assert!(
+            t0.elapsed().as_secs_f64() < 10.0,
+            "{code} {scene}: refused only after a run"
+        );
+        assert!(
+            !dir.join("prepare").exists(),
+            "{code} {scene}: prepared before refusing"
+        );
+    }
+}

@@ -131,6 +131,17 @@ pub fn check_expressible(code: Code, scene: &Scene) -> Result<(), DeckError> {
 /// stiffness, viscous damping per unit effective mass, and (YADE only) Cundall local
 /// damping.
 fn check_common(code: Code, scene: &Scene) -> Result<(), DeckError> {
+    // Hydrate first: what the scene is about, before the settings that go with it.
+    if scene.dissociation.is_some() {
+        return Err(unsupported(
+            code,
+            "[dissociation]: the decks do not shrink hydrate (docs/hydrate.md: YADE's polygonal cylinder of boxes \
+             has no radial servo of the stresses a dissociation holds, and no deck is written for it yet)",
+        ));
+    }
+    if scene.hydrate.is_some() {
+        check_hydrate(code, scene)?;
+    }
     if scene.contact.law != LawName::Linear {
         return Err(unsupported(
             code,
@@ -162,16 +173,6 @@ fn check_common(code: Code, scene: &Scene) -> Result<(), DeckError> {
     }
     if scene.simulation.gravity.iter().any(|g| *g != 0.0) {
         return Err(unsupported(code, "simulation.gravity (the decks have no gravity)"));
-    }
-    if scene.dissociation.is_some() {
-        return Err(unsupported(
-            code,
-            "[dissociation]: the decks do not shrink hydrate (docs/hydrate.md: YADE's polygonal cylinder of boxes \
-             has no radial servo of the stresses a dissociation holds, and no deck is written for it yet)",
-        ));
-    }
-    if scene.hydrate.is_some() {
-        check_hydrate(code, scene)?;
     }
     Ok(())
 }
