@@ -411,6 +411,15 @@ pub fn judge_runs(
             }
         }
     }
+    if checks.is_empty() && !skipped.is_empty() {
+        // Every reference code refused what it was given: nothing was compared.
+        problems.push(Problem {
+            what: "comparison".into(),
+            why: "no pair of codes is left to judge: every scene a reference code was asked for is one it cannot \
+                  express (listed as not run)"
+                .into(),
+        });
+    }
     Comparison {
         runs,
         checks,

@@ -80,3 +80,19 @@ fn parallel_keeps_task_order() {
     let out = parallel((0..50).collect(), 3, |i: usize| i * i);
     assert_eq!(out, (0..50).map(|i| i * i).collect::<Vec<_>>());
 }
+
+#[test]
+fn a_comparison_left_with_nothing_to_judge_is_a_problem() {
+    let runs = vec![record(Code::Rust, "a", 0, 1.0), record(Code::Rust, "a", 1, 1.01)];
+    let skipped = vec![Skipped {
+        scene: "a".into(),
+        code: Code::Liggghts,
+        why: "liggghts cannot express [hydrate]".into(),
+    }];
+    let cmp = judge_runs(runs.clone(), Tolerances::default(), Vec::new(), skipped);
+    assert!(cmp.checks.is_empty());
+    assert_eq!(cmp.exit_code(), 2, "{:?}", cmp.problems);
+    // Rust alone, nothing skipped: nothing to judge and nothing wrong.
+    let cmp = judge_runs(runs, Tolerances::default(), Vec::new(), Vec::new());
+    assert_eq!(cmp.exit_code(), 0);
+}
