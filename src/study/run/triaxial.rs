@@ -26,9 +26,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 mod dissociation;
+mod from_hydrated;
 mod hydrate_stage;
+mod prepare_stage;
 use dissociation::*;
+use from_hydrated::*;
 use hydrate_stage::*;
+use prepare_stage::*;
 
 mod shear_stage;
 use shear_stage::*;
@@ -74,6 +78,32 @@ pub struct TriaxialProgress {
 }
 
 impl TriaxialProgress {
+    /// The progress of a run that has done nothing yet: in consolidation, with this servo
+    /// and strain reference.
+    fn fresh(servo: Servo, reference: Reference) -> TriaxialProgress {
+        TriaxialProgress {
+            phase: Phase::Consolidate,
+            servo,
+            reference,
+            growth_held: 0,
+            porosity_prepared: f64::NAN,
+            prepared_walls: [f64::NAN; 2],
+            consolidation_limit: 0,
+            porosity_consolidated: f64::NAN,
+            porosity_interior: f64::NAN,
+            consolidated: [f64::NAN; 2],
+            stage_steps: [0; 3],
+            hydrate: None,
+            shear: None,
+            dissociation: None,
+            wall_before: 0.0,
+            breaks_written: 0,
+            breaks_bytes: 0,
+            warnings: Vec::new(),
+            from_hydrated: false,
+        }
+    }
+
     /// Whether a checkpoint's progress fits its engine state (`particles`, `walls`):
     /// the loops it is in have their counters, the walls are the protocol's three.
     pub(super) fn check(&self, particles: usize, walls: usize) -> Result<(), String> {
@@ -340,30 +370,13 @@ pub(super) fn run(
                 saver,
                 progress: Progress::new(opts.quiet),
                 guards: scene.guards.clone(),
-                prog: TriaxialProgress {
-                    phase: Phase::Consolidate,
+                prog: TriaxialProgress::fresh(
                     servo,
-                    reference: Reference {
+                    Reference {
                         height0: t.height,
                         radius0: 0.5 * t.diameter,
                     },
-                    growth_held: 0,
-                    porosity_prepared: f64::NAN,
-                    prepared_walls: [f64::NAN; 2],
-                    consolidation_limit: 0,
-                    porosity_consolidated: f64::NAN,
-                    porosity_interior: f64::NAN,
-                    consolidated: [f64::NAN; 2],
-                    stage_steps: [0; 3],
-                    hydrate: None,
-                    shear: None,
-                    dissociation: None,
-                    wall_before: 0.0,
-                    breaks_written: 0,
-                    breaks_bytes: 0,
-                    warnings: Vec::new(),
-                    from_hydrated: false,
-                },
+                ),
                 started: Instant::now(),
                 stop_after_hydrate: opts.stop_after_hydrate,
             };
@@ -402,85 +415,6 @@ fn finish(
     })
 }
 
-/// A run from a hydrated start point: the specimen as the file has it, at rest; the
-/// shear (and dissociation) only. The start point is copied into the run directory
-/// (the decks of the other codes read it there).
-fn from_hydrated(
-    loaded: &LoadedScene,
-    opts: &RunOptions,
-    t: &crate::compile::scene::TriaxialCfg,
-    mut servo: Servo,
-    start: crate::record::hydrated::HydratedStart,
-    claim: &mut Claim,
-) -> Result<Outcome, RunError> {
-    let scene = &loaded.scene;
-    let mut est = super::first_estimate(loaded, opts)?;
-    est.set_particles(start.particles.len());
-    let e = pr::build_hydrated(scene, t, &start)?;
-    let run_id = claim.start(loaded, opts, est, e.as_ref())?;
-    start.write(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
-    let series_path = opts.out_dir.join("series.csv");
-    let header: Vec<String> = TRIAXIAL_COLUMNS.iter().map(|s| s.to_string()).collect();
-    let series = SeriesWriter::create(&series_path, &header).map_err(io_err(&series_path))?;
-    let vtk = match opts.vtk_every {
-        Some(_) => Some(crate::record::vtk::VtkWriter::new(&opts.out_dir).map_err(io_err(&opts.out_dir))?),
-        None => None,
-    };
-    servo.sums = start.servo_sums;
-    let w = start.walls;
-    let mut ctx = Ctx {
-        e,
-        series,
-        series_path,
-        breaks: BreakLog::create(&opts.out_dir),
-        vtk,
-        vtk_every: opts.vtk_every.unwrap_or(u64::MAX).max(1),
-        saver: Saver::new(loaded, opts, &run_id),
-        progress: Progress::new(opts.quiet),
-        guards: scene.guards.clone(),
-        prog: TriaxialProgress {
-            phase: Phase::Consolidate,
-            servo,
-            reference: Reference {
-                height0: w.top - w.bottom,
-                radius0: w.radius,
-            },
-            growth_held: 0,
-            porosity_prepared: f64::NAN,
-            prepared_walls: [f64::NAN; 2],
-            consolidation_limit: 0,
-            porosity_consolidated: f64::NAN,
-            porosity_interior: f64::NAN,
-            consolidated: [f64::NAN; 2],
-            stage_steps: [0; 3],
-            hydrate: Some(start.hydrate.clone()),
-            shear: None,
-            dissociation: None,
-            wall_before: 0.0,
-            breaks_written: 0,
-            breaks_bytes: 0,
-            warnings: Vec::new(),
-            from_hydrated: true,
-        },
-        started: Instant::now(),
-        stop_after_hydrate: false,
-    };
-    for warning in crate::compile::scene::lint(scene) {
-        super::warn(&mut ctx.prog.warnings, warning);
-    }
-    if !start.bonds.is_empty() && !pr::hydrate::has_hydrate(scene) {
-        super::warn(
-            &mut ctx.prog.warnings,
-            "the hydrated start point has bonds but the scene no hydrate: they are made with its [hydrate.bond]"
-                .to_string(),
-        );
-    }
-    // Servo updates count from the start, as in the decks (the shear's first row is
-    // the start point itself).
-    ctx.prog.servo.origin = ctx.e.world().step;
-    finish(ctx, loaded, t, opts, None)
-}
-
 /// Run `f`; when a guard stops it, write the final checkpoint before passing the error
 /// on.
 fn guard_final<T>(ctx: &mut Ctx, f: impl FnOnce(&mut Ctx) -> Result<T, RunError>) -> Result<T, RunError> {
@@ -490,156 +424,6 @@ fn guard_final<T>(ctx: &mut Ctx, f: impl FnOnce(&mut Ctx) -> Result<T, RunError>
         ctx.checkpoint(crate::study::run::checkpoint::FINAL, Some(msg))?;
     }
     r
-}
-
-/// Stage 1 (or the prepared specimen as read), `prepared.csv` / `prepared.json`, and
-/// the set-up of the consolidation. `Some` when only the preparation was asked for.
-fn prepare_stage(
-    ctx: &mut Ctx,
-    loaded: &LoadedScene,
-    opts: &RunOptions,
-    t: &crate::compile::scene::TriaxialCfg,
-    full: &[f64],
-    from_file: Option<&[crate::compile::packing::PackingRow]>,
-    prepare_only: bool,
-) -> Result<Option<Prepared>, RunError> {
-    let scene = &loaded.scene;
-    let max_steps = (scene.simulation.duration / ctx.e.world().dt).ceil() as u64;
-    if from_file.is_none() {
-        ctx.prog.growth_held = prepare(ctx, full, t, max_steps)?;
-        if let Some(target) = t.porosity {
-            ctx.e.compute_forces();
-            let n = pr::state(ctx.e.as_ref(), &ctx.prog.reference).map_or(f64::NAN, |s| s.porosity);
-            if (n - target).abs() > 0.01 {
-                super::warn(
-                    &mut ctx.prog.warnings,
-                    format!(
-                        "the prepared specimen reached porosity {n:.4}, not the target triaxial.porosity = {target} \
-                         (the grains jammed: a narrow cylinder's wall layers, or growth friction)"
-                    ),
-                );
-            }
-        }
-    }
-    let e = ctx.e.as_mut();
-    e.world_mut().walls[pr::TOP].velocity = V3::zeros();
-    e.world_mut().walls[pr::CYLINDER].radial_velocity = 0.0;
-    ctx.prog.stage_steps[0] = e.world().step;
-    e.compute_forces();
-    ctx.prog.porosity_prepared = pr::state(e, &ctx.prog.reference)
-        .map(|s| s.porosity)
-        .unwrap_or(f64::NAN);
-    e.advance();
-    // The prepared specimen, for this run's record and for the other codes' decks.
-    let prepared = opts.out_dir.join("prepared.csv");
-    // A run from a prepared specimen passes it on as read (the other codes then start
-    // from the very same positions, not from those one step later).
-    let rows = match from_file {
-        Some(rows) => rows.to_vec(),
-        None => crate::compile::packing::rows_of(&e.world().particles),
-    };
-    crate::compile::packing::write(&prepared, &rows).map_err(io_err(&prepared))?;
-    let (prepared_height, prepared_radius, _, _) = pr::wall_stresses(e.world());
-    ctx.prog.prepared_walls = [prepared_height, prepared_radius];
-    let prepared_info = Prepared {
-        scene: scene.name.clone().unwrap_or_default(),
-        scene_hash: scene_hash(loaded),
-        count: e.world().particles.len(),
-        height: prepared_height,
-        radius: prepared_radius,
-        dt: e.world().dt,
-        porosity: ctx.prog.porosity_prepared,
-        growth_held_steps: ctx.prog.growth_held,
-    };
-    let info_path = opts.out_dir.join("prepared.json");
-    let json = serde_json::to_string_pretty(&prepared_info).expect("plain data serialises");
-    std::fs::write(&info_path, json + "\n").map_err(io_err(&info_path))?;
-    if prepare_only {
-        return Ok(Some(prepared_info));
-    }
-    ctx.progress.stage_done();
-    // 2. Isotropic consolidation (with the consolidation friction, if given).
-    let friction = scene.material(&t.material).map_or(0.0, |m| m.friction);
-    pr::set_friction(
-        ctx.e.as_mut(),
-        &t.material,
-        t.consolidation_friction.unwrap_or(friction),
-    );
-    ctx.prog.consolidation_limit = ctx.e.world().step + max_steps;
-    // Servo updates count from here, as in the decks of the other codes.
-    ctx.prog.servo.origin = ctx.e.world().step;
-    ctx.prog.phase = Phase::Consolidate;
-    ctx.checkpoint_at_stage_start()?;
-    Ok(None)
-}
-
-/// Stage 1 of the protocol: radius expansion to the full radii `full` with the growth
-/// friction, then relaxation with the walls fixed; rows go to the series. Returns the
-/// steps the growth paused.
-fn prepare(
-    ctx: &mut Ctx,
-    full: &[f64],
-    t: &crate::compile::scene::TriaxialCfg,
-    max_steps: u64,
-) -> Result<u64, RunError> {
-    let Ctx {
-        e,
-        series,
-        series_path,
-        progress,
-        guards,
-        prog,
-        ..
-    } = ctx;
-    let servo = prog.servo;
-    let reference = prog.reference;
-    pr::set_friction(e.as_mut(), &t.material, t.growth_friction);
-    let every = (t.growth_steps / 20).max(1);
-    let cap = t.growth_stress;
-    let mut control = |w: &mut crate::solver::engine::World| pr::growth_control(w, &servo, cap);
-    let growth_steps = t.growth_steps;
-    let mut row_error = None;
-    // Growth pauses while a wall stress is above half the cap, so the stresses of
-    // growth relax instead of pushing the walls out.
-    let hold = |w: &crate::solver::engine::World| {
-        let (_, _, sa, sr) = pr::wall_stresses(w);
-        sa.max(sr) > 0.5 * cap
-    };
-    let growth_held = pr::grow(e.as_mut(), full, t.growth_steps, &mut control, hold, |e, k| {
-        if k % 500 == 0 || k == growth_steps {
-            progress.update("prepare", k as f64 / growth_steps as f64, "radius expansion");
-        }
-        if k % every == 0 && row_error.is_none() {
-            e.compute_forces();
-            row_error = guarded_row(series, series_path, guards, Stage::Prepare, e, &reference).err();
-            e.advance();
-        }
-    });
-    if let Some(err) = row_error {
-        return Err(err);
-    }
-    // Relax with the walls fixed (below the cap) until the unbalanced force ratio is
-    // below the threshold, or the specimen is stress-free (both wall stresses under 1%
-    // of sigma'o: grains not yet at rest but nothing left to relax; the consolidation
-    // servo settles them), or the step limit.
-    let relax_limit = e.world().step + max_steps / 10;
-    for block in 0u64.. {
-        e.compute_forces();
-        let (_, _, sa, sr) = pr::wall_stresses(e.world());
-        let stress_free = sa.max(sr) < 0.01 * t.confining;
-        let done = e.unbalanced_force_ratio() < t.unbalanced || stress_free || e.world().step >= relax_limit;
-        if done || block % 25 == 0 {
-            guarded_row(series, series_path, guards, Stage::Prepare, e.as_ref(), &reference)?;
-        }
-        e.advance();
-        if done {
-            break;
-        }
-        for _ in 0..199 {
-            e.step_with(&mut control);
-        }
-    }
-    Ok(growth_held)
 }
 
 /// Porosity inside a cylinder two mean grain diameters away from the cylindrical wall
