@@ -199,6 +199,7 @@ pub fn world_of(scene: &Scene, base_dir: &Path) -> Result<World, EngineError> {
         skin,
         bonds: Bonds::default(),
         hydrate_material: None,
+        clumps: Default::default(),
     };
     Ok(world)
 }

@@ -10,5 +10,6 @@ pub mod engine;
 pub mod guard;
 pub mod integrate;
 pub mod registry;
+pub mod rigid;
 pub mod rng;
 pub mod world;

@@ -213,12 +213,19 @@ fn a_constant_servo_gain_reaches_both_decks() {
 }
 
 /// What a deck cannot express about hydrate is refused by name at once, before any
-/// preparation: hydrate in LIGGGHTS, PFC's parallel bond and dissociation in YADE.
+/// preparation: bonded hydrate in LIGGGHTS, PFC's parallel bond, rigid patches and
+/// dissociation in YADE.
 #[test]
 fn hydrate_a_deck_cannot_express_is_refused_by_name() {
     let tmp = tempfile::tempdir().unwrap();
     let cases = [
-        ("liggghts", "hydrate-dist-sh20-small-xc", "[hydrate]"),
+        ("liggghts", "hydrate-dist-sh20-small-xc", "[hydrate] with bonds"),
+        ("liggghts", "hydrate-patchy-sh20-small-xc", "rigid clusters only"),
+        (
+            "yade",
+            "hydrate-patchy-rigid-sh20-small-xc",
+            "hydrate.patches = \"rigid\"",
+        ),
         ("yade", "hydrate-dist-sh20-small", "hydrate.bond.law = \"parallel\""),
         ("yade", "dissociation-cs-low-small", "[dissociation]"),
     ];

@@ -17,7 +17,9 @@
 //! 5. The hydrate scenes of the report (`hydrate-dist-sh20-small-xc`,
 //!    `hydrate-patchy-sh20-small-xc`: cohesive bonds, rust and yade from the same hydrated
 //!    start points; LIGGGHTS listed as not expressible) pass with the bond metrics, and a
-//!    Rust run with the bond strength halved fails against YADE, named.
+//!    Rust run with the bond strength halved fails against YADE, named;
+//!    `hydrate-patchy-rigid-sh20-small-xc` (rigid patches: rust and liggghts, YADE listed
+//!    as not expressible) passes with the 8 metrics of the sand.
 //! 4. `dense-1mpa-small-xc` (304 grains) from the report: the same three specimens
 //!    consolidated and sheared by each code; the void ratio and the mean q judged by the
 //!    comparator's rule (difference of the replica means within the tolerance plus two
@@ -165,6 +167,7 @@ fn report() -> &'static (i32, String, std::path::PathBuf) {
                 "loose-1mpa-small-xc",
                 "hydrate-dist-sh20-small-xc",
                 "hydrate-patchy-sh20-small-xc",
+                "hydrate-patchy-rigid-sh20-small-xc",
                 "--codes",
                 "rust,yade,liggghts",
             ])
@@ -210,8 +213,24 @@ fn compare_passes_on_the_small_scenes_with_all_three_codes() {
     let checks = json["comparison"]["checks"].as_array().unwrap();
     // Sand: 8 metrics x 3 pairs x 2 scenes, and M and phi_cs over the CSL of these two
     // scenes for 3 pairs. Hydrate: the 8 and the 3 bond metrics for rust and yade (LIGGGHTS
-    // cannot express them: listed, not run) x 2 scenes; they stay out of the CSL.
-    assert_eq!(checks.len(), 8 * 3 * 2 + 2 * 3 + 11 * 2, "checks: {}", checks.len());
+    // cannot express them: listed, not run) x 2 scenes; they stay out of the CSL. Rigid
+    // patches: the 8 for rust and liggghts (no bond to count; YADE: listed, not run).
+    assert_eq!(checks.len(), 8 * 3 * 2 + 2 * 3 + 11 * 2 + 8, "checks: {}", checks.len());
+    let rigid = "hydrate-patchy-rigid-sh20-small-xc";
+    assert!(
+        checks
+            .iter()
+            .any(|c| c["scope"] == rigid && c["metric"] == "peak_q" && c["b"] == "liggghts"),
+        "no peak_q check of {rigid} against liggghts: {checks:?}"
+    );
+    assert!(
+        json["comparison"]["skipped"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|k| k["scene"] == rigid && k["code"] == "yade"),
+        "{rigid} in YADE is not listed as not expressible"
+    );
     for scene in ["hydrate-dist-sh20-small-xc", "hydrate-patchy-sh20-small-xc"] {
         let svg = std::fs::read_to_string(dir.join(format!("{scene}-q.svg"))).unwrap();
         for c in ["rust (mean of 3)", "yade (mean of 3)"] {

@@ -16,6 +16,18 @@ pub enum Habit {
     Patchy,
 }
 
+/// How a patch of patchy hydrate holds its grains together.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Patches {
+    /// Every neighbouring pair in a patch bonded with `[hydrate.bond]` (breakable).
+    #[default]
+    Bonded,
+    /// Each patch one rigid clump (`crate::solver::rigid`): it never breaks, the paper's
+    /// "chosen so that clusters never break" taken literally; no `[hydrate.bond]`.
+    Rigid,
+}
+
 /// Which pore volume the hydrate saturation Sh = Vh / Vv refers to.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]
@@ -102,8 +114,31 @@ pub struct HydrateCfg {
     /// [0, 1] (0: touching only). Default 0 for distributed hydrate, 0.05 for patches.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bond_gap: Option<f64>,
-    /// The bond.
+    /// Patchy: bonded patches (default) or rigid clumps.
+    #[serde(default, skip_serializing_if = "is_bonded")]
+    pub patches: Patches,
+    /// The bond (not with `patches = "rigid"`).
+    #[serde(default = "no_bond")]
     pub bond: BondCfg,
+}
+
+fn is_bonded(p: &Patches) -> bool {
+    *p == Patches::Bonded
+}
+
+/// The bond of a `[hydrate]` without `[hydrate.bond]`: no stiffness (refused unless the
+/// patches are rigid), unbreakable.
+fn no_bond() -> BondCfg {
+    BondCfg {
+        law: BondLaw::default(),
+        radius_multiplier: one(),
+        normal_stiffness: None,
+        shear_stiffness: None,
+        normal_stiffness_total: None,
+        shear_stiffness_total: None,
+        normal_strength: f64::INFINITY,
+        shear_strength: f64::INFINITY,
+    }
 }
 
 impl HydrateCfg {
@@ -193,16 +228,8 @@ pub fn distributed_defaults() -> HydrateCfg {
         density_scale: one(),
         clusters: None,
         bond_gap: None,
-        bond: BondCfg {
-            law: BondLaw::default(),
-            radius_multiplier: one(),
-            normal_stiffness: None,
-            shear_stiffness: None,
-            normal_stiffness_total: None,
-            shear_stiffness_total: None,
-            normal_strength: f64::INFINITY,
-            shear_strength: f64::INFINITY,
-        },
+        patches: Patches::Bonded,
+        bond: no_bond(),
     }
 }
 
@@ -254,6 +281,9 @@ pub fn validate(
                 if h.clusters.is_some() {
                     return Err(invalid("hydrate.clusters", "present", "only for habit = \"patchy\""));
                 }
+                if h.patches != Patches::Bonded {
+                    return Err(invalid("hydrate.patches", "\"rigid\"", "only for habit = \"patchy\""));
+                }
             }
             Habit::Patchy => {
                 match h.clusters {
@@ -280,6 +310,16 @@ pub fn validate(
             range("hydrate.bond_gap", g, 0.0, 1.0, false, false, "")?;
         }
         let b = &h.bond;
+        if h.patches == Patches::Rigid {
+            if *b != no_bond() {
+                return Err(invalid(
+                    "hydrate.bond",
+                    "present",
+                    "absent with hydrate.patches = \"rigid\" (a rigid patch has no bonds)",
+                ));
+            }
+            return validate_dissociation(Some(h), d);
+        }
         range(
             "hydrate.bond.radius_multiplier",
             b.radius_multiplier,
@@ -338,6 +378,10 @@ pub fn validate(
             }
         }
     }
+    validate_dissociation(h, d)
+}
+
+fn validate_dissociation(h: Option<&HydrateCfg>, d: Option<&DissociationCfg>) -> Result<(), SceneError> {
     if let Some(d) = d {
         match h {
             Some(h) if h.habit == Habit::Distributed => {}

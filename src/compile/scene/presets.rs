@@ -221,6 +221,11 @@ pub const PRESETS: &[Preset] = &[
         toml: include_str!("../../../scenes/hydrate-patchy-sh20-small-xc.toml"),
     },
     Preset {
+        name: "hydrate-patchy-rigid-sh20-small-xc",
+        about: "cross-code patchy hydrate Sh = 20%, 4 rigid clusters (hydem and LIGGGHTS), D 4 x H 8 mm, 1 MPa",
+        toml: include_str!("../../../scenes/hydrate-patchy-rigid-sh20-small-xc.toml"),
+    },
+    Preset {
         name: "hydrate-dist-sh50-small",
         about: "distributed hydrate Sh = 50% in the loose specimen (n = 0.532), D 4 x H 8 mm, 1 MPa",
         toml: include_str!("../../../scenes/hydrate-dist-sh50-small.toml"),

@@ -180,14 +180,26 @@ fn check_common(code: Code, scene: &Scene) -> Result<(), DeckError> {
 /// What a hydrate deck needs: YADE, the force-only cohesive bond, Cundall damping (or
 /// none), a fixed time step. The deck starts from a hydrated start point.
 fn check_hydrate(code: Code, scene: &Scene) -> Result<(), DeckError> {
+    use crate::compile::scene::{Habit, Patches};
+    let Some(h) = scene.hydrate.as_ref() else { return Ok(()) };
+    let rigid = h.habit == Habit::Patchy && h.patches == Patches::Rigid;
     if code == Code::Liggghts {
+        if !rigid {
+            return Err(unsupported(
+                code,
+                "[hydrate] with bonds: LIGGGHTS has no breakable bond in its Debian build; it expresses patchy hydrate \
+                 as rigid clusters only (hydrate.patches = \"rigid\")",
+            ));
+        }
+        return Ok(());
+    }
+    if rigid {
         return Err(unsupported(
             code,
-            "[hydrate]: LIGGGHTS has no breakable bond in its Debian build; its patchy deck (rigid clusters) is not \
-             written yet (docs/decks.md)",
+            "hydrate.patches = \"rigid\": the YADE deck has no clumps (not written; LIGGGHTS's deck shears rigid \
+             patches)",
         ));
     }
-    let Some(h) = scene.hydrate.as_ref() else { return Ok(()) };
     if h.bond.law != crate::solver::bond::BondLaw::Cohesive {
         return Err(unsupported(
             code,
@@ -634,6 +646,8 @@ struct HydratedCtx {
     bonds_file: &'static str,
     particles: usize,
     bonds: usize,
+    /// Patches of the start point (LIGGGHTS: rigid clusters, one molecule ID each).
+    clusters: usize,
     /// Error sums of the servo at the start point (top platen, cylinder), Pa.
     servo_sums: [f64; 2],
 }
@@ -657,11 +671,11 @@ pub fn triaxial_hydrated(
         .triaxial
         .as_ref()
         .ok_or_else(|| unsupported(code, "a scene without [triaxial] in a triaxial deck"))?;
-    if code != Code::Yade {
-        return Err(unsupported(
-            code,
-            "a hydrated start point (only the YADE deck shears one)",
-        ));
+    if code == Code::Rust {
+        return Err(no_deck());
+    }
+    if code == Code::Liggghts {
+        return liggghts_hydrated(scene, t, start);
     }
     let z0 = start.walls.bottom;
     let rows: Vec<PackingRow> = start
@@ -727,6 +741,7 @@ pub fn triaxial_hydrated(
         bonds_file: "bonds.txt",
         particles: rows.len(),
         bonds: start.bonds.len(),
+        clusters: start.clusters.len(),
         servo_sums: start.servo_sums,
     });
     let context_json = serde_json::to_string_pretty(&ctx).expect("plain data serialises") + "\n";
@@ -739,6 +754,106 @@ pub fn triaxial_hydrated(
             ),
             ("particles.txt".into(), particles),
             ("bonds.txt".into(), bonds),
+            ("context.json".into(), context_json),
+        ],
+    })
+}
+
+/// The LIGGGHTS deck of a hydrated start point with rigid patches: `hydrated.data`
+/// (`atom_style hybrid granular molecular`, one molecule ID per patch), the deck and
+/// `context.json`.
+fn liggghts_hydrated(
+    scene: &Scene,
+    t: &TriaxialCfg,
+    start: &crate::record::hydrated::HydratedStart,
+) -> Result<Deck, DeckError> {
+    let code = Code::Liggghts;
+    if !start.bonds.is_empty() || start.hydrate_material.is_some() {
+        return Err(unsupported(
+            code,
+            "a hydrated start point with bonds or hydrate particles (the LIGGGHTS deck shears rigid patches of grains \
+             only)",
+        ));
+    }
+    let z0 = start.walls.bottom;
+    let rows: Vec<PackingRow> = start
+        .particles
+        .iter()
+        .map(|p| PackingRow {
+            pos: crate::V3::new(p.pos[0], p.pos[1], p.pos[2] - z0),
+            r: p.radius,
+            material: Some(p.material.clone()),
+            line: 0,
+        })
+        .collect();
+    if let Some(p) = start.particles.iter().find(|p| p.material != t.material) {
+        return Err(unsupported(
+            code,
+            format!(
+                "a start point particle of material `{}` (the deck's grains are all `{}`)",
+                p.material, t.material
+            ),
+        ));
+    }
+    let prepared = hydrated_prepared(scene, start);
+    let mut ctx = triaxial_context(code, scene, t, &prepared, &rows)?;
+    // Sheared at once: the shear's friction from the first step.
+    ctx.consolidation_friction = ctx.friction;
+    ctx.packing_data = "hydrated.data";
+    let mut molecule = vec![0usize; rows.len()];
+    for (c, members) in start.clusters.iter().enumerate() {
+        for &k in members {
+            if let Some(m) = molecule.get_mut(k) {
+                *m = c + 1;
+            }
+        }
+    }
+    let b = &ctx.bounds;
+    let mut data = format!(
+        "LIGGGHTS data file: the hydrated start point of {} with {} rigid patches (hydem, 17 significant \
+         digits)\n\n{} atoms\n1 atom types\n\n{:.16e} {:.16e} xlo xhi\n{:.16e} {:.16e} ylo yhi\n{:.16e} {:.16e} zlo \
+         zhi\n\nAtoms\n\n",
+        ctx.scene,
+        start.clusters.len(),
+        rows.len(),
+        b.xlo,
+        b.xhi,
+        b.ylo,
+        b.yhi,
+        b.zlo,
+        b.zhi
+    );
+    for (i, (r, p)) in rows.iter().zip(&start.particles).enumerate() {
+        // The start point's mass as a density (exact for the grains of one material).
+        let rho = p.mass / (4.0 / 3.0 * std::f64::consts::PI * r.r.powi(3));
+        data += &format!(
+            "{} 1 {:.16e} {:.16e} {:.16e} {:.16e} {:.16e} {}\n",
+            i + 1,
+            r.pos.x,
+            r.pos.y,
+            r.pos.z,
+            2.0 * r.r,
+            rho,
+            molecule[i]
+        );
+    }
+    ctx.hydrated = Some(HydratedCtx {
+        particles_file: "hydrated.data",
+        bonds_file: "",
+        particles: rows.len(),
+        bonds: 0,
+        clusters: start.clusters.len(),
+        servo_sums: start.servo_sums,
+    });
+    let context_json = serde_json::to_string_pretty(&ctx).expect("plain data serialises") + "\n";
+    Ok(Deck {
+        code,
+        files: vec![
+            (
+                deck_file(code).into(),
+                render(code, "liggghts/in.triaxial.j2", LIGGGHTS_TRIAXIAL, &ctx)?,
+            ),
+            ("hydrated.data".into(), data),
             ("context.json".into(), context_json),
         ],
     })

@@ -50,6 +50,9 @@ impl<L: ContactLaw> Engine for Simulation<L> {
         let mut elastic = 0.0;
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
             let (i, j) = (i as usize, j as usize);
+            if w.clumps.same(i, j) {
+                continue;
+            }
             if let Some(t) = geom::sphere_sphere(&p.pos[i], p.radius[i], &p.pos[j], p.radius[j]) {
                 elastic += self
                     .law
@@ -86,6 +89,9 @@ impl<L: ContactLaw> Engine for Simulation<L> {
             .iter()
             .filter(|&&[i, j]| {
                 let (i, j) = (i as usize, j as usize);
+                if self.world.clumps.same(i, j) {
+                    return false;
+                }
                 let r = p.radius[i] + p.radius[j];
                 (p.pos[i] - p.pos[j]).norm_squared() < r * r
             })
@@ -134,6 +140,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
     fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
         self.world.particles.bytes()
+            + self.world.clumps.bytes()
             + self.pairs.capacity() * size_of::<[u32; 2]>()
             + self.pair_params.capacity() * size_of::<L::Params>()
             + self.pair_hist.capacity() * size_of::<L::History>()
@@ -157,6 +164,9 @@ impl<L: ContactLaw> Engine for Simulation<L> {
         let mut out = Vec::new();
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
             let (iu, ju) = (i as usize, j as usize);
+            if self.world.clumps.same(iu, ju) {
+                continue;
+            }
             if let Some(t) = geom::sphere_sphere(&p.pos[iu], p.radius[iu], &p.pos[ju], p.radius[ju]) {
                 out.push(ContactRecord {
                     a: i,
@@ -244,6 +254,9 @@ impl<L: ContactLaw> Engine for Simulation<L> {
                 false,
             );
             p.radius[before] = q.radius;
+            if !self.world.clumps.is_empty() {
+                self.world.clumps.body_of.push(crate::solver::rigid::NONE);
+            }
         }
         self.needs_rebuild = true;
     }
@@ -359,7 +372,25 @@ impl<L: ContactLaw> Engine for Simulation<L> {
             && s.world
                 .walls
                 .iter()
-                .all(|w| (w.material as usize) < s.world.materials.len());
+                .all(|w| (w.material as usize) < s.world.materials.len())
+            && {
+                let c = &s.world.clumps;
+                c.is_empty()
+                    || (c.body_of.len() == n
+                        && c.start.len() == c.len() + 1
+                        && c.start.last().is_some_and(|&e| e as usize == c.members.len())
+                        && c.offset.len() == c.members.len()
+                        && c.members.iter().all(|&i| (i as usize) < n)
+                        && [
+                            c.inertia.len(),
+                            c.pos.len(),
+                            c.vel.len(),
+                            c.angmom.len(),
+                            c.orient.len(),
+                        ]
+                        .iter()
+                        .all(|&k| k == c.len()))
+            };
         if !lists_fit {
             return Err("engine state inconsistent (list lengths or indices)".into());
         }
@@ -401,6 +432,15 @@ impl<L: ContactLaw> Engine for Simulation<L> {
         }
         self.world.particles.retain(keep);
         self.world.bonds.remap(&map);
+        if !self.world.clumps.is_empty() {
+            let w = &mut self.world;
+            // Only the remap's own slots are used: it cannot fail.
+            // The map is injective onto the survivors, whose inverse masses the remap
+            // restores before rebuilding: no error is possible.
+            w.clumps
+                .remap(&mut w.particles, &map)
+                .expect("a removal's map renumbers clump members validly");
+        }
         // Contact lists renumbered (the map is monotone: the lists stay sorted), so the
         // rebuild carries the survivors' histories over.
         let (mut pairs, mut params, mut hist) = (Vec::new(), Vec::new(), Vec::new());

@@ -100,6 +100,9 @@ pub struct World {
     /// Material of the hydrate particles, if any: they count as void in the mineral
     /// void ratio e = (Vv + Vh) / Vm.
     pub hydrate_material: Option<u16>,
+    /// Rigid clumps (empty: the clump pass does not run).
+    #[serde(default)]
+    pub clumps: crate::solver::rigid::Clumps,
 }
 
 /// Energy bookkeeping, J.
@@ -463,6 +466,7 @@ impl<L: ContactLaw> Simulation<L> {
             skin: 0.0,
             bonds: crate::solver::bond::Bonds::default(),
             hydrate_material: None,
+            clumps: Default::default(),
         };
         let mut sim = Simulation::with_world(rule, law, world);
         sim.load_state(bytes)?;

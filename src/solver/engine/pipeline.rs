@@ -46,7 +46,9 @@ impl<L: ContactLaw> Simulation<L> {
         }
         let mut dt = f64::INFINITY;
         for i in 0..p.len() {
-            if p.is_fixed(i) {
+            // A clump member counts with its own mass and inertia (a bound below the
+            // clump's).
+            if p.is_fixed(i) && self.world.clumps.of(i).is_none() {
                 continue;
             }
             let a = Body {
@@ -106,11 +108,13 @@ impl<L: ContactLaw> Simulation<L> {
         }
         let mats = &w.materials;
         let props = &self.props;
+        // A clump member's contacts take the clump's mass (their dashpots damp the body).
+        let clumps = &w.clumps;
         let body = |i: usize| Body {
             material: &mats[p.material[i] as usize],
             props: &props[p.material[i] as usize],
             radius: p.radius[i],
-            mass: p.mass[i],
+            mass: clumps.of(i).map_or(p.mass[i], |c| clumps.mass[c]),
         };
         self.pair_params = pairs
             .par_iter()
@@ -210,6 +214,8 @@ impl<L: ContactLaw> Simulation<L> {
         self.particle_sums.resize(n.div_ceil(integrate::CHUNK), 0.0);
         if !self.world.bonds.is_empty() {
             self.index_bonds();
+        } else if !self.world.clumps.is_empty() {
+            self.mark_suppressed();
         }
     }
 
@@ -320,15 +326,17 @@ impl<L: ContactLaw> Simulation<L> {
         self.mark_suppressed();
     }
 
-    /// Pair slots with an intact cohesive bond (a merge of two sorted lists).
+    /// Pair slots with an intact cohesive bond (a merge of two sorted lists), and pairs
+    /// of two members of one clump.
     pub(super) fn mark_suppressed(&mut self) {
         let bonds = &self.world.bonds;
+        let clumps = &self.world.clumps;
         let mut cohesive: Vec<[u32; 2]> = (0..bonds.len())
             .filter(|&k| bonds.intact[k] && bonds.spec[k].law == crate::solver::bond::BondLaw::Cohesive)
             .map(|k| [bonds.a[k], bonds.b[k]])
             .collect();
         self.suppress.clear();
-        if cohesive.is_empty() {
+        if cohesive.is_empty() && clumps.is_empty() {
             return;
         }
         cohesive.sort_unstable();
@@ -338,7 +346,8 @@ impl<L: ContactLaw> Simulation<L> {
             while k < cohesive.len() && cohesive[k] < *pr {
                 k += 1;
             }
-            self.suppress[slot] = k < cohesive.len() && cohesive[k] == *pr;
+            self.suppress[slot] =
+                clumps.same(pr[0] as usize, pr[1] as usize) || (k < cohesive.len() && cohesive[k] == *pr);
         }
     }
 
@@ -478,6 +487,13 @@ impl<L: ContactLaw> Simulation<L> {
         };
         self.max_disp = disp;
         self.dissipated += diss;
+        if !w.clumps.is_empty() {
+            let (disp, diss) = w
+                .clumps
+                .advance(&mut w.particles, dt, alpha, &self.ref_pos, &self.ref_radius);
+            self.max_disp = self.max_disp.max(disp);
+            self.dissipated += diss;
+        }
         for wall in &mut w.walls {
             wall.advance(dt);
         }

@@ -98,3 +98,119 @@ fn rebuilding_every_step_changes_nothing() {
     assert_eq!(a.world.particles.pos, b.world.particles.pos);
     assert_eq!(a.world.particles.omega, b.world.particles.omega);
 }
+
+/// Member slots of the clumps of the clump tests: groups of consecutive slots (near in
+/// space after the cell sort).
+fn clump_groups() -> Vec<Vec<u32>> {
+    vec![(0..6).collect(), (40..52).collect(), (100..103).collect()]
+}
+
+fn member_distances(p: &Particles, groups: &[Vec<u32>]) -> Vec<f64> {
+    let mut d = Vec::new();
+    for g in groups {
+        for (k, &a) in g.iter().enumerate() {
+            for &b in &g[k + 1..] {
+                d.push((p.pos[a as usize] - p.pos[b as usize]).norm());
+            }
+        }
+    }
+    d
+}
+
+#[test]
+fn clumps_in_a_shaken_box_stay_rigid_balance_their_forces_and_resume_bit_for_bit() {
+    let s = boxed(300);
+    let mut a = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
+    for _ in 0..1000 {
+        a.step();
+    }
+    let groups = clump_groups();
+    a.world.clumps = crate::solver::rigid::Clumps::build(&mut a.world.particles, &groups).unwrap();
+    a.invalidate_neighbours();
+    let d0 = member_distances(&a.world.particles, &groups);
+    let x0 = a.world.clumps.pos.clone();
+    for _ in 0..1500 {
+        a.step();
+    }
+    let saved = a.save_state();
+    let mut b = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
+    b.load_state(&saved).unwrap();
+    let mut checked = 0;
+    for step in 0..3000 {
+        a.compute_forces();
+        if step % 200 == 0 {
+            // Net force on the whole system: weight less the walls' reaction (contacts
+            // inside a clump are suppressed, the others cancel in pairs).
+            let p = &a.world.particles;
+            let sum: V3 = p.force.iter().sum();
+            let weight: V3 = p.mass.iter().map(|m| a.world.gravity * *m).sum();
+            let walls: V3 = a.world.walls.iter().map(|w| w.force).sum();
+            let scale: f64 = p.force.iter().map(|f| f.norm()).sum::<f64>() + weight.norm();
+            assert!((sum - (weight - walls)).norm() < 1e-12 * scale, "step {step}");
+            checked += 1;
+        }
+        a.advance();
+        b.step();
+    }
+    assert!(checked > 10);
+    // The clumps moved (the top wall shakes the box) and stayed rigid.
+    let moved = (0..3)
+        .map(|k| (a.world.clumps.pos[k] - x0[k]).norm())
+        .fold(0.0, f64::max);
+    assert!(moved > 1e-5, "the clumps did not move ({moved:e} m)");
+    let d1 = member_distances(&a.world.particles, &groups);
+    for (x, y) in d0.iter().zip(&d1) {
+        assert!((x - y).abs() < 1e-12 * x, "a member distance changed: {x:e} -> {y:e}");
+    }
+    assert_eq!(a.world.particles.pos, b.world.particles.pos);
+    assert_eq!(a.world.clumps, b.world.clumps);
+}
+
+#[test]
+fn a_clump_striking_a_free_sphere_keeps_momentum_and_energy() {
+    use crate::harness::verify::sphere;
+    let m = "grain";
+    // A dumbbell (two touching spheres) moving along x, spinning, hits a sphere at rest
+    // off its axis: no wall, no gravity, no damping, frictionless.
+    let s = scene(
+        vec![material(m, 1e6, 1e6, 0.0)],
+        vec![
+            sphere([0.0, 0.0, 0.0], 1e-3, [0.5, 0.0, 0.0], m),
+            sphere([0.0, 1.99e-3, 0.0], 1e-3, [0.5, 0.0, 0.0], m),
+            sphere([3.0e-3, 1.2e-3, 0.0], 1e-3, [0.0, 0.0, 0.0], m),
+        ],
+        vec![],
+        2e-8,
+        1.0,
+    );
+    let mut e = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
+    let w = &mut e.world;
+    let slot = |id: u32| w.particles.id.iter().position(|&i| i == id).unwrap() as u32;
+    let groups = vec![vec![slot(0), slot(1)]];
+    w.clumps = crate::solver::rigid::Clumps::build(&mut w.particles, &groups).unwrap();
+    e.invalidate_neighbours();
+    let free = (0..3)
+        .find(|&i| e.world.clumps.of(i).is_none())
+        .expect("one free sphere");
+    let momentum = |e: &Simulation<Linear>| {
+        let w = &e.world;
+        w.clumps.vel[0] * w.clumps.mass[0] + w.particles.vel[free] * w.particles.mass[free]
+    };
+    let energy = |e: &Simulation<Linear>| {
+        let w = &e.world;
+        w.clumps.kinetic() + 0.5 * w.particles.mass[free] * w.particles.vel[free].norm_squared()
+    };
+    let (p0, e0) = (momentum(&e), energy(&e));
+    let mut touched = false;
+    for _ in 0..400_000 {
+        e.step();
+        touched |= e.contact_count().0 > 0 && e.world.clumps.of(0).is_some();
+    }
+    let (p1, e1) = (momentum(&e), energy(&e));
+    assert!(touched);
+    assert!(e.world.particles.vel[free].norm() > 0.05, "the sphere was not struck");
+    assert!((p1 - p0).norm() < 1e-9 * p0.norm(), "momentum {p0:?} -> {p1:?}");
+    assert!(((e1 - e0) / e0).abs() < 1e-3, "energy {e0:e} -> {e1:e}");
+    // The dumbbell's own contact (its two spheres touch) carried no force.
+    assert_eq!(e.contact_count().0, 0, "contacts left after separation");
+}

@@ -168,6 +168,7 @@ fn world_with(walls: Vec<Wall>, p: Particles) -> World {
         skin: 0.0,
         bonds: Default::default(),
         hydrate_material: None,
+        clumps: Default::default(),
     }
 }
 

@@ -500,6 +500,9 @@ pub fn place_patchy(e: &mut dyn Engine, h: &HydrateCfg) -> Result<(HydrateSummar
     let mut bonds = Vec::new();
     for i in 0..n {
         let Some(c) = owner[i] else { continue };
+        if h.patches == crate::compile::scene::Patches::Rigid {
+            break;
+        }
         for &j in &nbr[i] {
             if (j as usize) > i && owner[j as usize] == Some(c) {
                 bonds.push((i, j as usize));
@@ -510,6 +513,9 @@ pub fn place_patchy(e: &mut dyn Engine, h: &HydrateCfg) -> Result<(HydrateSummar
     for &(i, j) in &bonds {
         let spec = bond_spec(h, w.particles.radius[i], w.particles.radius[j]);
         w.bonds.push(i as u32, j as u32, spec);
+    }
+    if h.patches == crate::compile::scene::Patches::Rigid {
+        rigid_patches(w, &members)?;
     }
     summary.bonds[2] = bonds.len();
     summary.cluster_sizes = members.iter().map(|m| m.len()).collect();
@@ -522,6 +528,14 @@ pub fn place_patchy(e: &mut dyn Engine, h: &HydrateCfg) -> Result<(HydrateSummar
     let dt1 = e.retime()?;
     summary.dt = [dt0, dt1];
     Ok((summary, ids))
+}
+
+/// Make each patch (particle slots) one rigid clump of the world.
+pub fn rigid_patches(w: &mut World, members: &[Vec<u32>]) -> Result<(), crate::solver::engine::Invalid> {
+    w.clumps = crate::solver::rigid::Clumps::build(&mut w.particles, members).map_err(|e| {
+        crate::solver::engine::invalid("hydrate.clusters", "these patches", format!("rigid clumps: {e}"))
+    })?;
+    Ok(())
 }
 
 /// Wall control during dissociation: the platen and the cylinder held at the stresses

@@ -157,7 +157,35 @@ pub fn build_hydrated(
         .as_ref()
         .and_then(|name| w.materials.iter().position(|m| &m.name == name))
         .map(|m| m as u16);
-    if let Some(h) = h {
+    let rigid = h.is_some_and(|h| h.patches == crate::compile::scene::Patches::Rigid);
+    if h.is_some_and(|h| h.habit == crate::compile::scene::Habit::Patchy)
+        && !rigid
+        && start.bonds.is_empty()
+        && !start.clusters.is_empty()
+    {
+        return Err(invalid(
+            "hydrate.patches",
+            "\"bonded\"",
+            "\"rigid\" for this hydrated start point: it has clusters and no bonds (it was made with rigid patches)",
+        )
+        .into());
+    }
+    if rigid {
+        if !start.bonds.is_empty() {
+            return Err(invalid(
+                "hydrate.patches",
+                "\"rigid\"",
+                "\"bonded\" for this hydrated start point: it has bonds (rigid patches are made from its clusters)",
+            )
+            .into());
+        }
+        let groups: Vec<Vec<u32>> = start
+            .clusters
+            .iter()
+            .map(|c| c.iter().map(|&k| slot_of[k] as u32).collect())
+            .collect();
+        hydrate::rigid_patches(w, &groups)?;
+    } else if let Some(h) = h {
         for b in &start.bonds {
             let (sa, sb) = (slot_of[b.a], slot_of[b.b]);
             let spec = hydrate::bond_spec(h, w.particles.radius[sa], w.particles.radius[sb]);
