@@ -88,10 +88,10 @@ fn two_body_checks_agree_in_all_three_codes() {
         .assert()
         .success();
     let out = String::from_utf8_lossy(&a.get_output().stdout).to_string();
-    assert!(out.contains("all 11 rows within tolerance in every code"), "{out}");
+    assert!(out.contains("all 15 rows within tolerance in every code"), "{out}");
     let rows: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(tmp.path().join("verify.json")).unwrap()).unwrap();
-    assert_eq!(rows.as_array().unwrap().len(), 11);
+    assert_eq!(rows.as_array().unwrap().len(), 15);
 }
 
 struct Shear {

@@ -8,6 +8,7 @@
 //! capability matrix is in the README.
 
 pub mod convert;
+mod elementary;
 pub mod reference;
 pub mod runner;
 pub mod static_packing;
@@ -21,6 +22,7 @@ use serde::Serialize;
 use std::path::Path;
 
 pub use crate::record::code::Code;
+pub use elementary::{elementary, elementary_bonded};
 
 /// The deck's main file name of a reference code (empty for the native solver, which
 /// runs no deck).
@@ -235,184 +237,6 @@ fn kn(m: &MaterialCfg) -> f64 {
 
 fn ks(m: &MaterialCfg) -> f64 {
     m.ks.or(m.kn).unwrap_or(f64::NAN)
-}
-
-// ------------------------------------------------------------------ elementary
-
-#[derive(Serialize)]
-struct ElemMaterial {
-    index: usize,
-    name: String,
-    density: f64,
-    kn: f64,
-    ks: f64,
-    friction: f64,
-}
-
-#[derive(Serialize)]
-struct ElemPair {
-    i: usize,
-    j: usize,
-    kn: f64,
-    ks: f64,
-    friction: f64,
-}
-
-#[derive(Serialize)]
-struct ElemSphere {
-    id: usize,
-    x: f64,
-    y: f64,
-    z: f64,
-    r: f64,
-    vx: f64,
-    vy: f64,
-    vz: f64,
-    wx: f64,
-    wy: f64,
-    wz: f64,
-    material: usize,
-    fixed: bool,
-}
-
-#[derive(Serialize)]
-struct ElemPlane {
-    id: usize,
-    position: f64,
-    normal: i32,
-    material: usize,
-}
-
-#[derive(Serialize)]
-struct ElementaryCtx {
-    title: String,
-    dt: f64,
-    steps: u64,
-    output_every: u64,
-    materials: Vec<ElemMaterial>,
-    pairs: Vec<ElemPair>,
-    spheres: Vec<ElemSphere>,
-    planes: Vec<ElemPlane>,
-}
-
-/// The deck of a few-body scene (the elementary checks of `hydem verify`): explicit
-/// spheres and planes normal to z, run for `steps` steps of the scene's `dt`, writing
-/// `trajectory.csv` every `output_every` steps.
-pub fn elementary(code: Code, title: &str, scene: &Scene, steps: u64, output_every: u64) -> Result<Deck, DeckError> {
-    check_common(code, scene)?;
-    if scene.damping.local > 0.0 || scene.damping.normal_gamma.is_some() || scene.damping.shear_gamma.is_some() {
-        return Err(unsupported(
-            code,
-            "damping in a few-body deck (the elementary decks are undamped)",
-        ));
-    }
-    if scene.generate.is_some() || scene.packing.is_some() || scene.triaxial.is_some() {
-        return Err(unsupported(
-            code,
-            "generate, packing or triaxial in a few-body deck (explicit [[particles]] only)",
-        ));
-    }
-    let dt = scene
-        .simulation
-        .dt
-        .ok_or_else(|| unsupported(code, "simulation.dt absent (a few-body deck needs an explicit step)"))?;
-    let index = |name: &str| scene.materials.iter().position(|m| m.name == name).map_or(0, |i| i + 1);
-    let wall_materials: Vec<&str> = scene
-        .walls
-        .iter()
-        .map(|w| match w {
-            WallCfg::Plane(p) => p.material.as_str(),
-            WallCfg::Cylinder(c) => c.material.as_str(),
-        })
-        .collect();
-    let is_wall = |m: &MaterialCfg| wall_materials.contains(&m.name.as_str());
-    let materials = scene
-        .materials
-        .iter()
-        .enumerate()
-        .map(|(i, m)| ElemMaterial {
-            index: i + 1,
-            name: m.name.clone(),
-            density: m.density,
-            kn: kn(m),
-            ks: ks(m),
-            friction: m.friction,
-        })
-        .collect();
-    let mut pairs = Vec::new();
-    for (i, a) in scene.materials.iter().enumerate() {
-        for (j, b) in scene.materials.iter().enumerate().skip(i) {
-            let rule = scene.contact.stiffness_rule;
-            pairs.push(ElemPair {
-                i: i + 1,
-                j: j + 1,
-                kn: combine(rule, kn(a), kn(b), is_wall(a), is_wall(b)),
-                ks: combine(rule, ks(a), ks(b), is_wall(a), is_wall(b)),
-                friction: a.friction.min(b.friction),
-            });
-        }
-    }
-    let spheres = scene
-        .particles
-        .iter()
-        .enumerate()
-        .map(|(i, p)| ElemSphere {
-            id: i + 1,
-            x: p.position[0],
-            y: p.position[1],
-            z: p.position[2],
-            r: p.radius,
-            vx: p.velocity[0],
-            vy: p.velocity[1],
-            vz: p.velocity[2],
-            wx: p.angular_velocity[0],
-            wy: p.angular_velocity[1],
-            wz: p.angular_velocity[2],
-            material: index(&p.material),
-            fixed: p.fixed,
-        })
-        .collect();
-    let mut planes = Vec::new();
-    for (i, w) in scene.walls.iter().enumerate() {
-        match w {
-            WallCfg::Plane(p) if p.normal[0] == 0.0 && p.normal[1] == 0.0 && p.velocity == [0.0; 3] => {
-                planes.push(ElemPlane {
-                    id: i + 1,
-                    position: p.point[2],
-                    normal: if p.normal[2] > 0.0 { 1 } else { -1 },
-                    material: index(&p.material),
-                })
-            }
-            WallCfg::Plane(_) => {
-                return Err(unsupported(
-                    code,
-                    format!("walls[{i}]: a moving plane or one not normal to z in a few-body deck"),
-                ))
-            }
-            WallCfg::Cylinder(_) => {
-                return Err(unsupported(code, format!("walls[{i}]: a cylinder in a few-body deck")));
-            }
-        }
-    }
-    let ctx = ElementaryCtx {
-        title: title.into(),
-        dt,
-        steps,
-        output_every: output_every.max(1),
-        materials,
-        pairs,
-        spheres,
-        planes,
-    };
-    let text = match code {
-        Code::Rust => return Err(no_deck()),
-        Code::Yade => render(code, "yade/elementary.py.j2", YADE_ELEMENTARY, &ctx)?,
-        Code::Liggghts => render(code, "liggghts/in.elementary.j2", LIGGGHTS_ELEMENTARY, &ctx)?,
-    };
-    Ok(Deck {
-        code,
-        files: vec![(crate::harness::deck::deck_file(code).into(), text)],
-    })
 }
 
 // ------------------------------------------------------------------ triaxial

@@ -5,6 +5,9 @@
 //!
 //! Check (e) runs in the decks with the sphere moving over a plane at rest (their
 //! planes cannot move): the same relative motion as the Rust check's moving plane.
+//! Check (g), the cohesive bond, runs in YADE only (LIGGGHTS has no breakable bond in
+//! its Debian build): its rows show no LIGGGHTS value ("n/a") and are judged on the
+//! codes that express them.
 
 use super::{normal_impact_plane_case, normal_impact_spheres_case, oblique_impact_case, Row};
 use crate::compile::scene::Scene;
@@ -24,7 +27,8 @@ pub struct CrossRow {
     pub quantity: String,
     /// Analytical value.
     pub analytical: f64,
-    /// Value per code, in the order asked for (NaN when the code did not give it).
+    /// Value per code, in the order asked for (NaN when the code did not give it; a
+    /// code that cannot express the check has no entry).
     pub values: Vec<(String, f64)>,
     /// Allowed relative error (the Rust check's).
     pub tolerance: f64,
@@ -51,15 +55,19 @@ pub fn table(rows: &[CrossRow]) -> String {
     let Some(first) = rows.first() else {
         return String::new();
     };
+    let codes: Vec<&String> = first.values.iter().map(|(c, _)| c).collect();
     let mut s = format!("{:<38} {:<26} {:>13}", "test", "quantity", "analytical");
-    for (c, _) in &first.values {
+    for c in &codes {
         s += &format!(" {c:>13}");
     }
     s += &format!(" {:>9} {:>5}\n", "worst", "pass");
     for r in rows {
         s += &format!("{:<38} {:<26} {:>13.6e}", r.test, r.quantity, r.analytical);
-        for (_, v) in &r.values {
-            s += &format!(" {v:>13.6e}");
+        for c in &codes {
+            match r.values.iter().find(|(name, _)| name == *c) {
+                Some((_, v)) => s += &format!(" {v:>13.6e}"),
+                None => s += &format!(" {:>13}", "n/a"),
+            }
         }
         s += &format!(" {:>9.2e} {:>5}\n", r.worst(), if r.pass() { "yes" } else { "NO" });
     }
@@ -77,6 +85,8 @@ enum Observe {
     Oblique { r: f64 },
     /// Sliding: forces on the sphere at step `half` and at the end.
     Sliding { half: u64 },
+    /// A bonded pair pulled apart or sheared (check (g)).
+    Bond(super::bond::Pull),
 }
 
 struct Case {
@@ -84,6 +94,8 @@ struct Case {
     scene: Scene,
     steps: u64,
     observe: Observe,
+    /// The bond of check (g): (kn A, ks A N/m, normal and shear strength N).
+    bond: Option<[f64; 4]>,
 }
 
 fn cases() -> Vec<Case> {
@@ -95,6 +107,7 @@ fn cases() -> Vec<Case> {
         scene: s,
         steps: 5000,
         observe: Observe::Spheres { v: 0.01 },
+        bond: None,
     });
     let (s, _) = normal_impact_plane_case();
     v.push(Case {
@@ -102,6 +115,7 @@ fn cases() -> Vec<Case> {
         scene: s,
         steps: 5000,
         observe: Observe::Plane { v: 0.01 },
+        bond: None,
     });
     for (regime, tan_a) in [("sticking", 1.0), ("sliding", 5.0)] {
         v.push(Case {
@@ -109,6 +123,7 @@ fn cases() -> Vec<Case> {
             scene: oblique_impact_case(tan_a),
             steps: 5000,
             observe: Observe::Oblique { r: 0.36e-3 },
+            bond: None,
         });
     }
     let (s, half, _) = super::sliding_under_load_case(true);
@@ -117,7 +132,18 @@ fn cases() -> Vec<Case> {
         scene: s,
         steps: 6 * half,
         observe: Observe::Sliding { half },
+        bond: None,
     });
+    for pull in [super::bond::Pull::Tension, super::bond::Pull::Shear] {
+        let c = super::bond::bond_case(pull);
+        v.push(Case {
+            test: c.test.into(),
+            scene: c.scene,
+            steps: c.steps,
+            observe: Observe::Bond(pull),
+            bond: Some(c.totals),
+        });
+    }
     v
 }
 
@@ -236,6 +262,15 @@ fn observables(case: &Case, traj: &BTreeMap<u64, Vec<State>>) -> Result<Vec<(&'s
                 ("saturated Ft = mu Fn (N)", end.force.x.abs()),
             ]
         }
+        Observe::Bond(pull) => {
+            let b = sphere(2)?;
+            let history: Vec<(f64, f64)> = b.iter().map(|s| (s.time, s.force.norm())).collect();
+            let [k, f] = super::bond::observe(&history);
+            match pull {
+                super::bond::Pull::Tension => vec![("kn A (N/m)", k), ("tension break force (N)", f)],
+                super::bond::Pull::Shear => vec![("ks A (N/m)", k), ("shear break force (N)", f)],
+            }
+        }
     })
 }
 
@@ -248,6 +283,7 @@ pub fn run(codes: &[Code], out: &Path, timeout_s: f64) -> Result<Vec<CrossRow>, 
     rust.extend(super::normal_impact_plane());
     rust.extend(super::oblique_impact());
     rust.extend(super::sliding_under_load());
+    rust.extend(super::bond::cohesive_bond());
     let mut rows: Vec<CrossRow> = rust
         .iter()
         .map(|r| CrossRow {
@@ -260,8 +296,15 @@ pub fn run(codes: &[Code], out: &Path, timeout_s: f64) -> Result<Vec<CrossRow>, 
         .collect();
     for &code in codes {
         for (i, case) in cases().iter().enumerate() {
+            if case.bond.is_some() && code != Code::Yade {
+                // Not expressible (LIGGGHTS has no breakable bond): no entry in its rows.
+                continue;
+            }
             let dir = out.join(code.name()).join(format!("case-{}", i + 1));
-            let d = deck::elementary(code, &case.test, &case.scene, case.steps, 1)?;
+            let d = match case.bond {
+                Some(b) => deck::elementary_bonded(code, &case.test, &case.scene, b, case.steps, 1)?,
+                None => deck::elementary(code, &case.test, &case.scene, case.steps, 1)?,
+            };
             d.write(&dir)?;
             let finished = runner::run(code, &dir, 1, timeout_s)?;
             let obs = read_trajectory(&dir.join("trajectory.csv"))
@@ -277,8 +320,17 @@ pub fn run(codes: &[Code], out: &Path, timeout_s: f64) -> Result<Vec<CrossRow>, 
                 }
             }
         }
-        // A row the code did not produce shows NaN (and fails).
+        // A row the code did not produce shows NaN (and fails), unless the code cannot
+        // express it.
+        let bonded: Vec<String> = cases()
+            .into_iter()
+            .filter(|c| c.bond.is_some())
+            .map(|c| c.test)
+            .collect();
         for row in rows.iter_mut() {
+            if code != Code::Yade && bonded.contains(&row.test) {
+                continue;
+            }
             if !row.values.iter().any(|(c, _)| c == code.name()) {
                 row.values.push((code.name().into(), f64::NAN));
             }

@@ -8,6 +8,7 @@
 //! - energy drift of the undamped gas: 1e-4 of the initial energy (the bound),
 //!   at 0.1 of the critical step.
 
+pub mod bond;
 pub mod cross;
 
 use crate::compile::build::build_engine;
@@ -95,6 +96,7 @@ pub fn run_all() -> Vec<Row> {
     rows.extend(sliding_under_load());
     rows.extend(normal_impact_spheres(LawName::HertzMindlin));
     rows.push(gas_energy_drift(1000, 100_000));
+    rows.extend(bond::cohesive_bond());
     rows
 }
 
