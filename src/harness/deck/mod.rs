@@ -137,8 +137,14 @@ fn check_common(code: Code, scene: &Scene) -> Result<(), DeckError> {
     if scene.dissociation.is_some() {
         return Err(unsupported(
             code,
-            "[dissociation]: the decks do not shrink hydrate (docs/hydrate.md: YADE's polygonal cylinder of boxes \
-             has no radial servo of the stresses a dissociation holds, and no deck is written for it yet)",
+            if code == Code::Liggghts {
+                "[dissociation]: LIGGGHTS has no breakable bond in its Debian build (dissociation shrinks bonded \
+                 distributed hydrate)"
+            } else {
+                "[dissociation]: the YADE deck does not shrink hydrate yet (it could: radii shrunk between steps, \
+                 the servo held at the start's stresses (CS), the walls fixed (ZS) or the cylinder fixed (K0); not \
+                 written)"
+            },
         ));
     }
     if scene.hydrate.is_some() {
