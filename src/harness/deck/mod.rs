@@ -507,17 +507,7 @@ pub fn triaxial_hydrated(
     if code == Code::Liggghts {
         return liggghts_hydrated(scene, t, start);
     }
-    let z0 = start.walls.bottom;
-    let rows: Vec<PackingRow> = start
-        .particles
-        .iter()
-        .map(|p| PackingRow {
-            pos: crate::V3::new(p.pos[0], p.pos[1], p.pos[2] - z0),
-            r: p.radius,
-            material: Some(p.material.clone()),
-            line: 0,
-        })
-        .collect();
+    let rows = start_rows(start);
     let grains: Vec<PackingRow> = rows
         .iter()
         .filter(|r| r.material.as_deref() != start.hydrate_material.as_deref())
@@ -605,17 +595,7 @@ fn liggghts_hydrated(
              only)",
         ));
     }
-    let z0 = start.walls.bottom;
-    let rows: Vec<PackingRow> = start
-        .particles
-        .iter()
-        .map(|p| PackingRow {
-            pos: crate::V3::new(p.pos[0], p.pos[1], p.pos[2] - z0),
-            r: p.radius,
-            material: Some(p.material.clone()),
-            line: 0,
-        })
-        .collect();
+    let rows = start_rows(start);
     if let Some(p) = start.particles.iter().find(|p| p.material != t.material) {
         return Err(unsupported(
             code,
@@ -687,6 +667,22 @@ fn liggghts_hydrated(
             ("context.json".into(), context_json),
         ],
     })
+}
+
+/// Every particle of a hydrated start point as a packing row (centre, radius, material),
+/// with the bottom platen moved to z = 0 as in every deck.
+pub fn start_rows(start: &crate::record::hydrated::HydratedStart) -> Vec<PackingRow> {
+    let z0 = start.walls.bottom;
+    start
+        .particles
+        .iter()
+        .map(|p| PackingRow {
+            pos: crate::V3::new(p.pos[0], p.pos[1], p.pos[2] - z0),
+            r: p.radius,
+            material: Some(p.material.clone()),
+            line: 0,
+        })
+        .collect()
 }
 
 /// The start point's walls and step as a [`Prepared`] (what the deck context and the

@@ -73,16 +73,7 @@ pub fn write_deck(
             msg: e.to_string(),
         })?;
         let prepared = super::hydrated_prepared(&loaded.scene, &start);
-        let rows = start
-            .particles
-            .iter()
-            .map(|p| PackingRow {
-                pos: crate::V3::new(p.pos[0], p.pos[1], p.pos[2] - start.walls.bottom),
-                r: p.radius,
-                material: Some(p.material.clone()),
-                line: 0,
-            })
-            .collect();
+        let rows = super::start_rows(&start);
         return Ok((deck, prepared, rows));
     }
     let (prepared, rows) = match prepared_dir {
