@@ -3,6 +3,11 @@
 
 use serde::{Deserialize, Deserializer};
 
+/// NaN: the default of a number absent from an older record.
+pub fn nan() -> f64 {
+    f64::NAN
+}
+
 /// A number written by serde_json, `null` standing for NaN.
 pub fn num<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))

@@ -33,6 +33,14 @@ pub enum Metric {
     /// Fraction of the bonds intact at 20% axial strain.
     #[serde(rename = "bonds_intact_20")]
     BondsIntact20,
+    /// Axial strain gained during dissociation.
+    DissEpsA,
+    /// Volumetric strain gained during dissociation.
+    DissEpsV,
+    /// Deviatoric stress at the end of dissociation, Pa.
+    DissQ,
+    /// Fraction of the bonds intact halfway through the shrinking.
+    DissBondsHalf,
     /// CSL slope M = q / p.
     CslM,
     /// Critical-state friction angle, degrees.
@@ -45,7 +53,7 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric, in report order: per run, then over the CSL.
-    pub const ALL: [Metric; 15] = [
+    pub const ALL: [Metric; 19] = [
         Metric::PeakQ,
         Metric::EpsAAtPeak,
         Metric::QCs,
@@ -57,6 +65,10 @@ impl Metric {
         Metric::BondBreaks,
         Metric::BondsIntact5,
         Metric::BondsIntact20,
+        Metric::DissEpsA,
+        Metric::DissEpsV,
+        Metric::DissQ,
+        Metric::DissBondsHalf,
         Metric::CslM,
         Metric::PhiCsDeg,
         Metric::Lambda,
@@ -77,6 +89,10 @@ impl Metric {
             Metric::BondBreaks => "bond_breaks",
             Metric::BondsIntact5 => "bonds_intact_5",
             Metric::BondsIntact20 => "bonds_intact_20",
+            Metric::DissEpsA => "diss_eps_a",
+            Metric::DissEpsV => "diss_eps_v",
+            Metric::DissQ => "diss_q",
+            Metric::DissBondsHalf => "diss_bonds_half",
             Metric::CslM => "csl_m",
             Metric::PhiCsDeg => "phi_cs_deg",
             Metric::Lambda => "lambda",
@@ -97,13 +113,14 @@ impl Metric {
     /// How it is shown: the factor from SI, the unit shown, the decimals.
     pub fn display(self) -> (f64, &'static str, usize) {
         match self {
-            Metric::PeakQ | Metric::QCs | Metric::PCs => (1e-6, "MPa", 4),
+            Metric::PeakQ | Metric::QCs | Metric::PCs | Metric::DissQ => (1e-6, "MPa", 4),
             Metric::E50 => (1e-6, "MPa", 1),
             Metric::EpsAAtPeak => (100.0, "%", 2),
+            Metric::DissEpsA | Metric::DissEpsV => (100.0, "%", 3),
             Metric::ECs | Metric::MaxDilatancy | Metric::CslM | Metric::Lambda | Metric::Gamma => (1.0, "", 4),
             Metric::DilationAngleDeg | Metric::PhiCsDeg => (1.0, "deg", 2),
             Metric::BondBreaks => (1.0, "", 1),
-            Metric::BondsIntact5 | Metric::BondsIntact20 => (1.0, "", 3),
+            Metric::BondsIntact5 | Metric::BondsIntact20 | Metric::DissBondsHalf => (1.0, "", 3),
         }
     }
 
@@ -135,6 +152,10 @@ impl Metric {
             Metric::BondBreaks => m.bond_breaks,
             Metric::BondsIntact5 => m.bonds_intact_5,
             Metric::BondsIntact20 => m.bonds_intact_20,
+            Metric::DissEpsA => m.diss_eps_a,
+            Metric::DissEpsV => m.diss_eps_v,
+            Metric::DissQ => m.diss_q,
+            Metric::DissBondsHalf => m.diss_bonds_half,
             _ => return None,
         })
     }

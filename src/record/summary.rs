@@ -288,6 +288,9 @@ pub struct ReferenceSummary {
     /// The hydrate of the start point, for a deck from a hydrated start point.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub hydrate: Option<HydrateSummary>,
+    /// The dissociation stage, for a deck with one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dissociation: Option<DissociationSummary>,
 }
 
 /// What happened during dissociation (`summary.json`'s `dissociation`), written and
@@ -299,6 +302,10 @@ pub struct DissociationSummary {
     /// Deviatoric stress asked for and reached at the start, Pa.
     #[serde(deserialize_with = "crate::record::json::nums")]
     pub deviatoric: [f64; 2],
+    /// Time over which the hydrate shrinks, s (`dissociation.duration`; NaN in older
+    /// records).
+    #[serde(default = "crate::record::json::nan", deserialize_with = "crate::record::json::num")]
+    pub duration: f64,
     /// Axial and radial stress at the start and at the end, Pa.
     #[serde(deserialize_with = "crate::record::json::nums2")]
     pub stresses: [[f64; 2]; 2],

@@ -6,7 +6,8 @@
 //! - a non-finite position, velocity, angular velocity, force or radius, or a
 //!   non-finite wall;
 //! - runaway kinetic energy: a particle moving more than `guards.motion` of its radius
-//!   in one step (|v| dt / r; a stable quasi-static run moves far below 1e-3);
+//!   in one step (|v| dt / r, r at least the radius of its inertia; a stable
+//!   quasi-static run moves far below 1e-3);
 //! - an overlap beyond `guards.overlap` of the smaller radius (linear contacts at
 //!   their design stiffness overlap by well under 1%);
 //! - a particle whose centre is on the far side of a wall (outside the cylinder, below
@@ -121,12 +122,21 @@ pub fn check(e: &dyn Engine, cfg: &GuardCfg) -> Result<(), Trip> {
             ));
         }
     }
-    // Runaway kinetic energy: the fastest particle relative to its size.
+    // Runaway kinetic energy: the fastest particle relative to its size, the larger of
+    // its radius and the radius its inertia was set at (I = 2/5 m r^2): a dissolving
+    // hydrate particle keeps its mass and inertia while its radius goes to zero, and
+    // moves with the grains it is bonded to.
     let dt = w.dt;
     let mut worst = (0.0, usize::MAX);
     for i in 0..p.len() {
-        if p.radius[i] > 0.0 {
-            let m = p.vel[i].norm() * dt / p.radius[i];
+        let dynamic = if p.mass[i] > 0.0 && p.inertia[i] > 0.0 {
+            (2.5 * p.inertia[i] / p.mass[i]).sqrt()
+        } else {
+            0.0
+        };
+        let size = p.radius[i].max(dynamic);
+        if size > 0.0 {
+            let m = p.vel[i].norm() * dt / size;
             if m > worst.0 {
                 worst = (m, i);
             }

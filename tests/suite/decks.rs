@@ -213,8 +213,8 @@ fn a_constant_servo_gain_reaches_both_decks() {
 }
 
 /// What a deck cannot express about hydrate is refused by name at once, before any
-/// preparation: bonded hydrate in LIGGGHTS, PFC's parallel bond, rigid patches and
-/// dissociation in YADE.
+/// preparation: bonded hydrate and dissociation in LIGGGHTS, PFC's parallel bond and
+/// rigid patches in YADE.
 #[test]
 fn hydrate_a_deck_cannot_express_is_refused_by_name() {
     let tmp = tempfile::tempdir().unwrap();
@@ -227,7 +227,8 @@ fn hydrate_a_deck_cannot_express_is_refused_by_name() {
             "hydrate.patches = \"rigid\"",
         ),
         ("yade", "hydrate-dist-sh20-small", "hydrate.bond.law = \"parallel\""),
-        ("yade", "dissociation-cs-low-small", "[dissociation]"),
+        ("yade", "dissociation-cs-low-small", "hydrate.bond.law = \"parallel\""),
+        ("liggghts", "dissociation-cs-low-small-xc", "[dissociation]"),
     ];
     for (code, scene, what) in cases {
         let dir = tmp.path().join(format!("{code}-{scene}"));
@@ -243,6 +244,83 @@ fn hydrate_a_deck_cannot_express_is_refused_by_name() {
         assert!(
             !dir.join("prepare").exists(),
             "{code} {scene}: prepared before refusing"
+        );
+    }
+}
+
+/// The YADE deck of a dissociation scene, from a hydrated start point, under each
+/// boundary: the stage's settings, its blocks of steps (as hydem's: 200 per stage) and
+/// the list of the start point's hydrate particles it shrinks.
+#[test]
+fn the_yade_dissociation_deck_shrinks_the_start_points_hydrate_under_each_boundary() {
+    let tmp = tempfile::tempdir().unwrap();
+    let start = tmp.path().join("start");
+    hydem(600)
+        .args([
+            "run",
+            "dissociation-cs-low-small-xc",
+            "--stop-after",
+            "hydrate",
+            "-q",
+            "-o",
+        ])
+        .arg(&start)
+        .assert()
+        .success();
+    let hydrated: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(start.join("hydrated.json")).unwrap()).unwrap();
+    let hydrate = hydrated["hydrate_material"].as_str().unwrap();
+    let count = hydrated["particles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["material"] == hydrate)
+        .count();
+    assert!(count > 100, "{count} hydrate particles");
+    let text = String::from_utf8(
+        hydem(30)
+            .args(["scene", "show", "dissociation-cs-low-small-xc"])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    for b in ["cs", "zs", "k0"] {
+        let scene = tmp.path().join(format!("{b}.toml"));
+        let t = text.replacen("boundary = \"cs\"", &format!("boundary = \"{b}\""), 1);
+        assert!(t.contains(&format!("boundary = \"{b}\"")), "no boundary in:\n{text}");
+        std::fs::write(&scene, t).unwrap();
+        let dir = tmp.path().join(b);
+        hydem(60)
+            .args(["deck", "yade"])
+            .arg(&scene)
+            .arg("--prepared")
+            .arg(&start)
+            .arg("-o")
+            .arg(&dir)
+            .assert()
+            .success();
+        let deck = std::fs::read_to_string(dir.join("deck.py")).unwrap();
+        for want in [
+            format!("boundary = \"{b}\""),
+            "DISS_Q, DISS_DURATION, DISS_SETTLE = 600000.0, 0.0002, 0.0004".to_string(),
+            // ceil((2e-4 + 4e-4) / 200 / 2e-8) steps per block.
+            "DISS_FAILURE, DISS_BLOCK = 0.15, 150".to_string(),
+            "write_row(4,".to_string(),
+        ] {
+            assert!(deck.contains(&want), "{b}: no `{want}` in the deck");
+        }
+        let listed = std::fs::read_to_string(dir.join("hydrate.txt")).unwrap();
+        let indices: Vec<usize> = listed
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(|l| l.trim().parse().unwrap())
+            .collect();
+        assert_eq!(indices.len(), count, "{b}: hydrate.txt");
+        let particles = hydrated["particles"].as_array().unwrap();
+        assert!(
+            indices.iter().all(|&k| particles[k]["material"] == hydrate),
+            "{b}: a listed particle is not hydrate"
         );
     }
 }

@@ -168,6 +168,7 @@ fn report() -> &'static (i32, String, std::path::PathBuf) {
                 "hydrate-dist-sh20-small-xc",
                 "hydrate-patchy-sh20-small-xc",
                 "hydrate-patchy-rigid-sh20-small-xc",
+                "dissociation-cs-low-small-xc",
                 "--codes",
                 "rust,yade,liggghts",
             ])
@@ -215,7 +216,31 @@ fn compare_passes_on_the_small_scenes_with_all_three_codes() {
     // scenes for 3 pairs. Hydrate: the 8 and the 3 bond metrics for rust and yade (LIGGGHTS
     // cannot express them: listed, not run) x 2 scenes; they stay out of the CSL. Rigid
     // patches: the 8 for rust and liggghts (no bond to count; YADE: listed, not run).
-    assert_eq!(checks.len(), 8 * 3 * 2 + 2 * 3 + 11 * 2 + 8, "checks: {}", checks.len());
+    // Dissociation: its 4 metrics for rust and yade (the shear to q0 is too short for the
+    // shear's metrics; LIGGGHTS: listed, not run).
+    assert_eq!(
+        checks.len(),
+        8 * 3 * 2 + 2 * 3 + 11 * 2 + 8 + 4,
+        "checks: {}",
+        checks.len()
+    );
+    let diss = "dissociation-cs-low-small-xc";
+    for m in ["diss_eps_a", "diss_eps_v", "diss_q", "diss_bonds_half"] {
+        assert!(
+            checks
+                .iter()
+                .any(|c| c["scope"] == diss && c["metric"] == m && c["a"] == "rust" && c["b"] == "yade"),
+            "no {m} check of {diss} between rust and yade"
+        );
+    }
+    assert!(
+        json["comparison"]["skipped"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|k| k["scene"] == diss && k["code"] == "liggghts"),
+        "{diss} in LIGGGHTS is not listed as not expressible"
+    );
     let rigid = "hydrate-patchy-rigid-sh20-small-xc";
     assert!(
         checks

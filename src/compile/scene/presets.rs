@@ -216,6 +216,12 @@ pub const PRESETS: &[Preset] = &[
         toml: include_str!("../../../scenes/hydrate-dist-sh20-small-xc.toml"),
     },
     Preset {
+        name: "dissociation-cs-low-small-xc",
+        about: "cross-code dissociation under CS from q = 1.5 MPa of hydrate-dist-sh20-small-xc (hydem and YADE), \
+                D 3 x H 6 mm, 1 MPa",
+        toml: include_str!("../../../scenes/dissociation-cs-low-small-xc.toml"),
+    },
+    Preset {
         name: "hydrate-patchy-sh20-small-xc",
         about: "cross-code patchy hydrate Sh = 20%, 4 clusters (cohesive bonds, hydem and YADE), D 4 x H 8 mm, 1 MPa",
         toml: include_str!("../../../scenes/hydrate-patchy-sh20-small-xc.toml"),

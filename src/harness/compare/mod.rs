@@ -106,7 +106,18 @@ pub fn load_run(dir: &Path, options: &analysis::Options) -> Result<RunRecord, Co
         .clone()
         .ok_or_else(|| fail("summary.json has no scene".into()))?;
     let curve = read_shear_curve(&dir.join("series.csv")).map_err(fail)?;
-    let metrics = analysis::metrics(&curve, options).map_err(|e| e.to_string());
+    let mut metrics = analysis::metrics(&curve, options).map_err(|e| e.to_string());
+    if let Some(d) = s.dissociation.as_ref() {
+        // A shear to q0 is too short for the shear's metrics: the stage's own judge it.
+        let diss = read_dissociation_curve(&dir.join("series.csv")).map_err(fail)?;
+        let mut m = metrics.unwrap_or_default();
+        analysis::dissociation_metrics(&diss, d.duration, &mut m);
+        metrics = if m.diss_eps_a.is_finite() {
+            Ok(m)
+        } else {
+            Err(format!("dissociation: {} rows, too few to measure", diss.time.len()))
+        };
+    }
     let replica = std::fs::read_to_string(dir.join("replica"))
         .ok()
         .and_then(|t| t.trim().parse().ok());
@@ -145,6 +156,35 @@ pub fn read_shear_curve(path: &Path) -> Result<Curve, String> {
         c.q.push(q);
         c.e.push(e);
         c.bonds.push(bonds);
+    }
+    Ok(c)
+}
+
+/// The dissociation stage (stage 4) of a `series.csv`, from the last shear row before
+/// it (time 0).
+pub fn read_dissociation_curve(path: &Path) -> Result<analysis::DissociationCurve, String> {
+    let cols = crate::record::series::read_columns(path, &["stage", "time", "eps_a", "eps_v", "q", "bonds"])?;
+    let mut c = analysis::DissociationCurve::default();
+    let mut start: Option<[f64; 6]> = None;
+    for row in (0..cols[0].len()).map(|i| [0, 1, 2, 3, 4, 5].map(|k| cols[k][i])) {
+        if Stage::Shear.is(row[0]) && c.time.is_empty() {
+            start = Some(row);
+        } else if Stage::Dissociate.is(row[0]) {
+            if c.time.is_empty() {
+                let Some(s) = start else { continue };
+                c.time.push(0.0);
+                c.eps_a.push(s[2]);
+                c.eps_v.push(s[3]);
+                c.q.push(s[4]);
+                c.bonds.push(s[5]);
+            }
+            let t0 = start.map_or(row[1], |s| s[1]);
+            c.time.push(row[1] - t0);
+            c.eps_a.push(row[2]);
+            c.eps_v.push(row[3]);
+            c.q.push(row[4]);
+            c.bonds.push(row[5]);
+        }
     }
     Ok(c)
 }

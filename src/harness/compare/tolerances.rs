@@ -237,7 +237,7 @@ mod tests {
         assert_eq!(t.metrics["peak_q"].kind, Kind::Rel);
         assert!((t.metrics["peak_q"].absolute(-2.0) - 0.1).abs() < 1e-12);
         // rel and abs together: 10% of the mean plus the absolute part.
-        let both = Tolerances::parse(&DEFAULT_TEXT.replace("rel = 0.05", "rel = 0.05\nabs = 0.5"), "t").unwrap();
+        let both = Tolerances::parse(&DEFAULT_TEXT.replacen("rel = 0.05", "rel = 0.05\nabs = 0.5", 1), "t").unwrap();
         assert!((both.metrics["peak_q"].absolute(-2.0) - 0.6).abs() < 1e-12);
     }
 
@@ -249,7 +249,7 @@ mod tests {
                 base.replace("smooth_window = 0.01", "smooth_window = -1"),
                 "smooth_window",
             ),
-            (base.replace("rel = 0.05", "rel = 0.05\nabs = -1"), "peak_q.abs"),
+            (base.replacen("rel = 0.05", "rel = 0.05\nabs = -1", 1), "peak_q.abs"),
             (base.replacen("rel = 0.05\n", "", 1), "peak_q"),
             (
                 base.replacen("reason = \"same packing", "why = \"same packing", 1),

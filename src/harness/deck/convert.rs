@@ -150,6 +150,15 @@ fn read_raw(path: &Path) -> Result<Vec<Raw>, ConvertError> {
     Ok(out)
 }
 
+/// What the deck did after the start point: the shear's rate and the dissociation, if any.
+#[derive(Clone, Copy, Debug)]
+pub struct Protocol<'a> {
+    /// Axial strain rate of the shear, 1/s.
+    pub strain_rate: f64,
+    /// The scene's `[dissociation]`: stage 4 rows are then summarised.
+    pub dissociation: Option<&'a crate::compile::scene::DissociationCfg>,
+}
+
 /// Convert `dir/reference-series.csv` into `dir/series.csv` and `dir/summary.json`.
 /// `solids` are the grains' and hydrate's volumes, `prepared` the specimen the deck
 /// started from.
@@ -159,9 +168,13 @@ pub fn triaxial(
     code_version: Option<String>,
     prepared: &Prepared,
     solids: Solids,
-    strain_rate: f64,
+    protocol: Protocol<'_>,
     wall_time_s: f64,
 ) -> Result<ReferenceSummary, ConvertError> {
+    let Protocol {
+        strain_rate,
+        dissociation,
+    } = protocol;
     let solid = solids.mineral;
     let raw = read_raw(&dir.join("reference-series.csv"))?;
     let series_path = dir.join("series.csv");
@@ -177,6 +190,11 @@ pub fn triaxial(
     let mut consolidated = None;
     let mut stage_steps = [0u64; 3];
     let mut shear_reference_set = false;
+    // (step, eps_a, eps_v, sigma_a, sigma_r, q, void ratio) of the last shear row, of
+    // the last dissociation row, and whether a dissociation row ran away.
+    let mut last_shear = None;
+    let mut last_diss: Option<[f64; 7]> = None;
+    let mut runaway = false;
     for (k, r) in raw.iter().enumerate() {
         if r.stage == Stage::Shear as u8 && !shear_reference_set {
             // The first shear row is the consolidated state: the shear's reference.
@@ -226,6 +244,15 @@ pub fn triaxial(
             f64::NAN,
         ];
         series.row(&row).map_err(werr)?;
+        let state = [r.step as f64, eps_a, eps_v, sa, sr, q, void_ratio];
+        if r.stage == Stage::Shear as u8 {
+            last_shear = Some(state);
+        } else if r.stage == Stage::Dissociate as u8 {
+            if let (Some(d), Some(s0)) = (dissociation, last_shear) {
+                runaway |= (eps_a - eps_v / 3.0) - (s0[1] - s0[2] / 3.0) > d.failure_strain;
+            }
+            last_diss = Some(state);
+        }
         let s = (r.stage as usize).min(2);
         stage_steps[s] = stage_steps[s].max(r.step);
         if r.stage == Stage::Shear as u8 && curve.eps_a.last().is_none_or(|&last| eps_a > last) {
@@ -279,6 +306,19 @@ pub fn triaxial(
         metrics,
         metrics_error,
         hydrate: solids.record.clone(),
+        dissociation: match (dissociation, last_shear, last_diss) {
+            (Some(d), Some(a), Some(b)) => Some(crate::record::summary::DissociationSummary {
+                boundary: d.boundary,
+                deviatoric: [d.deviatoric, a[5]],
+                duration: d.duration,
+                stresses: [[a[3], a[4]], [b[3], b[4]]],
+                strains: [[a[1], a[2]], [b[1], b[2]]],
+                void_ratio: [a[6], b[6]],
+                failed: runaway,
+                steps: (b[0] - a[0]) as u64,
+            }),
+            _ => None,
+        },
     };
     let path = dir.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).expect("plain data serialises");

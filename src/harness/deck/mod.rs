@@ -134,17 +134,11 @@ pub fn check_expressible(code: Code, scene: &Scene) -> Result<(), DeckError> {
 /// damping.
 fn check_common(code: Code, scene: &Scene) -> Result<(), DeckError> {
     // Hydrate first: what the scene is about, before the settings that go with it.
-    if scene.dissociation.is_some() {
+    if scene.dissociation.is_some() && code == Code::Liggghts {
         return Err(unsupported(
             code,
-            if code == Code::Liggghts {
-                "[dissociation]: LIGGGHTS has no breakable bond in its Debian build (dissociation shrinks bonded \
-                 distributed hydrate)"
-            } else {
-                "[dissociation]: the YADE deck does not shrink hydrate yet (it could: radii shrunk between steps, \
-                 the servo held at the start's stresses (CS), the walls fixed (ZS) or the cylinder fixed (K0); not \
-                 written)"
-            },
+            "[dissociation]: LIGGGHTS has no breakable bond in its Debian build (dissociation shrinks bonded \
+             distributed hydrate)",
         ));
     }
     if scene.hydrate.is_some() {
@@ -324,6 +318,29 @@ pub struct TriaxialCtx {
     /// A deck from a hydrated start point (YADE): it shears at once.
     #[serde(skip_serializing_if = "Option::is_none")]
     hydrated: Option<HydratedCtx>,
+    /// The dissociation after the shear (YADE, from a hydrated start point).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    dissociation: Option<DissociationCtx>,
+}
+
+/// The dissociation stage of a YADE deck: shear to `deviatoric`, then shrink the
+/// hydrate particles (listed in `hydrate_file`) as hydem does.
+#[derive(Serialize)]
+struct DissociationCtx {
+    /// `cs`, `zs` or `k0`.
+    boundary: &'static str,
+    /// q at which the shear stops, Pa.
+    deviatoric: f64,
+    /// Time over which the radii shrink to zero, s.
+    duration: f64,
+    /// Time watched after that, s.
+    settle: f64,
+    /// Deviatoric strain of a runaway (failure).
+    failure_strain: f64,
+    /// Steps per block: radii set at its start, a row at its end (1/200 of the stage).
+    block: u64,
+    /// 0-based indices of the hydrate particles in the particles file, one per line.
+    hydrate_file: &'static str,
 }
 
 /// The triaxial deck of `code` for a scene with a `[triaxial]` section, starting from
@@ -462,6 +479,7 @@ fn triaxial_context(
             .skin
             .unwrap_or(crate::solver::engine::DEFAULT_SKIN * r_mean),
         hydrated: None,
+        dissociation: None,
     })
 }
 
@@ -564,19 +582,43 @@ pub fn triaxial_hydrated(
         clusters: start.clusters.len(),
         servo_sums: start.servo_sums,
     });
+    let mut files = Vec::new();
+    if let Some(d) = scene.dissociation.as_ref() {
+        use crate::compile::scene::Boundary;
+        let hydrate = start.hydrate_material.as_deref();
+        let mut list = String::from("# 0-based indices of the hydrate particles in particles.txt (hydem)\n");
+        for (k, p) in start.particles.iter().enumerate() {
+            if hydrate == Some(p.material.as_str()) {
+                list += &format!("{k}\n");
+            }
+        }
+        files.push(("hydrate.txt".to_string(), list));
+        ctx.dissociation = Some(DissociationCtx {
+            boundary: match d.boundary {
+                Boundary::Cs => "cs",
+                Boundary::Zs => "zs",
+                Boundary::K0 => "k0",
+            },
+            deviatoric: d.deviatoric,
+            duration: d.duration,
+            settle: d.settle,
+            failure_strain: d.failure_strain,
+            block: crate::study::protocol::hydrate::dissociation_block(d, ctx.dt),
+            hydrate_file: "hydrate.txt",
+        });
+    }
     let context_json = serde_json::to_string_pretty(&ctx).expect("plain data serialises") + "\n";
-    Ok(Deck {
-        code,
-        files: vec![
-            (
-                crate::harness::deck::deck_file(code).into(),
-                render(code, "yade/triaxial.py.j2", YADE_TRIAXIAL, &ctx)?,
-            ),
-            ("particles.txt".into(), particles),
-            ("bonds.txt".into(), bonds),
-            ("context.json".into(), context_json),
-        ],
-    })
+    let mut all = vec![
+        (
+            crate::harness::deck::deck_file(code).into(),
+            render(code, "yade/triaxial.py.j2", YADE_TRIAXIAL, &ctx)?,
+        ),
+        ("particles.txt".into(), particles),
+        ("bonds.txt".into(), bonds),
+        ("context.json".into(), context_json),
+    ];
+    all.extend(files);
+    Ok(Deck { code, files: all })
 }
 
 /// The LIGGGHTS deck of a hydrated start point with rigid patches: `hydrated.data`

@@ -174,7 +174,10 @@ pub fn run(
             hydrate: hydrate_volume,
             record: start_record,
         },
-        rate,
+        convert::Protocol {
+            strain_rate: rate,
+            dissociation: loaded.scene.dissociation.as_ref(),
+        },
         finished.wall_time_s,
     )
     .map_err(|source| ReferenceError::Convert {

@@ -582,3 +582,48 @@ fn csl_errors() {
         Err(AnalysisError::StressRatioOutOfRange { what: "M", .. })
     ));
 }
+
+#[test]
+fn dissociation_metrics_read_the_gains_the_end_and_the_bonds_halfway() {
+    // 11 samples over 1 ms; the hydrate shrinks over 0.6 ms, so halfway is t = 0.3 ms,
+    // between the samples at 0.2 and 0.4 ms (bonds 80 and 60 of 100: 70 there).
+    let time: Vec<f64> = (0..=10).map(|i| i as f64 * 1e-4).collect();
+    let d = DissociationCurve {
+        eps_a: time.iter().map(|t| 0.01 + 20.0 * t).collect(),
+        eps_v: time.iter().map(|t| 0.002 + 5.0 * t).collect(),
+        q: time.iter().map(|t| 1e6 - 1e8 * t).collect(),
+        bonds: time.iter().map(|t| (100.0 - 1e5 * t).max(0.0)).collect(),
+        time,
+    };
+    let mut m = TestMetrics::default();
+    dissociation_metrics(&d, 6e-4, &mut m);
+    assert!(rel(m.diss_eps_a, 0.02) < 1e-12, "{}", m.diss_eps_a);
+    assert!(rel(m.diss_eps_v, 0.005) < 1e-12, "{}", m.diss_eps_v);
+    assert!(rel(m.diss_q, 0.9e6) < 1e-12, "{}", m.diss_q);
+    assert!(rel(m.diss_bonds_half, 0.7) < 1e-12, "{}", m.diss_bonds_half);
+    // The shear's metrics are not touched.
+    assert!(m.peak_q.is_nan());
+    // Without bonds: no fraction; too short or ragged: nothing.
+    let mut free = d.clone();
+    free.bonds.iter_mut().for_each(|b| *b = 0.0);
+    let mut m = TestMetrics::default();
+    dissociation_metrics(&free, 6e-4, &mut m);
+    assert!(m.diss_eps_a.is_finite() && m.diss_bonds_half.is_nan());
+    let mut short = d.clone();
+    for c in [
+        &mut short.time,
+        &mut short.eps_a,
+        &mut short.eps_v,
+        &mut short.q,
+        &mut short.bonds,
+    ] {
+        c.truncate(1);
+    }
+    let mut ragged = d.clone();
+    ragged.q.pop();
+    for bad in [short, ragged] {
+        let mut m = TestMetrics::default();
+        dissociation_metrics(&bad, 6e-4, &mut m);
+        assert!(m.diss_eps_a.is_nan() && m.diss_bonds_half.is_nan());
+    }
+}

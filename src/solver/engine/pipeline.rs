@@ -214,7 +214,8 @@ impl<L: ContactLaw> Simulation<L> {
         self.particle_sums.resize(n.div_ceil(integrate::CHUNK), 0.0);
         if !self.world.bonds.is_empty() {
             self.index_bonds();
-        } else if !self.world.clumps.is_empty() {
+        } else {
+            // Also when the last bonds went with removed particles: no stale marks.
             self.mark_suppressed();
         }
     }

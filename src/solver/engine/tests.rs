@@ -214,3 +214,52 @@ fn a_clump_striking_a_free_sphere_keeps_momentum_and_energy() {
     // The dumbbell's own contact (its two spheres touch) carried no force.
     assert_eq!(e.contact_count().0, 0, "contacts left after separation");
 }
+
+#[test]
+fn removing_every_bonded_particle_leaves_no_stale_suppression() {
+    // Cohesive bonds suspend the contact law of their pairs (marked per pair slot). When
+    // the last bonds go with their particles (a dissociation), the marks must go too:
+    // stale marks indexed the new, longer pair list (a panic once) or silenced contacts.
+    let s = boxed(300);
+    let mut e = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
+    for _ in 0..1500 {
+        e.step();
+    }
+    e.compute_forces();
+    // Bond every touching pair of the first 150 slots.
+    let pairs: Vec<[u32; 2]> = e.pairs.iter().copied().filter(|p| p[1] < 150).collect();
+    assert!(pairs.len() >= 10, "{} pairs", pairs.len());
+    let spec = crate::solver::bond::BondSpec {
+        law: crate::solver::bond::BondLaw::Cohesive,
+        kn: 1e13,
+        ks: 1e13,
+        lambda: 1.0,
+        sigma_c: 1e9,
+        tau_c: 1e9,
+    };
+    for p in &pairs {
+        e.world.bonds.push(p[0], p[1], spec);
+    }
+    e.advance();
+    e.invalidate_neighbours();
+    for _ in 0..200 {
+        e.step();
+    }
+    assert_eq!(e.world.bonds.intact_count(), pairs.len());
+    let keep: Vec<bool> = (0..e.world.particles.len()).map(|i| i >= 150).collect();
+    e.remove_particles(&keep);
+    assert!(e.world.bonds.is_empty());
+    for _ in 0..1000 {
+        e.step();
+    }
+    // Every listed pair is an ordinary contact again: none is silenced.
+    assert!(e.suppress.iter().all(|&s| !s), "stale suppression marks");
+    e.compute_forces();
+    let p = &e.world.particles;
+    let sum: V3 = p.force.iter().sum();
+    let weight: V3 = p.mass.iter().map(|m| e.world.gravity * *m).sum();
+    let walls: V3 = e.world.walls.iter().map(|w| w.force).sum();
+    let scale: f64 = p.force.iter().map(|f| f.norm()).sum::<f64>() + weight.norm();
+    assert!((sum - (weight - walls)).norm() < 1e-12 * scale);
+    assert!(!e.pairs.is_empty());
+}

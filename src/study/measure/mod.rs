@@ -613,4 +613,4 @@ pub fn interior_porosity(particles: &Particles, center: V3, radius: f64, z0: f64
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

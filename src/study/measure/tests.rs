@@ -155,7 +155,8 @@ fn coordination_of_a_tiny_contact_list() {
     assert_eq!((k.mechanical, k.rattlers), (0.0, 6));
 }
 
-fn world_with(walls: Vec<Wall>, p: Particles) -> World {
+/// A world of `walls` and particles `p`, nothing else (also for the protocol's tests).
+pub(crate) fn world_with(walls: Vec<Wall>, p: Particles) -> World {
     World {
         particles: p,
         walls,
@@ -172,7 +173,8 @@ fn world_with(walls: Vec<Wall>, p: Particles) -> World {
     }
 }
 
-fn wall(name: &str, shape: WallShape, force: V3, radial_force: f64) -> Wall {
+/// A wall at rest carrying `force` (and `radial_force`), no contacts.
+pub(crate) fn wall(name: &str, shape: WallShape, force: V3, radial_force: f64) -> Wall {
     Wall {
         name: name.into(),
         shape,

@@ -539,12 +539,16 @@ pub fn rigid_patches(w: &mut World, members: &[Vec<u32>]) -> Result<(), crate::s
 }
 
 /// Wall control during dissociation: the platen and the cylinder held at the stresses
-/// `targets` (axial, radial; Pa) or fixed, as the boundary says.
+/// `targets` (axial, radial; Pa) or fixed, as the boundary says. A servo-held wall keeps
+/// its velocity between the servo's updates (as in consolidation); a fixed one is at rest.
 pub fn dissociation_control(w: &mut World, servo: &mut Servo, boundary: Boundary, targets: [f64; 2]) {
-    w.walls[TOP].velocity = V3::zeros();
     if boundary == Boundary::Zs {
+        w.walls[TOP].velocity = V3::zeros();
         w.walls[CYLINDER].radial_velocity = 0.0;
         return;
+    }
+    if boundary == Boundary::K0 {
+        w.walls[CYLINDER].radial_velocity = 0.0;
     }
     if !servo.due(w.step) {
         return;
@@ -564,6 +568,12 @@ pub fn dissociation_control(w: &mut World, servo: &mut Servo, boundary: Boundary
 /// dissociation: linear from `full` to zero over `d.duration`.
 pub fn shrunk_radius(full: f64, elapsed: f64, d: &DissociationCfg) -> f64 {
     full * (1.0 - elapsed / d.duration).max(0.0)
+}
+
+/// Steps per block of the dissociation stage at step `dt`: the radii are set at the
+/// start of each block and a row written at its end, 200 blocks per stage.
+pub fn dissociation_block(d: &DissociationCfg, dt: f64) -> u64 {
+    (((d.duration + d.settle) / 200.0) / dt).ceil().max(1.0) as u64
 }
 
 /// True when the scene's hydrate needs the hydrate stage.

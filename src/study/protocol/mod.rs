@@ -603,4 +603,67 @@ mod tests {
         let err = wall_contact_stiffness(&bad, &t).unwrap_err().to_string();
         assert!(err.contains(".kn` = missing"), "{err}");
     }
+
+    #[test]
+    fn dissociation_walls_hold_their_servo_velocity_between_updates_or_stay_fixed() {
+        use crate::compile::scene::Boundary;
+        use crate::solver::world::WallShape;
+        use crate::study::measure::tests::wall;
+        let plane = |z: f64, nz: f64, f: f64| {
+            wall(
+                "p",
+                WallShape::Plane {
+                    point: V3::new(0.0, 0.0, z),
+                    normal: V3::new(0.0, 0.0, nz),
+                },
+                V3::new(0.0, 0.0, f),
+                0.0,
+            )
+        };
+        // sigma_a 2 MPa on a 2 mm radius, sigma_r 1 MPa on 8 mm of height; the targets
+        // 1.5 and 0.8 MPa: both walls must move outwards (positive velocities).
+        let (r, h) = (2e-3, 8e-3);
+        let fa = 2e6 * PI * r * r;
+        let cylinder = wall(
+            "c",
+            WallShape::Cylinder {
+                center: V3::zeros(),
+                axis: V3::z(),
+                radius: r,
+            },
+            V3::zeros(),
+            1e6 * 2.0 * PI * r * h,
+        );
+        let mut w = crate::study::measure::tests::world_with(
+            vec![plane(0.0, 1.0, fa), plane(h, -1.0, -fa), cylinder],
+            Default::default(),
+        );
+        for (boundary, moves) in [
+            (Boundary::Cs, [true, true]),
+            (Boundary::K0, [true, false]),
+            (Boundary::Zs, [false, false]),
+        ] {
+            let mut sv = servo(0.0, 10.0);
+            sv.interval = 2;
+            w.walls[TOP].velocity = V3::zeros();
+            w.walls[CYLINDER].radial_velocity = 0.3;
+            let mut seen = Vec::new();
+            for step in 0..4 {
+                w.step = step;
+                hydrate::dissociation_control(&mut w, &mut sv, boundary, [1.5e6, 0.8e6]);
+                seen.push([w.walls[TOP].velocity.z, w.walls[CYLINDER].radial_velocity]);
+            }
+            for (k, &m) in moves.iter().enumerate() {
+                for (step, v) in seen.iter().enumerate() {
+                    if m {
+                        // Set at the due steps (0, 2) and held at the others.
+                        assert!(v[k] > 0.0, "{boundary:?} wall {k} step {step}: {v:?}");
+                        assert_eq!(v[k], seen[step - step % 2][k], "{boundary:?} wall {k} step {step}");
+                    } else {
+                        assert_eq!(v[k], 0.0, "{boundary:?} wall {k} step {step}: not fixed");
+                    }
+                }
+            }
+        }
+    }
 }

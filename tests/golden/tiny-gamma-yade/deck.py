@@ -131,11 +131,11 @@ def real_contacts(body):
 SUMS = [0.0, 0.0]  # error sums S of the top platen (0) and the cylinder (1), Pa
 
 
-def servo_velocity(which, stress, area, contacts):
+def servo_velocity(which, stress, area, contacts, target=TARGET):
     # u = G (e + kappa S), G = alpha A / (k_contact Nc dt INTERVAL), e = sigma - target;
     # S = S + e unless |u| reaches V_MAX (anti-windup); u clamped to +-V_MAX.
     g = ALPHA * area / (K_CONTACT * max(contacts, 1) * O.dt * INTERVAL)
-    err = stress - TARGET
+    err = stress - target
     s = SUMS[which] + err
     u = g * (err + KAPPA * s)
     if abs(u) < V_MAX:
@@ -217,7 +217,7 @@ def measure():
 
 
 def start_shear(m):
-    state.update(stage=2, h0=m["h"], shear_start=O.iter)
+    state.update(stage=2, h0=m["h"], shear_start=O.iter, r0=m["r"])
     O.bodies[top].state.vel = Vector3(0, 0, -STRAIN_RATE * m["h"])  # held to the end
     set_friction(0.5)
 

@@ -82,6 +82,9 @@ pub(super) fn start_dissociation(ctx: &mut Ctx) -> Result<(), RunError> {
         dir: ctx.saver.dir.display().to_string(),
         msg: format!("dissociation: {err}"),
     })?;
+    // The walls stop: from here the boundary's control moves them (the decks do the same).
+    e.world_mut().walls[pr::TOP].velocity = V3::zeros();
+    e.world_mut().walls[pr::CYLINDER].radial_velocity = 0.0;
     e.advance();
     ctx.prog.servo.sums[0] = 0.0;
     let hm = e.world().hydrate_material;
@@ -135,7 +138,7 @@ pub(super) fn dissociate_cycle(ctx: &mut Ctx, d: &crate::compile::scene::Dissoci
             }
         }
         // A row every 1/200 of the stage (and the radii updated as often).
-        let block = ((total / 200.0) / e.world().dt).ceil().max(1.0) as u64;
+        let block = pr::hydrate::dissociation_block(d, e.world().dt);
         let servo = &mut ctx.prog.servo;
         for _ in 0..block {
             e.step_with(&mut |w| pr::hydrate::dissociation_control(w, servo, d.boundary, s.targets));
@@ -187,6 +190,7 @@ pub(super) fn dissociation_summary(
     DissociationSummary {
         boundary: d.boundary,
         deviatoric: [d.deviatoric, s.start.q],
+        duration: d.duration,
         stresses: [[s.start.sigma_a, s.start.sigma_r], [s.last.sigma_a, s.last.sigma_r]],
         strains: [[s.start.eps_a, s.start.eps_v], [s.last.eps_a, s.last.eps_v]],
         void_ratio: [s.start.void_ratio, s.last.void_ratio],
