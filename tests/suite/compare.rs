@@ -58,7 +58,7 @@ fn compare_refuses_bad_arguments_with_the_field_named() {
     )
     .unwrap();
     let bad = tmp.path().join("t.toml");
-    std::fs::write(&bad, text.replace("rel = 0.05", "rel = -0.05")).unwrap();
+    std::fs::write(&bad, text.replacen("rel = 0.05", "rel = -0.05", 1)).unwrap();
     let o = hydem(60)
         .args(["compare", "dense-1mpa-small-xc", "--tolerances"])
         .arg(&bad)
