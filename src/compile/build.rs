@@ -57,6 +57,7 @@ pub fn material_of(m: &MaterialCfg) -> Material {
 pub fn step_rule(scene: &Scene) -> StepRule {
     StepRule {
         dt: scene.simulation.dt,
+        critical: scene.simulation.critical_step,
         dt_factor: scene.simulation.dt_factor,
         damping_beta: scene.damping.normal_ratio(),
         damping_gamma: scene.damping.normal_gamma.unwrap_or(0.0),

@@ -19,6 +19,13 @@
 //! halvings: resolution 0.02), and the trials at `0.5 f*` and `0.9 f*` are reported.
 //! The leapfrog's own bound for one spring is `f = 2`; more contacts per particle
 //! lower it, which is why the scenes use `dt_factor` 0.3 to 0.5.
+//!
+//! Each row also gives the measured critical step of the prepared state
+//! ([`crate::solver::engine::Engine::measured_critical_dt`]: `1 / omega_max` of its
+//! contacts and bonds) and `f*` in units of it. For the linearised, undamped system
+//! the leapfrog's bound in those units is exactly 2, whatever the network; how close
+//! each case comes to it says how well the measured step predicts stability, and how
+//! far the analytical estimate's `f*` strays says how much it misjudges.
 
 use crate::solver::engine::Engine;
 use serde::Serialize;
@@ -66,6 +73,10 @@ pub struct Case {
     pub hydrate: usize,
     /// Inertial number of a shear by the top wall during the trials (0: none).
     pub shear_inertial_number: f64,
+    /// Bond every near pair with a hydrate particle in it once prepared (PFC
+    /// parallel bonds, `kn A = ks A = 1.54e8 N/m`, `lambda = 1`, as the paper presets;
+    /// strengths out of reach: the trials judge the integration, not breakage).
+    pub bonded: bool,
 }
 
 impl Case {
@@ -83,6 +94,7 @@ impl Case {
             grains: 300,
             hydrate: 0,
             shear_inertial_number: 0.0,
+            bonded: false,
         }
     }
 }
@@ -93,11 +105,14 @@ pub fn cases() -> Vec<Case> {
     vec![
         b("baseline", "presets' grains, 1 MPa, mu 0.5, local damping 0.7"),
         Case {
-            grains: 120,
+            grains: HYDRATE_CASE_GRAINS,
             hydrate: 600,
             diameters: [0.82e-3, 0.82e-3],
             ..b("hydrate", "kn 1.54e8 N/m, r 0.11 mm beside 0.41 mm grains")
         },
+        bonded_hydrate("bonded Sh 5%", "parallel-bonded hydrate at Sh = 5%", 0.05),
+        bonded_hydrate("bonded Sh 20%", "parallel-bonded hydrate at Sh = 20%", 0.20),
+        bonded_hydrate("bonded Sh 50%", "parallel-bonded hydrate at Sh = 50%", 0.50),
         Case {
             stress: 1e7,
             ..b("10 MPa", "confinement 10 MPa")
@@ -150,6 +165,64 @@ pub fn cases() -> Vec<Case> {
     ]
 }
 
+/// Grains of the hydrate cases (diameter 0.82 mm).
+const HYDRATE_CASE_GRAINS: usize = 120;
+
+/// A case of 120 grains and the hydrate-size particles of saturation `sh`, bonded.
+/// `sh` is the hydrate volume over the pore volume of the grains at a porosity of 0.4
+/// (the prepared packings' is close to it); the hydrate is grown with the grains, so
+/// it sits in the pores and in the force chains, a denser bond network than the
+/// paper's placement in a consolidated specimen (a harder case for the step).
+fn bonded_hydrate(name: &'static str, what: &'static str, sh: f64) -> Case {
+    let grain_d: f64 = 0.82e-3;
+    let pores = HYDRATE_CASE_GRAINS as f64 * grain_d.powi(3) * 0.4 / 0.6;
+    Case {
+        grains: HYDRATE_CASE_GRAINS,
+        hydrate: (sh * pores / 0.22e-3f64.powi(3)).round() as usize,
+        diameters: [grain_d, grain_d],
+        bonded: true,
+        ..Case::base(name, what)
+    }
+}
+
+/// Largest gap a bond of the hydrate cases spans, over the smaller radius: the
+/// prepared packings stop short of their confinement with most hydrate loose in the
+/// pores (a few bonds at zero gap), where the paper's placement moves a loose particle
+/// onto its neighbour; bonding across small gaps gives a network of comparable density.
+const BOND_GAP: f64 = 0.5;
+
+/// Bond every pair within [`BOND_GAP`] with a hydrate particle (material 1) in it (see
+/// [`Case::bonded`]); returns the bonds made.
+fn bond_hydrate(e: &mut dyn Engine) -> Result<usize, String> {
+    let w = e.world_mut();
+    let p = &w.particles;
+    let mut made = Vec::new();
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let gap = (p.pos[j] - p.pos[i]).norm() - p.radius[i] - p.radius[j];
+            if gap < BOND_GAP * p.radius[i].min(p.radius[j]) && (p.material[i] == 1 || p.material[j] == 1) {
+                made.push((i, j));
+            }
+        }
+    }
+    for &(i, j) in &made {
+        let (ra, rb) = (w.particles.radius[i], w.particles.radius[j]);
+        let k = crate::solver::bond::per_area(1.54e8, 1.0, ra, rb);
+        let spec = crate::solver::bond::BondSpec {
+            law: crate::solver::bond::BondLaw::Parallel,
+            kn: k,
+            ks: k,
+            lambda: 1.0,
+            sigma_c: 1e30,
+            tau_c: 1e30,
+        };
+        w.bonds.push(i as u32, j as u32, spec);
+    }
+    e.invalidate_neighbours();
+    e.retime().map_err(|e| e.to_string())?;
+    Ok(made.len())
+}
+
 /// What one trial did.
 #[derive(Clone, Debug, Serialize)]
 pub struct Trial {
@@ -178,6 +251,11 @@ pub struct Row {
     pub stress_reached: f64,
     /// Analytical critical time step, s.
     pub dt_crit: f64,
+    /// Measured critical step of the prepared state, s
+    /// ([`crate::solver::engine::Engine::measured_critical_dt`]).
+    pub dt_measured: f64,
+    /// Bonds of the prepared state.
+    pub bonds: usize,
     /// Largest stable factor found (`None`: unstable even at `F_LO`).
     pub f_star: Option<f64>,
     /// Whether `F_HI` itself was stable (then `f_star` is a lower bound).
@@ -400,6 +478,8 @@ fn trial(e: &mut dyn Engine, state: &[u8], factor: f64, shear_velocity: f64) -> 
 pub fn run_case(c: &Case) -> Result<Row, String> {
     let t0 = std::time::Instant::now();
     let (mut e, side, stress_reached) = prepare(c)?;
+    let bonds = if c.bonded { bond_hydrate(e.as_mut())? } else { 0 };
+    let dt_measured = e.measured_critical_dt();
     let state = e.save_state();
     let d_mean = 0.5 * (c.diameters[0] + c.diameters[1]);
     let v_shear = if c.shear_inertial_number > 0.0 {
@@ -422,6 +502,8 @@ pub fn run_case(c: &Case) -> Result<Row, String> {
         particles: e.world().particles.len(),
         stress_reached,
         dt_crit: e.critical_dt(),
+        dt_measured,
+        bonds,
         f_star: None,
         stable_at_hi: false,
         limit: None,
@@ -457,8 +539,8 @@ pub fn run_case(c: &Case) -> Result<Row, String> {
 /// The table, markdown.
 pub fn table(rows: &[Row]) -> String {
     let mut s = String::from(
-        "| case | what | particles | stress reached (Pa) | dt_crit (s) | f* | f* / 0.3 | limited by | at 0.5 f*: energy error, max overlap / r | at 0.9 f*: energy error, max overlap / r | wall (s) |\n\
-         |---|---|---:|---:|---:|---:|---:|---|---|---|---:|\n",
+        "| case | what | particles | stress reached (Pa) | dt_crit (s) | f* | f* / 0.3 | dt measured (s) | f* in measured steps | limited by | at 0.5 f*: energy error, max overlap / r | at 0.9 f*: energy error, max overlap / r | wall (s) |\n\
+         |---|---|---:|---:|---:|---:|---:|---:|---:|---|---|---|---:|\n",
     );
     let at = |t: &Option<Trial>| match t {
         Some(t) => format!(
@@ -476,9 +558,14 @@ pub fn table(rows: &[Row]) -> String {
             (None, _) => format!("< {F_LO}"),
         };
         s += &format!(
-            "| {} | {}{} | {} | {:.3e} | {:.3e} | {} | {} | {} | {} | {} | {:.1} |\n",
+            "| {} | {}{}{} | {} | {:.3e} | {:.3e} | {} | {} | {:.3e} | {} | {} | {} | {} | {:.1} |\n",
             r.case.name,
             r.case.what,
+            if r.bonds > 0 {
+                format!(" ({} bonds)", r.bonds)
+            } else {
+                String::new()
+            },
             if r.trial_strain > 0.0 {
                 format!(" ({:.1e} strain per trial)", r.trial_strain)
             } else {
@@ -489,6 +576,9 @@ pub fn table(rows: &[Row]) -> String {
             r.dt_crit,
             f,
             r.f_star.map_or("-".into(), |f| format!("{:.1}", f / PRESET_FACTOR)),
+            r.dt_measured,
+            r.f_star
+                .map_or("-".into(), |f| format!("{:.2}", f * r.dt_crit / r.dt_measured)),
             r.limit.as_deref().unwrap_or("-"),
             at(&r.at_half),
             at(&r.at_nine_tenths),

@@ -10,6 +10,7 @@ pub use hydrate::{BondCfg, BondLaw, Boundary, DissociationCfg, Habit, HydrateCfg
 
 pub use crate::solver::contact::settings::{DampingCfg, StiffnessRule};
 pub use crate::solver::engine::short_number;
+pub use crate::solver::engine::CriticalStep;
 pub use crate::solver::registry::{ContactCfg, LawName};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -354,6 +355,10 @@ pub struct SimulationCfg {
     /// Safety factor on the critical time step, (0, 1].
     #[serde(default = "default_dt_factor")]
     pub dt_factor: f64,
+    /// Which critical step `dt_factor` multiplies: `"estimate"` (per particle, the
+    /// default) or `"measured"` (the highest frequency of the contacts and bonds).
+    #[serde(default, skip_serializing_if = "CriticalStep::is_estimate")]
+    pub critical_step: CriticalStep,
     /// Steps between two rows of `series.csv`.
     #[serde(default = "default_output_interval")]
     pub output_interval: u64,

@@ -173,6 +173,7 @@ pub fn scene(
             duration,
             dt: Some(dt),
             dt_factor: 0.5,
+            critical_step: Default::default(),
             output_interval: 1000,
             gravity: [0.0; 3],
             skin: None,

@@ -130,6 +130,9 @@ impl<L: ContactLaw> Engine for Simulation<L> {
     fn critical_dt(&self) -> f64 {
         self.dt_crit
     }
+    fn measured_critical_dt(&self) -> f64 {
+        self.lanczos_critical_dt(self.damping_beta, self.damping_gamma)
+    }
     fn law_name(&self) -> &'static str {
         L::NAME
     }
@@ -217,7 +220,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
     fn retime(&mut self) -> Result<f64, Invalid> {
         // Particles of a material not used so far (hydrate) may have come.
         self.resolve_props()?;
-        self.dt_crit = self.estimate_critical_dt(self.damping_beta, self.damping_gamma);
+        self.dt_crit = self.critical_step();
         let dt = match (self.dt_factor, self.dt_fixed) {
             (Some(f), _) => f * self.dt_crit,
             (None, Some(dt)) if dt <= self.dt_crit => dt,

@@ -61,11 +61,40 @@ pub fn short_number(text: String) -> String {
         _ => text,
     }
 }
+/// Which critical time step an engine takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CriticalStep {
+    /// Per particle, `sqrt(m / k)` and `sqrt(I / k_rot)` with `k` its stiffest single
+    /// contact plus the sum of its intact bonds' stiffness; the smallest over particles.
+    #[default]
+    Estimate,
+    /// `1 / omega_max` of the state as it stands (contacts and bonds, [`stiffness`]),
+    /// capped at [`DENSE_CAP`] of the single-contact estimate without bonds (what a
+    /// dense contact network measures: contacts form between two re-measurements,
+    /// bonds do not).
+    Measured,
+}
+
+impl CriticalStep {
+    /// The default (serde's `skip_serializing_if`).
+    pub fn is_estimate(&self) -> bool {
+        *self == CriticalStep::Estimate
+    }
+}
+
+/// The measured critical step of a dense contact network over the single-contact
+/// estimate: 0.37 to 0.51 over the stability suite's packings from 1 kPa to 50 MPa
+/// (any friction, stiffness ratio, size ratio); the cap of [`CriticalStep::Measured`].
+pub const DENSE_CAP: f64 = 0.4;
+
 /// How an engine sets its time step (from a scene's `[simulation]` and `[damping]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepRule {
     /// A fixed step, s, checked against the critical step; `None`: `dt_factor` of it.
     pub dt: Option<f64>,
+    /// Which critical step.
+    pub critical: CriticalStep,
     /// Fraction of the critical step taken when `dt` is `None`.
     pub dt_factor: f64,
     /// Normal viscous damping ratio, for the critical step.
@@ -179,6 +208,10 @@ pub trait Engine: Send {
     fn unbalanced_force_ratio(&self) -> f64;
     /// The critical time step estimate, s.
     fn critical_dt(&self) -> f64;
+    /// The critical time step measured on the state as it stands, s: `1 / omega_max`
+    /// of the linearised contacts and bonds ([`stiffness`]); infinite when nothing
+    /// touches.
+    fn measured_critical_dt(&self) -> f64;
     /// The contact law's name.
     fn law_name(&self) -> &'static str;
     /// Neighbour-list rebuilds so far.
@@ -335,6 +368,7 @@ pub struct Simulation<L: ContactLaw> {
     // time-step settings of the scene, for `retime`
     dt_factor: Option<f64>,
     dt_fixed: Option<f64>,
+    critical: CriticalStep,
     damping_beta: f64,
     damping_gamma: f64,
     // energy ledger
@@ -351,7 +385,7 @@ impl<L: ContactLaw> Simulation<L> {
     pub fn new(law: L, world: World, rule: StepRule) -> Result<Self, Invalid> {
         let mut sim = Simulation::with_world(rule, law, world);
         sim.resolve_props()?;
-        sim.dt_crit = sim.estimate_critical_dt(rule.damping_beta, rule.damping_gamma);
+        sim.dt_crit = sim.critical_step();
         if !sim.dt_crit.is_finite() && rule.dt.is_none() {
             return Err(invalid(
                 "simulation.dt",
@@ -444,6 +478,7 @@ impl<L: ContactLaw> Simulation<L> {
             bond_sums: Vec::new(),
             dt_factor: rule.dt.is_none().then_some(rule.dt_factor),
             dt_fixed: rule.dt,
+            critical: rule.critical,
             damping_beta: rule.damping_beta,
             damping_gamma: rule.damping_gamma,
             dissipated: 0.0,
@@ -480,3 +515,4 @@ mod tests;
 mod api;
 mod kernels;
 mod pipeline;
+pub mod stiffness;

@@ -6,11 +6,23 @@ use super::kernels::*;
 use super::*;
 
 impl<L: ContactLaw> Simulation<L> {
+    /// The critical step of the scene's rule ([`CriticalStep`]), s.
+    pub(super) fn critical_step(&self) -> f64 {
+        let (beta, gamma) = (self.damping_beta, self.damping_gamma);
+        match self.critical {
+            CriticalStep::Estimate => self.estimate_critical_dt(beta, gamma, true),
+            CriticalStep::Measured => {
+                let cap = DENSE_CAP * self.estimate_critical_dt(beta, gamma, false);
+                self.lanczos_critical_dt(beta, gamma).min(cap)
+            }
+        }
+    }
+
     /// Critical time step, s: the smallest over particles of `sqrt(m / k)` for
     /// translation and `sqrt(I / (ks r^2))` for rotation, k the stiffest single contact
     /// the particle can make (with any material in the scene, walls included), times
     /// `sqrt(1 + beta^2) - beta` for a viscous damping ratio beta.
-    pub(super) fn estimate_critical_dt(&self, beta: f64, gamma: f64) -> f64 {
+    pub(super) fn estimate_critical_dt(&self, beta: f64, gamma: f64, with_bonds: bool) -> f64 {
         let p = &self.world.particles;
         let mats = &self.world.materials;
         // Partner bodies: the smallest and the largest particle of each material (the
@@ -33,7 +45,7 @@ impl<L: ContactLaw> Simulation<L> {
         let (mut bond_tran, mut bond_rot) = (vec![0.0; p.len()], vec![0.0; p.len()]);
         let bonds = &self.world.bonds;
         for k in 0..bonds.len() {
-            if !bonds.intact[k] {
+            if !(with_bonds && bonds.intact[k]) {
                 continue;
             }
             let (a, b) = (bonds.a[k] as usize, bonds.b[k] as usize);

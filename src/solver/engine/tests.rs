@@ -263,3 +263,50 @@ fn removing_every_bonded_particle_leaves_no_stale_suppression() {
     assert!((sum - (weight - walls)).norm() < 1e-12 * scale);
     assert!(!e.pairs.is_empty());
 }
+
+#[test]
+fn the_measured_step_follows_the_bonds_and_is_capped_for_a_sparse_state() {
+    let mut s = boxed(300);
+    s.simulation.critical_step = CriticalStep::Measured;
+    let mut e = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
+    let cap = |e: &Simulation<Linear>| DENSE_CAP * e.estimate_critical_dt(e.damping_beta, e.damping_gamma, false);
+    // Generated apart: at most the cap, the dense network's step.
+    assert!(e.dt_crit <= cap(&e) * (1.0 + 1e-12));
+    for _ in 0..1500 {
+        e.step();
+    }
+    e.compute_forces();
+    let pairs: Vec<[u32; 2]> = e.pairs.iter().copied().filter(|p| p[1] < 150).collect();
+    let spec = crate::solver::bond::BondSpec {
+        law: crate::solver::bond::BondLaw::Parallel,
+        kn: 1e15,
+        ks: 1e15,
+        lambda: 1.0,
+        sigma_c: 1e30,
+        tau_c: 1e30,
+    };
+    for p in &pairs {
+        e.world.bonds.push(p[0], p[1], spec);
+    }
+    e.advance();
+    e.invalidate_neighbours();
+    let dt = e.retime().unwrap();
+    // The bonds (stiffer than any contact) set the step, below the cap, and the engine
+    // takes dt_factor of it.
+    let measured = e.measured_critical_dt();
+    assert!(measured < 0.5 * cap(&e), "{measured} against the cap {}", cap(&e));
+    assert_eq!(e.dt_crit, measured);
+    assert_eq!(dt, s.simulation.dt_factor * measured);
+    // Within a factor of the per-particle estimate with the bonds summed.
+    let estimate = e.estimate_critical_dt(e.damping_beta, e.damping_gamma, true);
+    assert!(
+        (0.3..3.0).contains(&(measured / estimate)),
+        "{measured} against {estimate}"
+    );
+    // The bonded box runs at that step without a guard tripping.
+    for _ in 0..2000 {
+        e.step();
+    }
+    e.compute_forces();
+    assert!(crate::solver::guard::check(&e, &crate::solver::guard::GuardCfg::default()).is_ok());
+}

@@ -12,7 +12,7 @@
 //! the machine (`MemAvailable` of /proc/meminfo) or its steps exceed [`MAX_STEPS`].
 
 use crate::compile::scene::{Habit, LoadedScene, Scene};
-use crate::solver::engine::Engine;
+use crate::solver::engine::{CriticalStep, Engine, DENSE_CAP};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -304,7 +304,8 @@ pub fn steps(est: &mut Estimate, scene: &Scene, e: &dyn Engine) {
 
 /// The time step once the hydrate is in (an estimate; the run computes it from the
 /// placed particles): the grains' step scaled by sqrt(m k) of the lightest hydrate
-/// particle against the lightest grain, with its stiffest contact and two bonds.
+/// particle against the lightest grain, with its stiffest contact and two bonds (with
+/// [`CriticalStep::Measured`], each against its cap).
 fn hydrate_dt(scene: &Scene, h: &crate::compile::scene::HydrateCfg, e: &dyn Engine) -> f64 {
     let dt = e.world().dt;
     let p = &e.world().particles;
@@ -331,9 +332,15 @@ fn hydrate_dt(scene: &Scene, h: &crate::compile::scene::HydrateCfg, e: &dyn Engi
     let m_h = rho_h * 4.0 / 3.0 * PI * rh.powi(3);
     let spec = crate::study::protocol::hydrate::bond_spec(h, rh, rh);
     let (k_bond, _) = crate::solver::bond::stiffness(&spec, rh, rh, rh);
-    let k_h = series(kh, kh).max(series(kh, kg)) + 2.0 * k_bond;
+    let k_contact = series(kh, kh).max(series(kh, kg));
     let k_g = series(kg, kg);
-    let ratio = ((m_h / k_h) / (m_grain / k_g)).sqrt();
+    let of = |k: f64| ((m_h / k) / (m_grain / k_g)).sqrt();
+    let ratio = match scene.simulation.critical_step {
+        CriticalStep::Estimate => of(k_contact + 2.0 * k_bond),
+        // The grains' step is the cap (a dense network); the hydrate's the bonded
+        // estimate (what the stability suite measures on bonded hydrate) or its own cap.
+        CriticalStep::Measured => (of(k_contact + 2.0 * k_bond) / DENSE_CAP).min(of(k_contact)),
+    };
     if ratio.is_finite() && ratio > 0.0 {
         dt * ratio.min(1.0)
     } else {
