@@ -144,6 +144,11 @@ pub(super) enum Command {
         /// List the cases and exit.
         #[arg(long)]
         list: bool,
+        /// Estimate, before running, each case's steps and wall time and the whole
+        /// matrix's on `--jobs` workers here and in core-hours (the Slurm array); writes
+        /// estimate.md and estimate.json into the output directory, runs nothing.
+        #[arg(long, conflicts_with_all = ["list", "emit_slurm"])]
+        estimate: bool,
         /// Instead of running: write a Slurm job array of the cases (manifest.json,
         /// scenes/, cases.txt, paper.sbatch) into this directory.
         #[arg(long)]

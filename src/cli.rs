@@ -33,6 +33,7 @@ pub(super) fn paper(
     jobs: usize,
     only: &str,
     list: bool,
+    estimate: bool,
     emit_slurm: Option<PathBuf>,
     hydem_bin: Option<String>,
     reading: Option<&str>,
@@ -128,6 +129,19 @@ pub(super) fn paper(
     } else {
         jobs.min(256)
     };
+    if estimate {
+        // The matrix runs each case on one thread: the rate of one thread.
+        let rate = hydem::study::run::with_threads(1, hydem::study::run::estimate::measure_rate)?
+            .ok_or_else(|| anyhow::anyhow!("the rate probe did not run"))?;
+        let m = paper::estimate::matrix(&cases, rate, jobs)?;
+        let md = paper::estimate::markdown(&m);
+        std::fs::create_dir_all(out)?;
+        std::fs::write(out.join("estimate.md"), &md)?;
+        std::fs::write(out.join("estimate.json"), serde_json::to_string_pretty(&m)? + "\n")?;
+        print!("{md}");
+        println!("written: {}", out.join("estimate.md").display());
+        return Ok(ExitCode::SUCCESS);
+    }
     let t0 = std::time::Instant::now();
     let log = |l: &str| eprintln!("hydem: {l}");
     // One matrix run per directory at a time.

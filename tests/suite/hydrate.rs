@@ -140,13 +140,15 @@ fn distributed_hydrate_raises_peak_strength() {
         let v1 = std::f64::consts::PI / 6.0 * 0.22e-3f64.powi(3);
         let count = h["particles"].as_u64().unwrap() as f64;
         assert!((count - target * pore / v1).abs() <= 0.5, "Sh {sh}%: {count} particles");
-        // The growth pushes the grains apart (the specimen expands at sigma'o), so the
-        // saturation of the final pore volume is lower (measured 0.05, 0.19, 0.33).
+        // At Sh = 20% the growth pushes the grains apart (the specimen expands at
+        // sigma'o), so the saturation of the final pore volume is lower (measured 0.19;
+        // 0.33 at 50%). At 5% it barely pushes, and the consolidated specimen creeps:
+        // the pore volume changed by -0.12% to +0.08% over seeds 1-4 with either step
+        // rule (0.3 x the estimate, 0.7 x the measured step; seed 3 of the first is
+        // -0.11%), so there the saturation reached only stays within 0.5% of the target.
         let reached = h["saturation_reached"].as_f64().unwrap();
-        assert!(
-            reached > 0.0 && reached <= target * 1.001,
-            "Sh {sh}%: reached {reached}"
-        );
+        let bound = if *sh >= 20 { target } else { target * 1.005 };
+        assert!(reached > 0.0 && reached <= bound, "Sh {sh}%: reached {reached}");
         // The mineral void ratio counts hydrate as void: e = (Vv + Vh) / Vm above the
         // plain void ratio of the bulk.
         let e = r.stage(2, "void_ratio")[0];

@@ -15,6 +15,7 @@
 //! [`CHECKPOINT_EVERY`] steps) when that checkpoint is of the same scene.
 
 pub mod calibrate;
+pub mod estimate;
 pub mod figures;
 pub mod publish;
 pub mod report;

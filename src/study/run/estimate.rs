@@ -284,6 +284,11 @@ pub fn steps(est: &mut Estimate, scene: &Scene, e: &dyn Engine) {
             n_shear = n + est.hydrate_particles;
             stages.push(stage("hydrate: growth", h.growth_steps, false, n_shear));
             stages.push(stage("hydrate: relaxation", h.relax_steps, true, n_shear));
+        } else if h.habit == Habit::Patchy && h.saturation > 0.0 && h.patches == crate::compile::scene::Patches::Bonded
+        {
+            let dth = patchy_dt(scene, h, e);
+            est.dt_hydrate = Some(dth);
+            dt_shear = dth;
         }
     }
     // The grains' mean diameter from the size range (the run uses the drawn sizes).
@@ -348,31 +353,50 @@ fn hydrate_dt(scene: &Scene, h: &crate::compile::scene::HydrateCfg, e: &dyn Engi
     }
 }
 
-/// Particle-steps per second of the step loop on this machine, in the current thread
-/// pool: a simple cubic lattice of 1,000 touching grains (coordination 6, as a dense
-/// packing), linear law, stepped for about 0.15 s of wall time.
-pub fn measure_rate() -> Option<f64> {
-    let side = 10usize;
-    let r = 0.36e-3;
-    let mut text = String::from(
-        "[simulation]\nduration = 1.0\ndt_factor = 0.3\noutput_interval = 1000000\n[damping]\nlocal = 0.7\n\
-         [[materials]]\nname = \"g\"\nkn = 1e7\nfriction = 0.5\n",
-    );
-    for i in 0..side {
-        for j in 0..side {
-            for k in 0..side {
-                let a = 2.0 * r * (1.0 - 1e-4);
-                text += &format!(
-                    "[[particles]]\nposition = [{:e}, {:e}, {:e}]\nradius = {r:e}\nmaterial = \"g\"\n",
-                    i as f64 * a,
-                    j as f64 * a,
-                    k as f64 * a
-                );
-            }
-        }
+/// Bonds of a grain inside a patch, for [`patchy_dt`]: the clusters grow through
+/// neighbours in contact (coordination 4-5 in the loose specimens).
+const PATCH_BONDS: f64 = 4.0;
+
+/// The time step once the patches are bonded (an estimate): the grains' step scaled by
+/// sqrt(k) of the lightest grain's contact against the same with [`PATCH_BONDS`]
+/// bonds (with [`CriticalStep::Measured`], the bonded step against the cap).
+fn patchy_dt(scene: &Scene, h: &crate::compile::scene::HydrateCfg, e: &dyn Engine) -> f64 {
+    let dt = e.world().dt;
+    let p = &e.world().particles;
+    let Some(t) = &scene.triaxial else { return dt };
+    let Some(kg) = scene
+        .material(&t.material)
+        .and_then(|m| m.kn.map(|k| k.max(m.ks.unwrap_or(k))))
+    else {
+        return dt;
+    };
+    let k_contact = match scene.contact.stiffness_rule {
+        crate::compile::scene::StiffnessRule::Ball => 0.5 * kg,
+        crate::compile::scene::StiffnessRule::Contact => kg,
+    };
+    let r = p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+    let spec = crate::study::protocol::hydrate::bond_spec(h, r, r);
+    let (k_bond, _) = crate::solver::bond::stiffness(&spec, r, r, r);
+    let mut ratio = (k_contact / (k_contact + PATCH_BONDS * k_bond)).sqrt();
+    if scene.simulation.critical_step == CriticalStep::Measured {
+        ratio /= DENSE_CAP;
     }
-    let scene = crate::compile::scene::parse(&text, "rate probe").ok()?;
-    let mut e = crate::compile::build::build_engine(&scene, std::path::Path::new(".")).ok()?;
+    if ratio.is_finite() && ratio > 0.0 {
+        dt * ratio.min(1.0)
+    } else {
+        dt
+    }
+}
+
+/// Particle-steps per second of the step loop on this machine, in the current thread
+/// pool: a simple cubic lattice of 1,000 grains overlapping by 1e-3 of their diameter,
+/// held by six walls that overlap the outer layer as much (2.7 contacts per grain and
+/// 0.6 wall contacts, as a dense packing's 2.5 and 0.4), linear law, stepped for about
+/// 0.15 s of wall time. Without the walls the lattice flies apart within the probe and
+/// measures a gas of free particles, 2.5-4x faster than a packing (the first version
+/// did); confined, it is within 5% of `hydem-bench`'s 1,000-grain packing, run by run.
+pub fn measure_rate() -> Option<f64> {
+    let mut e = rate_probe()?;
     for _ in 0..10 {
         e.step();
     }
@@ -388,6 +412,50 @@ pub fn measure_rate() -> Option<f64> {
         batch = (batch * 2).min(200);
     }
     Some(n * steps as f64 / t0.elapsed().as_secs_f64())
+}
+
+/// The engine of [`measure_rate`].
+fn rate_probe() -> Option<Box<dyn Engine>> {
+    let side = 10usize;
+    let r = 0.36e-3;
+    let a = 2.0 * r * (1.0 - 1e-3);
+    let mut text = String::from(
+        "[simulation]\nduration = 1.0\ndt_factor = 0.3\noutput_interval = 1000000\n[damping]\nlocal = 0.7\n\
+         [[materials]]\nname = \"g\"\nkn = 1e7\nfriction = 0.5\n",
+    );
+    let (lo, hi) = (-0.5 * a, (side as f64 - 0.5) * a);
+    for k in 0..3 {
+        for (at, sign) in [(lo, 1.0), (hi, -1.0)] {
+            let (mut point, mut normal) = ([0.0; 3], [0.0; 3]);
+            point[k] = at;
+            normal[k] = sign;
+            text += &format!(
+                "[[walls]]\ntype = \"plane\"\nname = \"w{k}{}\"\npoint = [{:e}, {:e}, {:e}]\n\
+                 normal = [{}, {}, {}]\nmaterial = \"g\"\n",
+                if sign > 0.0 { "lo" } else { "hi" },
+                point[0],
+                point[1],
+                point[2],
+                normal[0],
+                normal[1],
+                normal[2]
+            );
+        }
+    }
+    for i in 0..side {
+        for j in 0..side {
+            for k in 0..side {
+                text += &format!(
+                    "[[particles]]\nposition = [{:e}, {:e}, {:e}]\nradius = {r:e}\nmaterial = \"g\"\n",
+                    i as f64 * a,
+                    j as f64 * a,
+                    k as f64 * a
+                );
+            }
+        }
+    }
+    let scene = crate::compile::scene::parse(&text, "rate probe").ok()?;
+    crate::compile::build::build_engine(&scene, std::path::Path::new(".")).ok()
 }
 
 #[cfg(test)]
@@ -431,6 +499,18 @@ mod tests {
         assert!(est.stages.iter().any(|s| s.stage == "hydrate: growth"));
         let (fixed, all) = est.steps();
         assert!(fixed > 0 && all > fixed);
+    }
+
+    #[test]
+    fn the_rate_probe_stays_a_dense_packing() {
+        // Every lattice contact and wall contact holds over far more steps than a probe
+        // takes (a free lattice flew apart and measured a gas).
+        let mut e = rate_probe().unwrap();
+        for _ in 0..3000 {
+            e.step();
+        }
+        e.compute_forces();
+        assert_eq!(e.contact_count(), (2700, 600));
     }
 
     #[test]
