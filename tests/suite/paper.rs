@@ -288,3 +288,44 @@ fn the_paper_presets_are_the_literal_presets_under_the_chosen_reading() {
         "{list}"
     );
 }
+
+#[test]
+fn the_estimate_prices_the_cases_and_runs_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("est");
+    let o = hydem(120)
+        .args([
+            "paper",
+            "--estimate",
+            "--scale",
+            "small",
+            "--only",
+            "dist-loose-1mpa",
+            "-j",
+            "2",
+            "-o",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(dir.join("estimate.md")).unwrap();
+    for id in ["dist-loose-1mpa-sh00-small", "dist-loose-1mpa-sh20-small", "core-hours"] {
+        assert!(md.contains(id), "{id} missing from:\n{md}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("estimate.json")).unwrap()).unwrap();
+    let runs = json["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 4, "{json}");
+    let work = |id: &str| {
+        runs.iter().find(|r| r["id"] == id).unwrap()["work"][0]
+            .as_f64()
+            .unwrap()
+    };
+    // More hydrate, more work.
+    assert!(work("dist-loose-1mpa-sh00-small") < work("dist-loose-1mpa-sh05-small"));
+    assert!(work("dist-loose-1mpa-sh05-small") < work("dist-loose-1mpa-sh50-small"));
+    assert!(json["core_hours"][0].as_f64().unwrap() > 0.0);
+    // Nothing ran: no manifest, no runs.
+    assert!(!dir.join("manifest.json").exists() && !dir.join("runs").exists());
+}
