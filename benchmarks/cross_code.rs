@@ -37,7 +37,8 @@ struct Args {
     /// Codes: rust, liggghts, yade.
     #[arg(long, value_delimiter = ',', default_value = "rust,liggghts,yade")]
     codes: Vec<String>,
-    /// Work directory (decks, outputs, results.json).
+    /// Work directory: each invocation writes into a new `<UTC time>/` below it (decks,
+    /// outputs, results.json).
     #[arg(short, long, default_value = "target/crosscode")]
     out: PathBuf,
 }
@@ -126,7 +127,13 @@ fn loop_seconds(code: Code, log: &Path) -> Result<f64> {
 
 fn main() -> Result<()> {
     let args = Args::parse();
-    std::fs::create_dir_all(&args.out)?;
+    // Each invocation in a directory of its own (UTC time), each run in its own below it:
+    // a finished run is never overwritten, this invocation's or an earlier one's.
+    let out = args.out.join(hydem::record::clock::now_utc().replace(':', ""));
+    if out.exists() {
+        bail!("{} exists: another benchmark started this second", out.display());
+    }
+    std::fs::create_dir_all(&out)?;
     let cache = Path::new(env!("CARGO_MANIFEST_DIR")).join("target").join("bench-cache");
     let mut samples: Vec<Sample> = Vec::new();
     for &n in &args.particles_list {
@@ -172,7 +179,7 @@ fn main() -> Result<()> {
         }
         for rep in 0..args.repeats {
             for (code, procs) in &runs {
-                let dir = args.out.join(format!("N{n}-{code}-{procs}"));
+                let dir = out.join(format!("N{n}-{code}-{procs}-r{rep}"));
                 std::fs::create_dir_all(&dir)?;
                 let log = dir.join("run.log");
                 let rate = match code.as_str() {
@@ -274,9 +281,6 @@ fn main() -> Result<()> {
             b.peak_rss_kb as f64 / 1024.0
         );
     }
-    std::fs::write(
-        args.out.join("results.json"),
-        serde_json::to_string_pretty(&samples)? + "\n",
-    )?;
+    std::fs::write(out.join("results.json"), serde_json::to_string_pretty(&samples)? + "\n")?;
     Ok(())
 }

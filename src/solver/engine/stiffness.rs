@@ -20,12 +20,13 @@
 
 use super::*;
 
-/// Lanczos iterations: the largest eigenvalue converges first; 80 steps suffice
-/// on a network of 72 degrees of freedom (the tests check it against a dense solve).
+/// Lanczos iterations: the largest eigenvalue converges first. The tests check the
+/// result against a dense solve (72 degrees of freedom) and against 400 steps on a
+/// settled, partly bonded box of 400 grains (2,400 degrees of freedom).
 const LANCZOS_STEPS: usize = 80;
 
 /// One linear spring of the system (B `None`: a wall).
-struct Spring {
+pub(super) struct Spring {
     a: usize,
     b: Option<usize>,
     n: V3,
@@ -44,6 +45,17 @@ impl<L: ContactLaw> Simulation<L> {
     /// ratio plus that of the mass-proportional dashpot). Infinite when nothing is
     /// connected.
     pub(super) fn lanczos_critical_dt(&self, beta: f64, gamma: f64) -> f64 {
+        let lambda = self.largest_frequency_squared(LANCZOS_STEPS);
+        if lambda.is_nan() || lambda <= 0.0 {
+            return f64::INFINITY;
+        }
+        let omega = lambda.sqrt();
+        let b = beta + 0.5 * gamma / omega;
+        ((1.0 + b * b).sqrt() - b) / omega
+    }
+
+    /// `omega_max^2` of the state by `steps` Lanczos steps, 1/s^2.
+    pub(super) fn largest_frequency_squared(&self, steps: usize) -> f64 {
         let springs = self.springs();
         let p = &self.world.particles;
         let n = p.len();
@@ -59,17 +71,11 @@ impl<L: ContactLaw> Simulation<L> {
                 scale[6 * i + 3 + d] = 1.0 / p.inertia[i].sqrt();
             }
         }
-        let lambda = largest_eigenvalue(&springs, &scale);
-        if lambda.is_nan() || lambda <= 0.0 {
-            return f64::INFINITY;
-        }
-        let omega = lambda.sqrt();
-        let b = beta + 0.5 * gamma / omega;
-        ((1.0 + b * b).sqrt() - b) / omega
+        largest_eigenvalue(&springs, &scale, steps)
     }
 
     /// Every spring of the current state (see the module).
-    fn springs(&self) -> Vec<Spring> {
+    pub(super) fn springs(&self) -> Vec<Spring> {
         let w = &self.world;
         let p = &w.particles;
         let mats = &w.materials;
@@ -223,7 +229,7 @@ fn apply(springs: &[Spring], scale: &[f64], x: &[f64], z: &mut [f64], y: &mut [f
 
 /// Largest eigenvalue of `S K S` by Lanczos (no reorthogonalisation: the extreme
 /// Ritz value converges all the same), from a fixed start vector.
-fn largest_eigenvalue(springs: &[Spring], scale: &[f64]) -> f64 {
+fn largest_eigenvalue(springs: &[Spring], scale: &[f64], steps: usize) -> f64 {
     let dim = scale.len();
     if springs.is_empty() || dim == 0 {
         return 0.0;
@@ -243,7 +249,7 @@ fn largest_eigenvalue(springs: &[Spring], scale: &[f64]) -> f64 {
     let (mut z, mut w) = (vec![0.0; dim], vec![0.0; dim]);
     let (mut alpha, mut beta) = (Vec::new(), Vec::new());
     let mut b_prev = 0.0;
-    for _ in 0..LANCZOS_STEPS.min(dim) {
+    for _ in 0..steps.min(dim) {
         apply(springs, scale, &q, &mut z, &mut w);
         let a = dot(&w, &q);
         for k in 0..dim {
@@ -338,7 +344,7 @@ mod tests {
         }];
         let mut scale = vec![1.0 / m.sqrt(); 3];
         scale.extend([1.0 / (0.4 * m * r * r).sqrt(); 3]);
-        let got = largest_eigenvalue(&springs, &scale);
+        let got = largest_eigenvalue(&springs, &scale, LANCZOS_STEPS);
         let want = (kn / m).max(3.5 * ks / m);
         assert!((got / want - 1.0).abs() < 1e-9, "{got} against {want}");
     }
@@ -363,7 +369,7 @@ mod tests {
             scale.extend([1.0 / m.sqrt(); 3]);
             scale.extend([1.0; 3]);
         }
-        let got = largest_eigenvalue(&springs, &scale);
+        let got = largest_eigenvalue(&springs, &scale, LANCZOS_STEPS);
         assert!((got / (2.0 * k / m) - 1.0).abs() < 1e-9, "{got}");
     }
 
@@ -444,7 +450,7 @@ mod tests {
             .any(|(r, c)| (dense[r][c] - dense[c][r]).abs() > 1e-9 * (1.0 + dense[r][c].abs()));
         assert!(!asymmetric, "not symmetric");
         let want = jacobi_max(dense);
-        let got = largest_eigenvalue(&springs, &scale);
+        let got = largest_eigenvalue(&springs, &scale, LANCZOS_STEPS);
         assert!((got / want - 1.0).abs() < 1e-6, "{got} against {want}");
     }
 }

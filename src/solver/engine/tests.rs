@@ -310,3 +310,27 @@ fn the_measured_step_follows_the_bonds_and_is_capped_for_a_sparse_state() {
     e.compute_forces();
     assert!(crate::solver::guard::check(&e, &crate::solver::guard::GuardCfg::default()).is_ok());
 }
+
+#[test]
+fn eighty_lanczos_steps_match_four_hundred_on_a_settled_bonded_box() {
+    let mut e = crate::compile::build::simulation::<Linear>(&boxed(400), Path::new(".")).unwrap();
+    for _ in 0..2000 {
+        e.step();
+    }
+    e.compute_forces();
+    let pairs: Vec<[u32; 2]> = e.pairs.iter().copied().filter(|p| p[1] < 200).collect();
+    let spec = crate::solver::bond::BondSpec {
+        law: crate::solver::bond::BondLaw::Parallel,
+        kn: 3e14,
+        ks: 3e14,
+        lambda: 1.0,
+        sigma_c: 1e30,
+        tau_c: 1e30,
+    };
+    for p in &pairs {
+        e.world.bonds.push(p[0], p[1], spec);
+    }
+    let (a, b) = (e.largest_frequency_squared(80), e.largest_frequency_squared(400));
+    assert!(b >= a * (1.0 - 1e-9), "{a} {b}");
+    assert!((a / b - 1.0).abs() < 1e-3, "80 steps {a}, 400 steps {b}");
+}
