@@ -14,7 +14,9 @@
 //! its children).
 //!
 //! Usage: `cargo run --release --bin hydem-crosscode -- [--particles-list 1000,5000,20000]
-//! [--steps 2000] [--repeats 2] [--codes rust,liggghts,yade] [-o DIR]`.
+//! [--steps 2000] [--repeats 2] [--codes rust,liggghts,yade] [-o DIR]`. It prints the date,
+//! the CPU and the core count above the table (the README's table carries them) and
+//! writes both into `DIR/<UTC time>/results.json`.
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
@@ -260,6 +262,25 @@ fn main() -> Result<()> {
             None => best.push(s.clone()),
         }
     }
+    // What the README's table needs beside the figures: when, where, what ran.
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let meta = format!(
+        "{}; {cpu}, {cores} cores available; hydem {}; {} steps per run, best of {} alternating runs",
+        hydem::record::clock::now_utc(),
+        env!("CARGO_PKG_VERSION"),
+        args.steps,
+        args.repeats
+    );
+    println!("{meta}\n");
     println!("| grains | code | threads / procs | particle-steps/s (best of {}) | / LIGGGHTS serial | / own 1 | peak RSS (MB) |", args.repeats);
     println!("|---:|---|---:|---:|---:|---:|---:|");
     for b in &best {
@@ -281,6 +302,7 @@ fn main() -> Result<()> {
             b.peak_rss_kb as f64 / 1024.0
         );
     }
-    std::fs::write(out.join("results.json"), serde_json::to_string_pretty(&samples)? + "\n")?;
+    let results = serde_json::json!({ "meta": meta, "samples": samples });
+    std::fs::write(out.join("results.json"), serde_json::to_string_pretty(&results)? + "\n")?;
     Ok(())
 }
