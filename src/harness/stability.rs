@@ -291,25 +291,7 @@ fn scene_text(c: &Case, side: f64, particles: &[(crate::V3, f64, bool)]) -> Stri
         c.wall_k
     );
     let h = 0.5 * side;
-    for k in 0..3 {
-        for sign in [-1.0, 1.0] {
-            let mut point = [0.0; 3];
-            point[k] = sign * h;
-            let mut normal = [0.0; 3];
-            normal[k] = -sign;
-            s += &format!(
-                "[[walls]]\ntype = \"plane\"\nname = \"{}{}\"\npoint = [{:e}, {:e}, {:e}]\nnormal = [{}, {}, {}]\nmaterial = \"wall\"\n",
-                ["x", "y", "z"][k],
-                if sign < 0.0 { "min" } else { "max" },
-                point[0],
-                point[1],
-                point[2],
-                normal[0],
-                normal[1],
-                normal[2]
-            );
-        }
-    }
+    s += &crate::compile::scene::box_walls_toml(-h, h, "wall");
     for (x, r, hydrate) in particles {
         s += &format!(
             "[[particles]]\nposition = [{:e}, {:e}, {:e}]\nradius = {:e}\nmaterial = \"{}\"\n",

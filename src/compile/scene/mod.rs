@@ -504,6 +504,25 @@ pub struct LoadedScene {
     pub source: Option<PathBuf>,
 }
 
+/// The six plane walls of the cube `[lo, hi]^3` (m), normals inward, as scene TOML:
+/// `[[walls]]` tables named `xmin`, `xmax`, ..., `zmax`, of `material`.
+pub fn box_walls_toml(lo: f64, hi: f64, material: &str) -> String {
+    let mut s = String::new();
+    for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
+        for (at, inward, end) in [(lo, 1.0, "min"), (hi, -1.0, "max")] {
+            let (mut point, mut normal) = ([0.0; 3], [0.0; 3]);
+            point[k] = at;
+            normal[k] = inward;
+            s += &format!(
+                "[[walls]]\ntype = \"plane\"\nname = \"{axis}{end}\"\npoint = [{:e}, {:e}, {:e}]\n\
+                 normal = [{}, {}, {}]\nmaterial = \"{material}\"\n",
+                point[0], point[1], point[2], normal[0], normal[1], normal[2]
+            );
+        }
+    }
+    s
+}
+
 /// Parse a scene from TOML text; `origin` names the source in errors.
 pub fn parse(text: &str, origin: &str) -> Result<Scene, SceneError> {
     let table = toml::from_str::<toml::Table>(text).ok();

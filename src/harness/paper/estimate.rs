@@ -119,17 +119,6 @@ pub fn schedule(durations: &[f64], workers: usize) -> f64 {
     free.into_iter().fold(0.0, f64::max)
 }
 
-/// A duration in s, m or h.
-fn span(s: f64) -> String {
-    if s < 120.0 {
-        format!("{s:.0} s")
-    } else if s < 7200.0 {
-        format!("{:.0} min", s / 60.0)
-    } else {
-        format!("{:.1} h", s / 3600.0)
-    }
-}
-
 /// The estimate as markdown: one row per case, then the totals.
 pub fn markdown(m: &MatrixEstimate) -> String {
     let mut s = format!(
@@ -148,8 +137,8 @@ pub fn markdown(m: &MatrixEstimate) -> String {
             r.dt[1],
             r.steps[0] as f64,
             r.steps[1] as f64,
-            span(r.work[0] / m.rate),
-            span(r.work[1] / m.rate),
+            estimate::duration(r.work[0] / m.rate),
+            estimate::duration(r.work[1] / m.rate),
             r.memory_bytes as f64 / 1e6
         );
     }
@@ -158,8 +147,8 @@ pub fn markdown(m: &MatrixEstimate) -> String {
          The lower figure counts the stages of fixed length, the upper every stage that ends on a criterion at its \
          limit.\n",
         m.runs.len(),
-        span(m.wall_s[0]),
-        span(m.wall_s[1]),
+        estimate::duration(m.wall_s[0]),
+        estimate::duration(m.wall_s[1]),
         m.jobs,
         m.core_hours[0],
         m.core_hours[1]

@@ -6,6 +6,18 @@ use super::kernels::*;
 use super::*;
 
 impl<L: ContactLaw> Simulation<L> {
+    /// Particle `i` as a contact partner. A clump member's contacts take the clump's
+    /// mass (their dashpots damp the body).
+    pub(super) fn body(&self, i: usize) -> Body<'_, L::Props> {
+        let (w, p) = (&self.world, &self.world.particles);
+        Body {
+            material: &w.materials[p.material[i] as usize],
+            props: &self.props[p.material[i] as usize],
+            radius: p.radius[i],
+            mass: w.clumps.of(i).map_or(p.mass[i], |c| w.clumps.mass[c]),
+        }
+    }
+
     /// The critical step of the scene's rule ([`CriticalStep`]), s.
     pub(super) fn critical_step(&self) -> f64 {
         let (beta, gamma) = (self.damping_beta, self.damping_gamma);
@@ -120,17 +132,9 @@ impl<L: ContactLaw> Simulation<L> {
         }
         let mats = &w.materials;
         let props = &self.props;
-        // A clump member's contacts take the clump's mass (their dashpots damp the body).
-        let clumps = &w.clumps;
-        let body = |i: usize| Body {
-            material: &mats[p.material[i] as usize],
-            props: &props[p.material[i] as usize],
-            radius: p.radius[i],
-            mass: clumps.of(i).map_or(p.mass[i], |c| clumps.mass[c]),
-        };
         self.pair_params = pairs
             .par_iter()
-            .map(|&[i, j]| self.law.params(&body(i as usize), &body(j as usize)))
+            .map(|&[i, j]| self.law.params(&self.body(i as usize), &self.body(j as usize)))
             .collect();
         self.pair_hist = hist;
         self.pairs = pairs;
@@ -164,7 +168,7 @@ impl<L: ContactLaw> Simulation<L> {
                     radius: f64::INFINITY,
                     mass: f64::INFINITY,
                 };
-                self.law.params(&body(i as usize), &wall_body)
+                self.law.params(&self.body(i as usize), &wall_body)
             })
             .collect();
         self.wall_hist = whist;

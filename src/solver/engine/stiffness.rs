@@ -26,7 +26,7 @@ use super::*;
 const LANCZOS_STEPS: usize = 80;
 
 /// One linear spring of the system (B `None`: a wall).
-pub(super) struct Spring {
+struct Spring {
     a: usize,
     b: Option<usize>,
     n: V3,
@@ -75,17 +75,11 @@ impl<L: ContactLaw> Simulation<L> {
     }
 
     /// Every spring of the current state (see the module).
-    pub(super) fn springs(&self) -> Vec<Spring> {
+    fn springs(&self) -> Vec<Spring> {
         let w = &self.world;
         let p = &w.particles;
         let mats = &w.materials;
         let props = &self.props;
-        let body = |i: usize| Body {
-            material: &mats[p.material[i] as usize],
-            props: &props[p.material[i] as usize],
-            radius: p.radius[i],
-            mass: w.clumps.of(i).map_or(p.mass[i], |c| w.clumps.mass[c]),
-        };
         let mut out = Vec::new();
         // Intact bonds; a cohesive bond replaces its pair's contact.
         let mut replaced: Vec<[u32; 2]> = Vec::new();
@@ -136,7 +130,7 @@ impl<L: ContactLaw> Simulation<L> {
             };
             let s = self
                 .law
-                .stiffness_bound(&self.law.params(&body(i), &body(j)), t.overlap);
+                .stiffness_bound(&self.law.params(&self.body(i), &self.body(j)), t.overlap);
             out.push(Spring {
                 a: i,
                 b: Some(j),
@@ -166,7 +160,7 @@ impl<L: ContactLaw> Simulation<L> {
                 let Some(t) = touch else { continue };
                 let s = self
                     .law
-                    .stiffness_bound(&self.law.params(&body(i), &wall_body), t.overlap);
+                    .stiffness_bound(&self.law.params(&self.body(i), &wall_body), t.overlap);
                 out.push(Spring {
                     a: i,
                     b: None,

@@ -264,6 +264,28 @@ fn removing_every_bonded_particle_leaves_no_stale_suppression() {
     assert!(!e.pairs.is_empty());
 }
 
+/// Step `steps`, then bond every listed pair of the first `below` slots with unbreakable
+/// parallel bonds of stiffness `k` per area (Pa/m).
+fn settle_and_bond(e: &mut Simulation<Linear>, steps: usize, below: u32, k: f64) {
+    for _ in 0..steps {
+        e.step();
+    }
+    e.compute_forces();
+    let pairs: Vec<[u32; 2]> = e.pairs.iter().copied().filter(|p| p[1] < below).collect();
+    assert!(pairs.len() >= 10, "{} pairs", pairs.len());
+    let spec = crate::solver::bond::BondSpec {
+        law: crate::solver::bond::BondLaw::Parallel,
+        kn: k,
+        ks: k,
+        lambda: 1.0,
+        sigma_c: 1e30,
+        tau_c: 1e30,
+    };
+    for p in &pairs {
+        e.world.bonds.push(p[0], p[1], spec);
+    }
+}
+
 #[test]
 fn the_measured_step_follows_the_bonds_and_is_capped_for_a_sparse_state() {
     let mut s = boxed(300);
@@ -272,22 +294,7 @@ fn the_measured_step_follows_the_bonds_and_is_capped_for_a_sparse_state() {
     let cap = |e: &Simulation<Linear>| DENSE_CAP * e.estimate_critical_dt(e.damping_beta, e.damping_gamma, false);
     // Generated apart: at most the cap, the dense network's step.
     assert!(e.dt_crit <= cap(&e) * (1.0 + 1e-12));
-    for _ in 0..1500 {
-        e.step();
-    }
-    e.compute_forces();
-    let pairs: Vec<[u32; 2]> = e.pairs.iter().copied().filter(|p| p[1] < 150).collect();
-    let spec = crate::solver::bond::BondSpec {
-        law: crate::solver::bond::BondLaw::Parallel,
-        kn: 1e15,
-        ks: 1e15,
-        lambda: 1.0,
-        sigma_c: 1e30,
-        tau_c: 1e30,
-    };
-    for p in &pairs {
-        e.world.bonds.push(p[0], p[1], spec);
-    }
+    settle_and_bond(&mut e, 1500, 150, 1e15);
     e.advance();
     e.invalidate_neighbours();
     let dt = e.retime().unwrap();
@@ -314,22 +321,7 @@ fn the_measured_step_follows_the_bonds_and_is_capped_for_a_sparse_state() {
 #[test]
 fn eighty_lanczos_steps_match_four_hundred_on_a_settled_bonded_box() {
     let mut e = crate::compile::build::simulation::<Linear>(&boxed(400), Path::new(".")).unwrap();
-    for _ in 0..2000 {
-        e.step();
-    }
-    e.compute_forces();
-    let pairs: Vec<[u32; 2]> = e.pairs.iter().copied().filter(|p| p[1] < 200).collect();
-    let spec = crate::solver::bond::BondSpec {
-        law: crate::solver::bond::BondLaw::Parallel,
-        kn: 3e14,
-        ks: 3e14,
-        lambda: 1.0,
-        sigma_c: 1e30,
-        tau_c: 1e30,
-    };
-    for p in &pairs {
-        e.world.bonds.push(p[0], p[1], spec);
-    }
+    settle_and_bond(&mut e, 2000, 200, 3e14);
     let (a, b) = (e.largest_frequency_squared(80), e.largest_frequency_squared(400));
     assert!(b >= a * (1.0 - 1e-9), "{a} {b}");
     assert!((a / b - 1.0).abs() < 1e-3, "80 steps {a}, 400 steps {b}");

@@ -180,7 +180,8 @@ fn bytes(b: u64) -> String {
     }
 }
 
-fn duration(s: f64) -> String {
+/// A duration in s, min or h, for people.
+pub fn duration(s: f64) -> String {
     if s < 120.0 {
         format!("{s:.1} s")
     } else if s < 7200.0 {
@@ -423,25 +424,7 @@ fn rate_probe() -> Option<Box<dyn Engine>> {
         "[simulation]\nduration = 1.0\ndt_factor = 0.3\noutput_interval = 1000000\n[damping]\nlocal = 0.7\n\
          [[materials]]\nname = \"g\"\nkn = 1e7\nfriction = 0.5\n",
     );
-    let (lo, hi) = (-0.5 * a, (side as f64 - 0.5) * a);
-    for k in 0..3 {
-        for (at, sign) in [(lo, 1.0), (hi, -1.0)] {
-            let (mut point, mut normal) = ([0.0; 3], [0.0; 3]);
-            point[k] = at;
-            normal[k] = sign;
-            text += &format!(
-                "[[walls]]\ntype = \"plane\"\nname = \"w{k}{}\"\npoint = [{:e}, {:e}, {:e}]\n\
-                 normal = [{}, {}, {}]\nmaterial = \"g\"\n",
-                if sign > 0.0 { "lo" } else { "hi" },
-                point[0],
-                point[1],
-                point[2],
-                normal[0],
-                normal[1],
-                normal[2]
-            );
-        }
-    }
+    text += &crate::compile::scene::box_walls_toml(-0.5 * a, (side as f64 - 0.5) * a, "g");
     for i in 0..side {
         for j in 0..side {
             for k in 0..side {
