@@ -148,7 +148,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
             + self.pair_params.capacity() * size_of::<L::Params>()
             + self.pair_hist.capacity() * size_of::<L::History>()
             + self.pair_out.capacity() * size_of::<PairSlot>()
-            + (self.adj.capacity() + self.adj_start.capacity()) * 4
+            + (self.first_start.capacity() + self.second_start.capacity() + self.second.capacity()) * 4
             + self.wall_pairs.capacity() * size_of::<(u16, u32)>()
             + self.wall_params.capacity() * size_of::<L::Params>()
             + self.wall_hist.capacity() * size_of::<L::History>()

@@ -10,8 +10,9 @@ pub(super) struct Slots<'a> {
     pub(super) badj_start: &'a [u32],
     pub(super) badj: &'a [u32],
     pub(super) bond_out: &'a [crate::solver::bond::BondOut],
-    pub(super) adj_start: &'a [u32],
-    pub(super) adj: &'a [u32],
+    pub(super) first_start: &'a [u32],
+    pub(super) second_start: &'a [u32],
+    pub(super) second: &'a [u32],
     pub(super) pair_out: &'a [PairSlot],
     pub(super) wadj_start: &'a [u32],
     pub(super) wadj: &'a [u32],
@@ -25,15 +26,16 @@ impl Slots<'_> {
     pub(super) fn net(&self, i: usize, mass: f64) -> (V3, V3) {
         let mut f = self.gravity * mass;
         let mut t = V3::zeros();
-        for &e in &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize] {
-            let s = &self.pair_out[(e & !J_FLAG) as usize];
-            if e & J_FLAG == 0 {
-                f += s.f;
-                t += s.ti;
-            } else {
-                f -= s.f;
-                t += s.tj;
-            }
+        // In slot order a particle is the second of its pairs before it is the first of
+        // any, (k, i) < (i, j) for k < i: so this is slot order, without a branch.
+        for &e in &self.second[self.second_start[i] as usize..self.second_start[i + 1] as usize] {
+            let s = &self.pair_out[e as usize];
+            f -= s.f;
+            t += s.tj;
+        }
+        for s in &self.pair_out[self.first_start[i] as usize..self.first_start[i + 1] as usize] {
+            f += s.f;
+            t += s.ti;
         }
         for &e in &self.wadj[self.wadj_start[i] as usize..self.wadj_start[i + 1] as usize] {
             let s = &self.wall_out[e as usize];

@@ -332,9 +332,10 @@ pub struct Simulation<L: ContactLaw> {
     pair_params: Vec<L::Params>,
     pair_hist: Vec<L::History>,
     pair_out: Vec<PairSlot>,
-    // per particle: the pair slots it belongs to (high bit set when it is the j side)
-    adj_start: Vec<u32>,
-    adj: Vec<u32>,
+    // per particle: its pair slots as the first (a range) and as the second (CSR)
+    first_start: Vec<u32>,
+    second_start: Vec<u32>,
+    second: Vec<u32>,
     // particle-wall candidates, sorted by (wall, particle)
     wall_pairs: Vec<(u16, u32)>,
     wall_params: Vec<L::Params>,
@@ -349,7 +350,7 @@ pub struct Simulation<L: ContactLaw> {
     needs_rebuild: bool,
     forces_gathered: bool,
     rebuilds: u64,
-    // per-particle wall slots (CSR), like `adj` for pairs
+    // per-particle wall slots (CSR)
     wadj_start: Vec<u32>,
     wadj: Vec<u32>,
     // one value per parallel chunk, summed in order (determinism)
@@ -451,8 +452,9 @@ impl<L: ContactLaw> Simulation<L> {
             pair_params: Vec::new(),
             pair_hist: Vec::new(),
             pair_out: Vec::new(),
-            adj_start: Vec::new(),
-            adj: Vec::new(),
+            first_start: Vec::new(),
+            second_start: Vec::new(),
+            second: Vec::new(),
             wall_pairs: Vec::new(),
             wall_params: Vec::new(),
             wall_hist: Vec::new(),

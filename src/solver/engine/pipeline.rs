@@ -191,23 +191,25 @@ impl<L: ContactLaw> Simulation<L> {
         self.pair_out.resize(self.pairs.len(), PairSlot::default());
         self.wall_out.clear();
         self.wall_out.resize(self.wall_pairs.len(), WallSlot::default());
-        // Adjacency in slot order, so each particle sums its contacts in a fixed order.
-        self.adj_start.clear();
-        self.adj_start.resize(n + 1, 0);
+        // Per particle, in slot order: the slots where it is the second (an index) and
+        // those where it is the first (a range: the pairs are sorted by the first).
+        self.first_start.clear();
+        self.first_start.resize(n + 1, 0);
+        self.second_start.clear();
+        self.second_start.resize(n + 1, 0);
         for &[i, j] in &self.pairs {
-            self.adj_start[i as usize + 1] += 1;
-            self.adj_start[j as usize + 1] += 1;
+            self.first_start[i as usize + 1] += 1;
+            self.second_start[j as usize + 1] += 1;
         }
         for i in 0..n {
-            self.adj_start[i + 1] += self.adj_start[i];
+            self.first_start[i + 1] += self.first_start[i];
+            self.second_start[i + 1] += self.second_start[i];
         }
-        self.adj.clear();
-        self.adj.resize(2 * self.pairs.len(), 0);
-        let mut fill: Vec<u32> = self.adj_start[..n].to_vec();
-        for (slot, &[i, j]) in self.pairs.iter().enumerate() {
-            self.adj[fill[i as usize] as usize] = slot as u32;
-            fill[i as usize] += 1;
-            self.adj[fill[j as usize] as usize] = slot as u32 | J_FLAG;
+        self.second.clear();
+        self.second.resize(self.pairs.len(), 0);
+        let mut fill: Vec<u32> = self.second_start[..n].to_vec();
+        for (slot, &[_, j]) in self.pairs.iter().enumerate() {
+            self.second[fill[j as usize] as usize] = slot as u32;
             fill[j as usize] += 1;
         }
         self.wadj_start.clear();
@@ -443,8 +445,9 @@ impl<L: ContactLaw> Simulation<L> {
             badj_start: &self.badj_start,
             badj: &self.badj,
             bond_out: &self.bond_out,
-            adj_start: &self.adj_start,
-            adj: &self.adj,
+            first_start: &self.first_start,
+            second_start: &self.second_start,
+            second: &self.second,
             pair_out: &self.pair_out,
             wadj_start: &self.wadj_start,
             wadj: &self.wadj,
@@ -470,8 +473,9 @@ impl<L: ContactLaw> Simulation<L> {
             badj_start: &self.badj_start,
             badj: &self.badj,
             bond_out: &self.bond_out,
-            adj_start: &self.adj_start,
-            adj: &self.adj,
+            first_start: &self.first_start,
+            second_start: &self.second_start,
+            second: &self.second,
             pair_out: &self.pair_out,
             wadj_start: &self.wadj_start,
             wadj: &self.wadj,
