@@ -4,7 +4,8 @@
 //! to LIGGGHTS serial and the peak resident memory of each process.
 //!
 //! The packings are those of `hydem-bench` (cached under `target/bench-cache/`; made by
-//! running `hydem-bench --particles N` when absent). Every code runs them undamped
+//! running `hydem-bench --particles N` when absent: the 80,000-grain one, the size of
+//! the full hydrate specimens, takes several minutes the first time). Every code runs them undamped
 //! (LIGGGHTS has no Cundall local damping; the same work everywhere) with linear
 //! constant-stiffness contacts (ball rule, 5e6 N/m between grains), mu = 0.5 and the
 //! six walls at their final positions. hydem runs as `hydem run SCENE` (its
@@ -13,7 +14,7 @@
 //! warm-up steps). Peak memory: VmHWM of the process, polled (for mpirun, summed over
 //! its children).
 //!
-//! Usage: `cargo run --release --bin hydem-crosscode -- [--particles-list 1000,5000,20000]
+//! Usage: `cargo run --release --bin hydem-crosscode -- [--particles-list 1000,5000,20000,80000]
 //! [--steps 2000] [--repeats 2] [--codes rust,liggghts,yade] [-o DIR]`. It prints the date,
 //! the CPU and the core count above the table (the README's table carries them) and
 //! writes both into `DIR/<UTC time>/results.json`.
@@ -28,7 +29,7 @@ use std::time::{Duration, Instant};
 #[derive(Parser)]
 struct Args {
     /// Packing sizes (grains).
-    #[arg(long, value_delimiter = ',', default_value = "1000,5000,20000")]
+    #[arg(long, value_delimiter = ',', default_value = "1000,5000,20000,80000")]
     particles_list: Vec<usize>,
     /// Steps per measured run.
     #[arg(long, default_value_t = 2000)]
