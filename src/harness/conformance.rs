@@ -14,9 +14,6 @@
 //! 6. Analytical impact: two equal spheres meeting head on separate after the
 //!    law's analytical contact duration with restitution 1; with damping, restitution
 //!    below 1.
-//! 7. Lanes (laws with [`ContactLaw::LANES`]): four random loading paths at once, with
-//!    lanes switched off and twists the lanes leave out, give bitwise the scalar
-//!    forces, dissipation and histories, and a declined group writes nothing.
 
 use crate::compile::scene::{DampingCfg, MaterialCfg};
 use crate::solver::contact::{Body, ContactGeom, ContactLaw, LawConfig};
@@ -326,11 +323,6 @@ pub fn check<L: ContactLaw>(spec: &Spec) -> Report {
         }
     });
 
-    // 7. The lanes against the scalar law.
-    if L::LANES {
-        report.push("lanes equal the scalar law", lanes_equal_scalar::<L>(&spec.material));
-    }
-
     // 4 and 6 use the engine: two spheres through a whole impact.
     for (name, damping, expect_elastic) in [
         ("impact (undamped)", DampingCfg::default(), true),
@@ -346,111 +338,6 @@ pub fn check<L: ContactLaw>(spec: &Spec) -> Report {
         report.push(name, impact::<L>(spec, damping, expect_elastic));
     }
     report
-}
-
-/// Check 7 under several law options: dashpots on both sides, tension clipped or not,
-/// the spring rotated or projected.
-fn lanes_equal_scalar<L: ContactLaw>(material: &MaterialCfg) -> Result<(), String> {
-    use crate::solver::contact::lanes::{ContactGeom4, V3x4, LANES};
-    use crate::solver::contact::ShearRotation;
-    let mat = crate::compile::build::material_of(material);
-    let configs = [
-        (DampingCfg::default(), ShearRotation::Rotate),
-        (
-            DampingCfg {
-                normal_ratio: Some(0.3),
-                shear_ratio: Some(0.2),
-                no_tension: false,
-                ..DampingCfg::default()
-            },
-            ShearRotation::Rotate,
-        ),
-        (
-            DampingCfg {
-                normal_ratio: Some(0.05),
-                ..DampingCfg::default()
-            },
-            ShearRotation::Project,
-        ),
-    ];
-    let mut rng = Rng::new(77);
-    let (mut compared, mut declined) = (0usize, 0usize);
-    for (damping, rotation) in configs {
-        let law = L::new(&LawConfig {
-            damping,
-            shear_rotation: rotation,
-            ..LawConfig::default()
-        });
-        let props = law.props(&mat, false).map_err(|(f, v, a)| format!("{f} = {v}: {a}"))?;
-        let body = Body {
-            material: &mat,
-            props: &props,
-            radius: R,
-            mass: mass(),
-        };
-        let params = [law.params(&body, &body); LANES];
-        let paths: Vec<Vec<ContactGeom>> = (0..LANES).map(|_| random_path(&mut rng, 1500)).collect();
-        let groups: Vec<[ContactGeom; LANES]> = (0..1500).map(|step| std::array::from_fn(|l| paths[l][step])).collect();
-        let mut h = [L::History::default(); LANES];
-        for (step, &group) in groups.iter().enumerate() {
-            let mut g = group;
-            // Now and then a twist above what the lanes take, in one lane.
-            if rng.range(0.0, 1.0) < 0.02 {
-                let l = step % LANES;
-                g[l].omega_a = g[l].normal * 1e4;
-            }
-            let live: [bool; LANES] = std::array::from_fn(|_| rng.range(0.0, 1.0) < 0.85);
-            let g4 = ContactGeom4 {
-                normal: V3x4::gather(|l| g[l].normal),
-                overlap: std::array::from_fn(|l| g[l].overlap),
-                vrel: V3x4::gather(|l| g[l].vrel),
-                omega_a: V3x4::gather(|l| g[l].omega_a),
-                omega_b: V3x4::gather(|l| g[l].omega_b),
-            };
-            let mut h4 = h;
-            let lanes = law.force_x4(&params, &g4, &mut h4, &live, DT);
-            if lanes.is_none() {
-                declined += 1;
-                if h4 != h {
-                    return Err(format!("step {step}: a declined group changed a history"));
-                }
-            }
-            for l in 0..LANES {
-                if !live[l] {
-                    if h4[l] != h[l] {
-                        return Err(format!("step {step}: lane {l} is off but its history changed"));
-                    }
-                    continue;
-                }
-                let c = law.force(&params[l], &g[l], &mut h[l], DT);
-                let Some(c4) = &lanes else { continue };
-                compared += 1;
-                let same = |a: V3, b: V3| (0..3).all(|k| a[k].to_bits() == b[k].to_bits());
-                if !same(c.force, c4.force.lane(l))
-                    || !same(c.moment, c4.moment.lane(l))
-                    || c.dissipated.to_bits() != c4.dissipated[l].to_bits()
-                    || h[l] != h4[l]
-                {
-                    return Err(format!(
-                        "step {step}, lane {l}: lanes give force {:?}, dissipated {:e}, history {:?}; \
-                         the scalar law {:?}, {:e}, {:?}",
-                        c4.force.lane(l),
-                        c4.dissipated[l],
-                        h4[l],
-                        c.force,
-                        c.dissipated,
-                        h[l]
-                    ));
-                }
-            }
-        }
-    }
-    if declined == 0 || compared < 10_000 {
-        return Err(format!(
-            "the paths did not test both sides: {compared} lanes compared, {declined} groups declined"
-        ));
-    }
-    Ok(())
 }
 
 fn impact<L: ContactLaw>(spec: &Spec, damping: DampingCfg, expect_elastic: bool) -> Result<(), String> {
@@ -574,60 +461,6 @@ mod tests {
         c.shear_rotation = ShearRotation::Project;
         Linear::new(&c)
     }, p => p);
-
-    /// Linear law whose lanes forget the shear dashpot.
-    struct LanesWithoutShearDashpot(Linear);
-    delegate!(LanesWithoutShearDashpot, cfg => Linear::new(cfg), p => p);
-    impl LanesWithoutShearDashpot {
-        fn lanes_law(&self) -> Linear {
-            let mut cfg = LawConfig::default();
-            cfg.damping.normal_ratio = Some(0.3);
-            Linear::new(&cfg)
-        }
-    }
-
-    #[test]
-    fn suite_catches_lanes_that_differ_from_the_scalar_law() {
-        // The same delegate, but with lanes from a law without the shear dashpot.
-        struct Broken(LanesWithoutShearDashpot);
-        impl ContactLaw for Broken {
-            type Props = LinearProps;
-            type Params = LinearParams;
-            type History = LinearHistory;
-            const NAME: &'static str = "broken";
-            const MATERIAL_FIELDS: &'static [&'static str] = Linear::MATERIAL_FIELDS;
-            const LANES: bool = true;
-            fn new(cfg: &LawConfig) -> Self {
-                Broken(LanesWithoutShearDashpot::new(cfg))
-            }
-            fn props(&self, m: &Material, w: bool) -> Result<LinearProps, (&'static str, f64, &'static str)> {
-                self.0.props(m, w)
-            }
-            fn params(&self, a: &Body<LinearProps>, b: &Body<LinearProps>) -> LinearParams {
-                self.0.params(a, b)
-            }
-            fn force(&self, p: &LinearParams, g: &ContactGeom, h: &mut LinearHistory, dt: f64) -> ContactForce {
-                self.0.force(p, g, h, dt)
-            }
-            fn force_x4(
-                &self,
-                p: &[LinearParams],
-                g: &crate::solver::contact::lanes::ContactGeom4,
-                h: &mut [LinearHistory],
-                live: &[bool; 4],
-                dt: f64,
-            ) -> Option<crate::solver::contact::lanes::ContactForce4> {
-                self.0.lanes_law().force_x4(p, g, h, live, dt)
-            }
-            fn elastic_energy(&self, p: &LinearParams, d: f64, h: &LinearHistory) -> f64 {
-                self.0.elastic_energy(p, d, h)
-            }
-            fn stiffness_bound(&self, p: &LinearParams, d: f64) -> Stiffness {
-                self.0.stiffness_bound(p, d)
-            }
-        }
-        assert_eq!(failed(&check::<Broken>(&spec())), vec!["lanes equal the scalar law"]);
-    }
 
     fn failed(r: &Report) -> Vec<&'static str> {
         r.results.iter().filter(|(_, e)| e.is_some()).map(|(n, _)| *n).collect()

@@ -14,10 +14,8 @@
 //! - Dashpots: `c = 2 beta sqrt(m* k)`, beta the damping ratio of the scene, or
 //!   `c = gamma m*` (damping per unit effective mass, as LIGGGHTS and YADE ViscElMat).
 
-use super::lanes::{lanes, ContactForce4, ContactGeom4, V3x4, LANES};
 use super::{
-    rotate_tangential, rotate_tangential_x4, Body, ContactForce, ContactGeom, ContactLaw, LawConfig, Material,
-    ShearRotation, Stiffness,
+    rotate_tangential, Body, ContactForce, ContactGeom, ContactLaw, LawConfig, Material, ShearRotation, Stiffness,
 };
 use crate::solver::contact::settings::StiffnessRule;
 use crate::V3;
@@ -168,71 +166,6 @@ impl ContactLaw for Linear {
             moment: V3::zeros(),
             dissipated,
         }
-    }
-
-    const LANES: bool = true;
-
-    /// [`Linear::force`] of four contacts, operation for operation, with the slip and
-    /// dashpot branches as selects.
-    #[inline(always)]
-    fn force_x4(
-        &self,
-        p: &[LinearParams],
-        g: &ContactGeom4,
-        h: &mut [LinearHistory],
-        live: &[bool; LANES],
-        dt: f64,
-    ) -> Option<ContactForce4> {
-        let (p, h) = (&p[..LANES], &mut h[..LANES]);
-        let n = &g.normal;
-        let vn = g.vrel.dot(n);
-        let vt = g.vrel.sub(&n.scale(&vn));
-        let f_el = lanes(|l| p[l].kn * g.overlap[l]);
-        let fn_tot = lanes(|l| {
-            let f = f_el[l] + p[l].cn * vn[l];
-            if self.no_tension && f < 0.0 {
-                0.0
-            } else {
-                f
-            }
-        });
-        let stored = V3x4::gather(|l| h[l].fs);
-        let rotated = rotate_tangential_x4(&stored, g, self.rotation, dt, live)?;
-        let fs = rotated.sub(&vt.scale(&lanes(|l| p[l].ks * dt)));
-        let limit = lanes(|l| p[l].mu * f_el[l]);
-        let fs2 = fs.norm_squared();
-        let slip = lanes(|l| fs2[l] > limit[l] * limit[l]);
-        let mag = lanes(|l| fs2[l].sqrt());
-        let slipped = fs.scale(&lanes(|l| limit[l] / mag[l]));
-        let fs = V3x4::select(&slip, &slipped, &fs);
-        let dash = lanes(|l| !slip[l] && p[l].cs > 0.0);
-        let damped = fs.sub(&vt.scale(&lanes(|l| p[l].cs)));
-        let ft = V3x4::select(&dash, &damped, &fs);
-        let vt2 = vt.norm_squared();
-        let dissipated = lanes(|l| {
-            let d = (fn_tot[l] - f_el[l]) * vn[l] * dt;
-            if slip[l] {
-                if p[l].ks > 0.0 {
-                    d + limit[l] * (mag[l] - limit[l]) / p[l].ks
-                } else {
-                    d
-                }
-            } else if dash[l] {
-                d + p[l].cs * vt2[l] * dt
-            } else {
-                d
-            }
-        });
-        for l in 0..LANES {
-            if live[l] {
-                h[l].fs = fs.lane(l);
-            }
-        }
-        Some(ContactForce4 {
-            force: ft.sub(&n.scale(&fn_tot)),
-            moment: V3x4::default(),
-            dissipated,
-        })
     }
 
     fn elastic_energy(&self, p: &LinearParams, overlap: f64, h: &LinearHistory) -> f64 {

@@ -10,7 +10,6 @@
 
 pub mod geom;
 pub mod hertz;
-pub mod lanes;
 pub mod linear;
 pub mod rolling;
 pub mod settings;
@@ -210,26 +209,6 @@ pub trait ContactLaw: Send + Sync + Sized + 'static {
     /// `g.overlap > 0`; the engine resets the history to `Default` on separation.
     fn force(&self, p: &Self::Params, g: &ContactGeom, h: &mut Self::History, dt: f64) -> ContactForce;
 
-    /// Whether [`ContactLaw::force_x4`] computes four contacts at once (the engine then
-    /// takes its pairs four by four).
-    const LANES: bool = false;
-
-    /// Four contacts at once (`p`, `h`: four each): for every lane with `live[l]`,
-    /// bitwise what [`ContactLaw::force`] gives and does to its history; the other lanes
-    /// are left alone. `None` when a live lane needs a branch the lanes leave out:
-    /// nothing is written then, and the caller calls `force` lane by lane.
-    #[inline(always)]
-    fn force_x4(
-        &self,
-        _p: &[Self::Params],
-        _g: &lanes::ContactGeom4,
-        _h: &mut [Self::History],
-        _live: &[bool; lanes::LANES],
-        _dt: f64,
-    ) -> Option<lanes::ContactForce4> {
-        None
-    }
-
     /// Elastic energy stored in the contact, J.
     fn elastic_energy(&self, p: &Self::Params, overlap: f64, h: &Self::History) -> f64;
 
@@ -295,49 +274,6 @@ pub fn rotate_tangential(v: V3, g: &ContactGeom, mode: ShearRotation, dt: f64) -
         return V3::zeros();
     }
     t * scale
-}
-
-/// [`rotate_tangential`] of four contacts, for the lanes with `live[l]`: `None` when one
-/// of them takes a branch of the series the lanes leave out (a tilt of the plane above
-/// 1e-2 rad or a twist above 1e-5 rad in the step).
-#[inline(always)]
-pub fn rotate_tangential_x4(
-    v: &lanes::V3x4,
-    g: &lanes::ContactGeom4,
-    mode: ShearRotation,
-    dt: f64,
-    live: &[bool; lanes::LANES],
-) -> Option<lanes::V3x4> {
-    use lanes::{lanes, V3x4};
-    let n = &g.normal;
-    let mag2 = v.norm_squared();
-    let out_of_plane = n.dot(v);
-    let t = v.sub(&n.scale(&out_of_plane));
-    let zero = lanes(|l| mag2[l] == 0.0);
-    if mode == ShearRotation::Project {
-        return Some(V3x4::select(&zero, v, &t));
-    }
-    let p2 = lanes(|l| out_of_plane[l] * out_of_plane[l]);
-    let spin = g.omega_a.add(&g.omega_b).dot(n);
-    let angle = lanes(|l| 0.5 * spin[l] * dt);
-    for l in 0..lanes::LANES {
-        if live[l] && !zero[l] && !(p2[l] < 1e-4 * mag2[l] && angle[l].abs() < 1e-5) {
-            return None;
-        }
-    }
-    let scale = lanes(|l| {
-        let eps = p2[l] / mag2[l];
-        if p2[l] < f64::EPSILON * mag2[l] {
-            1.0
-        } else {
-            1.0 + eps * (0.5 + 0.375 * eps)
-        }
-    });
-    let (s, c) = (angle, lanes(|l| 1.0 - 0.5 * angle[l] * angle[l]));
-    let twisted = t.scale(&c).add(&n.cross(&t).scale(&s));
-    let t = V3x4::select(&lanes(|l| angle[l] != 0.0), &twisted, &t).scale(&scale);
-    let t = V3x4::select(&zero, v, &t);
-    Some(t)
 }
 
 /// Damping ratio from a coefficient of restitution for a linear spring-dashpot

@@ -2,7 +2,6 @@
 //! read-only view of the contact slots that the gather uses.
 
 use super::*;
-use crate::solver::contact::lanes::{lanes, ContactGeom4, V3x4, LANES};
 
 /// Read-only view of the contact slots for gathering per particle.
 pub(super) struct Slots<'a> {
@@ -72,6 +71,7 @@ pub(super) fn pair_kernel<L: ContactLaw>(
     sums: &mut [f64],
     suppress: &[bool],
 ) {
+    let (pos, vel, omega, radius) = (&p.pos, &p.vel, &p.omega, &p.radius);
     pairs
         .par_chunks(CHUNK)
         .zip(params.par_chunks(CHUNK))
@@ -80,159 +80,41 @@ pub(super) fn pair_kernel<L: ContactLaw>(
         .zip(sums.par_iter_mut())
         .enumerate()
         .for_each(|(c, ((((pairs, params), hist), out), diss))| {
-            let suppress = if suppress.is_empty() {
-                &[][..]
-            } else {
-                &suppress[c * CHUNK..c * CHUNK + pairs.len()]
-            };
             let mut d = 0.0;
-            let mut k = 0;
-            while k < pairs.len() {
-                // Four at a time where the law has lanes and no bond suspends a pair of
-                // the group; one at a time otherwise and where the lanes decline.
-                let r = k..(k + LANES).min(pairs.len());
-                let grouped = L::LANES
-                    && r.len() == LANES
-                    && !suppress.get(r.clone()).is_some_and(|s| s.contains(&true))
-                    && pair_lanes(
-                        law,
-                        dt,
-                        p,
-                        &pairs[r.clone()],
-                        &params[r.clone()],
-                        &mut hist[r.clone()],
-                        &mut out[r.clone()],
-                        &mut d,
-                    );
-                if !grouped {
-                    let end = if L::LANES { r.end } else { k + 1 };
-                    for k in k..end {
-                        if suppress.get(k) == Some(&true) {
-                            // An intact cohesive bond is this pair's interaction.
-                            hist[k] = L::History::default();
-                            out[k] = PairSlot::default();
-                        } else {
-                            out[k] = pair_one(law, dt, p, pairs[k], &params[k], &mut hist[k], &mut d);
-                        }
-                    }
-                    k = end;
-                } else {
-                    k = r.end;
+            for k in 0..pairs.len() {
+                if !suppress.is_empty() && suppress[c * CHUNK + k] {
+                    // An intact cohesive bond is this pair's interaction.
+                    hist[k] = L::History::default();
+                    out[k] = PairSlot::default();
+                    continue;
                 }
+                let [i, j] = pairs[k];
+                let (i, j) = (i as usize, j as usize);
+                let Some(t) = geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j]) else {
+                    hist[k] = L::History::default();
+                    out[k] = PairSlot::default();
+                    continue;
+                };
+                let ca = t.normal * t.arm_a;
+                let cb = -t.normal * t.arm_b;
+                let g = ContactGeom {
+                    normal: t.normal,
+                    overlap: t.overlap,
+                    vrel: (vel[i] + omega[i].cross(&ca)) - (vel[j] + omega[j].cross(&cb)),
+                    omega_a: omega[i],
+                    omega_b: omega[j],
+                };
+                let c = law.force(&params[k], &g, &mut hist[k], dt);
+                d += c.dissipated;
+                let (mut ti, mut tj) = (ca.cross(&c.force), cb.cross(&(-c.force)));
+                if L::MOMENTS {
+                    ti += c.moment;
+                    tj -= c.moment;
+                }
+                out[k] = PairSlot { f: c.force, ti, tj };
             }
             *diss = d;
         });
-}
-
-/// One pair's slot; adds its dissipation to `d`. Resets the history when the spheres
-/// do not touch.
-#[inline(always)]
-fn pair_one<L: ContactLaw>(
-    law: &L,
-    dt: f64,
-    p: &Particles,
-    [i, j]: [u32; 2],
-    params: &L::Params,
-    hist: &mut L::History,
-    d: &mut f64,
-) -> PairSlot {
-    let (pos, vel, omega, radius) = (&p.pos, &p.vel, &p.omega, &p.radius);
-    let (i, j) = (i as usize, j as usize);
-    let Some(t) = geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j]) else {
-        *hist = L::History::default();
-        return PairSlot::default();
-    };
-    let ca = t.normal * t.arm_a;
-    let cb = -t.normal * t.arm_b;
-    let g = ContactGeom {
-        normal: t.normal,
-        overlap: t.overlap,
-        vrel: (vel[i] + omega[i].cross(&ca)) - (vel[j] + omega[j].cross(&cb)),
-        omega_a: omega[i],
-        omega_b: omega[j],
-    };
-    let c = law.force(params, &g, hist, dt);
-    *d += c.dissipated;
-    let (mut ti, mut tj) = (ca.cross(&c.force), cb.cross(&(-c.force)));
-    if L::MOMENTS {
-        ti += c.moment;
-        tj -= c.moment;
-    }
-    PairSlot { f: c.force, ti, tj }
-}
-
-/// Four consecutive pairs by [`ContactLaw::force_x4`], bitwise what the scalar loop of
-/// [`pair_kernel`] gives them, into `out`; adds their dissipation to `d` in pair order.
-/// False when the law declines (nothing written: the caller takes the scalar loop).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn pair_lanes<L: ContactLaw>(
-    law: &L,
-    dt: f64,
-    p: &Particles,
-    pairs: &[[u32; 2]],
-    params: &[L::Params],
-    hist: &mut [L::History],
-    out: &mut [PairSlot],
-    d: &mut f64,
-) -> bool {
-    let (i, j): ([usize; LANES], [usize; LANES]) = (
-        std::array::from_fn(|l| pairs[l][0] as usize),
-        std::array::from_fn(|l| pairs[l][1] as usize),
-    );
-    let (xa, xb) = (V3x4::gather(|l| p.pos[i[l]]), V3x4::gather(|l| p.pos[j[l]]));
-    let (ra, rb) = (lanes(|l| p.radius[i[l]]), lanes(|l| p.radius[j[l]]));
-    // geom::sphere_sphere, lane by lane.
-    let dx = xb.sub(&xa);
-    let sum = lanes(|l| ra[l] + rb[l]);
-    let d2 = dx.norm_squared();
-    let live: [bool; LANES] = std::array::from_fn(|l| !(d2[l] >= sum[l] * sum[l] || d2[l] == 0.0));
-    if !live.iter().any(|&t| t) {
-        for l in 0..LANES {
-            hist[l] = L::History::default();
-            out[l] = PairSlot::default();
-        }
-        return true;
-    }
-    let dist = lanes(|l| d2[l].sqrt());
-    let overlap = lanes(|l| sum[l] - dist[l]);
-    let normal = dx.scale(&lanes(|l| 1.0 / dist[l]));
-    let arm_a = lanes(|l| ra[l] - 0.5 * overlap[l]);
-    let arm_b = lanes(|l| rb[l] - 0.5 * overlap[l]);
-    let ca = normal.scale(&arm_a);
-    let cb = normal.neg().scale(&arm_b);
-    let (va, vb) = (V3x4::gather(|l| p.vel[i[l]]), V3x4::gather(|l| p.vel[j[l]]));
-    let (wa, wb) = (V3x4::gather(|l| p.omega[i[l]]), V3x4::gather(|l| p.omega[j[l]]));
-    let g = ContactGeom4 {
-        normal,
-        overlap,
-        vrel: va.add(&wa.cross(&ca)).sub(&vb.add(&wb.cross(&cb))),
-        omega_a: wa,
-        omega_b: wb,
-    };
-    let Some(c) = law.force_x4(params, &g, hist, &live, dt) else {
-        return false;
-    };
-    let mut ti = ca.cross(&c.force);
-    let mut tj = cb.cross(&c.force.neg());
-    if L::MOMENTS {
-        ti = ti.add(&c.moment);
-        tj = tj.sub(&c.moment);
-    }
-    for l in 0..LANES {
-        if live[l] {
-            *d += c.dissipated[l];
-            out[l] = PairSlot {
-                f: c.force.lane(l),
-                ti: ti.lane(l),
-                tj: tj.lane(l),
-            };
-        } else {
-            hist[l] = L::History::default();
-            out[l] = PairSlot::default();
-        }
-    }
-    true
 }
 
 /// Forces of every particle-wall candidate into its slot.
