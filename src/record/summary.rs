@@ -179,6 +179,10 @@ pub struct TriaxialSummary {
     pub consolidated_stresses: [f64; 2],
     /// Steps of each stage: preparation, consolidation, shear.
     pub stage_steps: [u64; 3],
+    /// Wall-clock seconds of each stage: preparation, consolidation, shear (0 for a
+    /// stage the run did not do; the hydrate stage between consolidation and shear is
+    /// in none of them). Over resumes, the time of the runs that did the stage.
+    pub stage_wall_s: [f64; 3],
     /// Axial strain rate of the shear, 1/s.
     pub strain_rate: f64,
     /// Inertial number of the shear, rate d_mean sqrt(rho / sigma'o).

@@ -63,6 +63,9 @@ pub struct TriaxialProgress {
     porosity_interior: f64,
     consolidated: [f64; 2],
     stage_steps: [u64; 3],
+    /// Wall-clock seconds of each stage (see `TriaxialSummary::stage_wall_s`).
+    #[serde(default)]
+    stage_wall_s: [f64; 3],
     hydrate: Option<crate::study::protocol::hydrate::HydrateSummary>,
     shear: Option<ShearLoop>,
     dissociation: Option<DissociationLoop>,
@@ -93,6 +96,7 @@ impl TriaxialProgress {
             porosity_interior: f64::NAN,
             consolidated: [f64::NAN; 2],
             stage_steps: [0; 3],
+            stage_wall_s: [0.0; 3],
             hydrate: None,
             shear: None,
             dissociation: None,
@@ -137,6 +141,9 @@ struct ShearLoop {
     steps_per_output: u64,
     broken_seen: usize,
     shear_start: u64,
+    /// The run's wall-clock seconds when the shear started.
+    #[serde(default)]
+    wall_start: f64,
     curve: crate::record::analysis::Curve,
     /// The interior void ratio of every shear row (see `measure::interior_void_ratio`).
     e_interior: Vec<f64>,
@@ -198,6 +205,11 @@ fn guarded_row(
 }
 
 impl Ctx {
+    /// Wall-clock seconds of the run so far, over its resumes.
+    fn wall_now(&self) -> f64 {
+        self.prog.wall_before + self.started.elapsed().as_secs_f64()
+    }
+
     fn row(&mut self, stage: Stage) -> Result<Vec<f64>, RunError> {
         guarded_row(
             &mut self.series,
@@ -480,7 +492,7 @@ fn stages(
     }
 
     let sh = ctx.prog.shear.clone().expect("the shear ran");
-    let wall = ctx.prog.wall_before + ctx.started.elapsed().as_secs_f64();
+    let wall = ctx.wall_now();
     let (metrics, metrics_error) = match (
         &scene.dissociation,
         crate::record::analysis::metrics(&sh.curve, &Default::default()),
@@ -511,6 +523,7 @@ fn stages(
         porosity_interior_consolidated: p.porosity_interior,
         consolidated_stresses: p.consolidated,
         stage_steps: p.stage_steps,
+        stage_wall_s: p.stage_wall_s,
         strain_rate: sh.rate,
         inertial_number: sh.inertial_number,
         e_cs_interior: mean_from(
@@ -645,6 +658,8 @@ impl StageKind {
 fn consolidated(ctx: &mut Ctx, scene: &crate::compile::scene::Scene, t: &crate::compile::scene::TriaxialCfg) {
     let e = ctx.e.as_mut();
     ctx.prog.stage_steps[1] = e.world().step - ctx.prog.stage_steps[0];
+    let wall = ctx.prog.wall_before + ctx.started.elapsed().as_secs_f64();
+    ctx.prog.stage_wall_s[1] = wall - ctx.prog.stage_wall_s[0];
     e.compute_forces();
     let st = pr::state(e, &ctx.prog.reference).ok();
     ctx.prog.porosity_consolidated = st.as_ref().map(|s| s.porosity).unwrap_or(f64::NAN);

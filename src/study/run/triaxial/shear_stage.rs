@@ -15,6 +15,7 @@ pub(super) fn start_shear(ctx: &mut Ctx, scene: &crate::compile::scene::Scene, t
     };
     let (rate, inertial_number) = pr::shear_rate(scene, t, &grain_radii);
     let dt = e.world().dt;
+    let wall_start = ctx.wall_now();
     ctx.prog.shear = Some(ShearLoop {
         rate,
         inertial_number,
@@ -22,6 +23,7 @@ pub(super) fn start_shear(ctx: &mut Ctx, scene: &crate::compile::scene::Scene, t
         steps_per_output: ((t.output_strain / rate) / dt).round().max(1.0) as u64,
         broken_seen: e.world().bonds.breaks.len(),
         shear_start: e.world().step,
+        wall_start,
         curve: Default::default(),
         e_interior: Vec::new(),
     });
@@ -95,6 +97,7 @@ pub(super) fn shear_cycle(
             || stop_at_q.is_some_and(|q| row[8] >= q);
         if done {
             ctx.prog.stage_steps[2] = e.world().step - sh.shear_start;
+            ctx.prog.stage_wall_s[2] = ctx.prog.wall_before + ctx.started.elapsed().as_secs_f64() - sh.wall_start;
             if stop_at_q.is_none() && row[3] < t.axial_strain {
                 super::super::warn(
                     &mut ctx.prog.warnings,
