@@ -12,4 +12,5 @@ pub mod integrate;
 pub mod registry;
 pub mod rigid;
 pub mod rng;
+pub mod team;
 pub mod world;

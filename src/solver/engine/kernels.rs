@@ -57,126 +57,155 @@ impl Slots<'_> {
     }
 }
 
-/// Forces of every particle pair into its slot; `sums` gets the energy dissipated per
-/// chunk.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn pair_kernel<L: ContactLaw>(
-    law: &L,
-    dt: f64,
-    p: &Particles,
-    pairs: &[[u32; 2]],
-    params: &[L::Params],
-    hist: &mut [L::History],
-    out: &mut [PairSlot],
-    sums: &mut [f64],
-    suppress: &[bool],
-) {
-    let (pos, vel, omega, radius) = (&p.pos, &p.vel, &p.omega, &p.radius);
+/// One chunk of pair slots (`CHUNK` of them, chunk `c`): the chunk's items, in slot
+/// order.
+pub(super) type PairChunk<'a, L> = (
+    usize,
+    &'a [[u32; 2]],
+    &'a [<L as ContactLaw>::Params],
+    &'a mut [<L as ContactLaw>::History],
+    &'a mut [PairSlot],
+    &'a mut f64,
+);
+
+/// One chunk of wall slots.
+pub(super) type WallChunk<'a, L> = (
+    &'a [(u16, u32)],
+    &'a [<L as ContactLaw>::Params],
+    &'a mut [<L as ContactLaw>::History],
+    &'a mut [WallSlot],
+    &'a mut f64,
+);
+
+/// The pair slots cut into chunks of `CHUNK` (fixed: the per-chunk sums, and so the
+/// results, do not depend on the thread count).
+pub(super) fn pair_chunks<'a, L: ContactLaw>(
+    pairs: &'a [[u32; 2]],
+    params: &'a [L::Params],
+    hist: &'a mut [L::History],
+    out: &'a mut [PairSlot],
+    sums: &'a mut [f64],
+) -> Vec<PairChunk<'a, L>> {
     pairs
-        .par_chunks(CHUNK)
-        .zip(params.par_chunks(CHUNK))
-        .zip(hist.par_chunks_mut(CHUNK))
-        .zip(out.par_chunks_mut(CHUNK))
-        .zip(sums.par_iter_mut())
+        .chunks(CHUNK)
+        .zip(params.chunks(CHUNK))
+        .zip(hist.chunks_mut(CHUNK))
+        .zip(out.chunks_mut(CHUNK))
+        .zip(sums.iter_mut())
         .enumerate()
-        .for_each(|(c, ((((pairs, params), hist), out), diss))| {
-            let mut d = 0.0;
-            for k in 0..pairs.len() {
-                if !suppress.is_empty() && suppress[c * CHUNK + k] {
-                    // An intact cohesive bond is this pair's interaction.
-                    hist[k] = L::History::default();
-                    out[k] = PairSlot::default();
-                    continue;
-                }
-                let [i, j] = pairs[k];
-                let (i, j) = (i as usize, j as usize);
-                let Some(t) = geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j]) else {
-                    hist[k] = L::History::default();
-                    out[k] = PairSlot::default();
-                    continue;
-                };
-                let ca = t.normal * t.arm_a;
-                let cb = -t.normal * t.arm_b;
-                let g = ContactGeom {
-                    normal: t.normal,
-                    overlap: t.overlap,
-                    vrel: (vel[i] + omega[i].cross(&ca)) - (vel[j] + omega[j].cross(&cb)),
-                    omega_a: omega[i],
-                    omega_b: omega[j],
-                };
-                let c = law.force(&params[k], &g, &mut hist[k], dt);
-                d += c.dissipated;
-                let (mut ti, mut tj) = (ca.cross(&c.force), cb.cross(&(-c.force)));
-                if L::MOMENTS {
-                    ti += c.moment;
-                    tj -= c.moment;
-                }
-                out[k] = PairSlot { f: c.force, ti, tj };
-            }
-            *diss = d;
-        });
+        .map(|(c, ((((a, b), h), o), d))| (c, a, b, h, o, d))
+        .collect()
 }
 
-/// Forces of every particle-wall candidate into its slot.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn wall_kernel<L: ContactLaw>(
+/// The wall slots cut into chunks of `CHUNK`.
+pub(super) fn wall_chunks<'a, L: ContactLaw>(
+    wall_pairs: &'a [(u16, u32)],
+    params: &'a [L::Params],
+    hist: &'a mut [L::History],
+    out: &'a mut [WallSlot],
+    sums: &'a mut [f64],
+) -> Vec<WallChunk<'a, L>> {
+    wall_pairs
+        .chunks(CHUNK)
+        .zip(params.chunks(CHUNK))
+        .zip(hist.chunks_mut(CHUNK))
+        .zip(out.chunks_mut(CHUNK))
+        .zip(sums.iter_mut())
+        .map(|((((a, b), h), o), d)| (a, b, h, o, d))
+        .collect()
+}
+
+/// Forces of one chunk of particle pairs into its slots, and the energy the chunk
+/// dissipated into its sum.
+#[inline]
+pub(super) fn pair_chunk<L: ContactLaw>(
     law: &L,
     dt: f64,
     p: &Particles,
-    walls: &[Wall],
-    wall_pairs: &[(u16, u32)],
-    params: &[L::Params],
-    hist: &mut [L::History],
-    out: &mut [WallSlot],
-    sums: &mut [f64],
+    suppress: &[bool],
+    chunk: &mut PairChunk<'_, L>,
 ) {
-    wall_pairs
-        .par_chunks(CHUNK)
-        .zip(params.par_chunks(CHUNK))
-        .zip(hist.par_chunks_mut(CHUNK))
-        .zip(out.par_chunks_mut(CHUNK))
-        .zip(sums.par_iter_mut())
-        .for_each(|((((pairs, params), hist), out), diss)| {
-            let mut d = 0.0;
-            for k in 0..pairs.len() {
-                let (wi, i) = (pairs[k].0 as usize, pairs[k].1 as usize);
-                let wall = &walls[wi];
-                let touch = match &wall.shape {
-                    WallShape::Plane { point, normal } => geom::sphere_plane(&p.pos[i], p.radius[i], point, normal),
-                    WallShape::Cylinder { center, axis, radius } => {
-                        geom::sphere_in_cylinder(&p.pos[i], p.radius[i], center, axis, *radius)
-                    }
-                };
-                let Some(t) = touch else {
-                    hist[k] = L::History::default();
-                    out[k] = WallSlot::default();
-                    continue;
-                };
-                let ca = t.normal * t.arm_a;
-                let vw = wall.surface_velocity(&t.normal);
-                let g = ContactGeom {
-                    normal: t.normal,
-                    overlap: t.overlap,
-                    vrel: p.vel[i] + p.omega[i].cross(&ca) - vw,
-                    omega_a: p.omega[i],
-                    omega_b: V3::zeros(),
-                };
-                let c = law.force(&params[k], &g, &mut hist[k], dt);
-                d += c.dissipated;
-                let mut torque = ca.cross(&c.force);
-                if L::MOMENTS {
-                    torque += c.moment;
-                }
-                out[k] = WallSlot {
-                    f: c.force,
-                    t: torque,
-                    vw,
-                    n: t.normal,
-                    touching: true,
-                };
+    let (pos, vel, omega, radius) = (&p.pos, &p.vel, &p.omega, &p.radius);
+    let (c, pairs, params, hist, out, diss) = chunk;
+    let mut d = 0.0;
+    for k in 0..pairs.len() {
+        if !suppress.is_empty() && suppress[*c * CHUNK + k] {
+            // An intact cohesive bond is this pair's interaction.
+            hist[k] = L::History::default();
+            out[k] = PairSlot::default();
+            continue;
+        }
+        let [i, j] = pairs[k];
+        let (i, j) = (i as usize, j as usize);
+        let Some(t) = geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j]) else {
+            hist[k] = L::History::default();
+            out[k] = PairSlot::default();
+            continue;
+        };
+        let ca = t.normal * t.arm_a;
+        let cb = -t.normal * t.arm_b;
+        let g = ContactGeom {
+            normal: t.normal,
+            overlap: t.overlap,
+            vrel: (vel[i] + omega[i].cross(&ca)) - (vel[j] + omega[j].cross(&cb)),
+            omega_a: omega[i],
+            omega_b: omega[j],
+        };
+        let c = law.force(&params[k], &g, &mut hist[k], dt);
+        d += c.dissipated;
+        let (mut ti, mut tj) = (ca.cross(&c.force), cb.cross(&(-c.force)));
+        if L::MOMENTS {
+            ti += c.moment;
+            tj -= c.moment;
+        }
+        out[k] = PairSlot { f: c.force, ti, tj };
+    }
+    **diss = d;
+}
+
+/// Forces of one chunk of particle-wall candidates into their slots.
+#[inline]
+pub(super) fn wall_chunk<L: ContactLaw>(law: &L, dt: f64, p: &Particles, walls: &[Wall], chunk: &mut WallChunk<'_, L>) {
+    let (pairs, params, hist, out, diss) = chunk;
+    let mut d = 0.0;
+    for k in 0..pairs.len() {
+        let (wi, i) = (pairs[k].0 as usize, pairs[k].1 as usize);
+        let wall = &walls[wi];
+        let touch = match &wall.shape {
+            WallShape::Plane { point, normal } => geom::sphere_plane(&p.pos[i], p.radius[i], point, normal),
+            WallShape::Cylinder { center, axis, radius } => {
+                geom::sphere_in_cylinder(&p.pos[i], p.radius[i], center, axis, *radius)
             }
-            *diss = d;
-        });
+        };
+        let Some(t) = touch else {
+            hist[k] = L::History::default();
+            out[k] = WallSlot::default();
+            continue;
+        };
+        let ca = t.normal * t.arm_a;
+        let vw = wall.surface_velocity(&t.normal);
+        let g = ContactGeom {
+            normal: t.normal,
+            overlap: t.overlap,
+            vrel: p.vel[i] + p.omega[i].cross(&ca) - vw,
+            omega_a: p.omega[i],
+            omega_b: V3::zeros(),
+        };
+        let c = law.force(&params[k], &g, &mut hist[k], dt);
+        d += c.dissipated;
+        let mut torque = ca.cross(&c.force);
+        if L::MOMENTS {
+            torque += c.moment;
+        }
+        out[k] = WallSlot {
+            f: c.force,
+            t: torque,
+            vw,
+            n: t.normal,
+            touching: true,
+        };
+    }
+    **diss = d;
 }
 
 /// Force, radial force and contact count of each wall from the slots, in slot order;

@@ -12,6 +12,7 @@
 use crate::solver::contact::{geom, Body, ContactGeom, ContactLaw, Material, Stiffness};
 use crate::solver::detect::{self, CellGrid};
 use crate::solver::integrate;
+use crate::solver::team::{Parts, Team};
 use crate::solver::world::{Particles, Wall, WallShape};
 use crate::V3;
 use rayon::prelude::*;
@@ -375,6 +376,23 @@ pub struct Simulation<L: ContactLaw> {
     // energy ledger
     dissipated: f64,
     external_work: f64,
+    // the threads of the per-step regions (made at the first step, remade when the
+    // thread count changes)
+    team: Option<Team>,
+}
+
+/// The team of `slot`, made (or remade) with as many threads as rayon's pool the
+/// caller runs in (`-j`), at most one per core: a team thread without a core of its
+/// own only spins (the results are the same for any team size).
+fn team_of(slot: &mut Option<Team>) -> &mut Team {
+    static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    let cores = *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let want = rayon::current_num_threads().min(cores);
+    if slot.as_ref().is_none_or(|t| t.size() != want) {
+        *slot = None; // the old team's threads end first
+        *slot = Some(Team::new(want));
+    }
+    slot.as_mut().expect("just made")
 }
 
 const J_FLAG: u32 = 1 << 31;
@@ -485,6 +503,7 @@ impl<L: ContactLaw> Simulation<L> {
             damping_gamma: rule.damping_gamma,
             dissipated: 0.0,
             external_work: 0.0,
+            team: None,
         }
     }
 

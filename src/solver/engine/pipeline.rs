@@ -288,22 +288,20 @@ impl<L: ContactLaw> Simulation<L> {
             &mut self.wall_sums,
         );
         let suppress = &self.suppress;
-        rayon::join(
-            || pair_kernel(law, dt, p, pairs, pair_params, pair_hist, pair_out, pair_sums, suppress),
-            || {
-                wall_kernel(
-                    law,
-                    dt,
-                    p,
-                    walls,
-                    wall_pairs,
-                    wall_params,
-                    wall_hist,
-                    wall_out,
-                    wall_sums,
-                )
-            },
-        );
+        let team = team_of(&mut self.team);
+        let mut pc = pair_chunks::<L>(pairs, pair_params, pair_hist, pair_out, pair_sums);
+        let mut wc = wall_chunks::<L>(wall_pairs, wall_params, wall_hist, wall_out, wall_sums);
+        let (pp, wp) = (Parts::new(pc.iter_mut()), Parts::new(wc.iter_mut()));
+        // Member t: its share of the pair chunks, then of the wall chunks.
+        team.run(&|t| {
+            while let Some(c) = pp.claim(t) {
+                pair_chunk(law, dt, p, suppress, c);
+            }
+            while let Some(c) = wp.claim(t) {
+                wall_chunk(law, dt, p, walls, c);
+            }
+        });
+        drop((pc, wc));
         self.dissipated += self.pair_sums.iter().sum::<f64>() + self.wall_sums.iter().sum::<f64>();
         self.external_work += wall_totals(&mut w.walls, &self.wall_pairs, &self.wall_out, dt);
         if !self.world.bonds.is_empty() {
@@ -380,14 +378,18 @@ impl<L: ContactLaw> Simulation<L> {
         let (p, dt) = (&w.particles, w.dt);
         let bonds = &mut w.bonds;
         let (a, b, spec, intact) = (&bonds.a, &bonds.b, &bonds.spec, &bonds.intact);
-        bonds
+        let mut chunks: Vec<_> = bonds
             .state
-            .par_chunks_mut(CHUNK)
-            .zip(self.bond_out.par_chunks_mut(CHUNK))
+            .chunks_mut(CHUNK)
+            .zip(self.bond_out.chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(c, (state, out))| {
+            .collect();
+        let team = team_of(&mut self.team);
+        let parts = Parts::new(chunks.iter_mut());
+        team.run(&|t| {
+            while let Some((c, (state, out))) = parts.claim(t) {
                 for k in 0..state.len() {
-                    let g = c * CHUNK + k;
+                    let g = *c * CHUNK + k;
                     if !intact[g] {
                         out[k] = crate::solver::bond::BondOut::default();
                         continue;
@@ -410,7 +412,9 @@ impl<L: ContactLaw> Simulation<L> {
                         state[k] = before;
                     }
                 }
-            });
+            }
+        });
+        drop(chunks);
         let mut any_cohesive_broke = false;
         for k in 0..bonds.len() {
             let Some(mode) = self.bond_out[k].broke else {
@@ -454,16 +458,22 @@ impl<L: ContactLaw> Simulation<L> {
             wall_out: &self.wall_out,
         };
         let p = &mut self.world.particles;
-        p.force
-            .par_chunks_mut(CHUNK)
-            .zip(p.torque.par_chunks_mut(CHUNK))
-            .zip(p.mass.par_chunks(CHUNK))
+        let mut chunks: Vec<_> = p
+            .force
+            .chunks_mut(CHUNK)
+            .zip(p.torque.chunks_mut(CHUNK))
+            .zip(p.mass.chunks(CHUNK))
             .enumerate()
-            .for_each(|(c, ((force, torque), mass))| {
+            .collect();
+        let team = team_of(&mut self.team);
+        let parts = Parts::new(chunks.iter_mut());
+        team.run(&|t| {
+            while let Some((c, ((force, torque), mass))) = parts.claim(t) {
                 for k in 0..force.len() {
-                    (force[k], torque[k]) = slots.net(c * CHUNK + k, mass[k]);
+                    (force[k], torque[k]) = slots.net(*c * CHUNK + k, mass[k]);
                 }
-            });
+            }
+        });
     }
 
     /// Integrate (gathering the forces first when `gather`), move walls, advance time.
@@ -486,6 +496,7 @@ impl<L: ContactLaw> Simulation<L> {
         let (disp, diss) = if gather {
             let net = |i: usize, m: f64, f: &mut V3, t: &mut V3| (*f, *t) = slots.net(i, m);
             integrate::leapfrog(
+                team_of(&mut self.team),
                 &mut w.particles,
                 dt,
                 alpha,
@@ -497,6 +508,7 @@ impl<L: ContactLaw> Simulation<L> {
         } else {
             let keep = |_: usize, _: f64, _: &mut V3, _: &mut V3| {};
             integrate::leapfrog(
+                team_of(&mut self.team),
                 &mut w.particles,
                 dt,
                 alpha,

@@ -5,9 +5,9 @@
 //! isotropic inertia, no orientation needed). Local damping (PFC):
 //! `F_d = F - alpha |F| sign(v)` per component, for forces and torques.
 
+use crate::solver::team::{Parts, Team};
 use crate::solver::world::Particles;
 use crate::V3;
-use rayon::prelude::*;
 
 /// Particles per parallel task (fixed: determinism).
 pub const CHUNK: usize = 256;
@@ -33,10 +33,15 @@ fn damping_force(f: V3, v: V3, alpha: f64) -> V3 {
 /// `|x - ref_pos| + max(0, r - ref_radius)` (m, for the Verlet criterion) and the energy
 /// dissipated by local damping (J). `scratch` holds one value per chunk.
 ///
+/// The work is shared by `team` in fixed chunks of [`CHUNK`] particles (the results do
+/// not depend on its size).
+///
 /// `net(i, mass, &mut force, &mut torque)` runs first for each particle: it may fill in the
 /// force and torque (the engine gathers them from the contact slots there, saving a
 /// pass) or leave them as they are.
+#[allow(clippy::too_many_arguments)]
 pub fn leapfrog<F>(
+    team: &mut Team,
     p: &mut Particles,
     dt: f64,
     alpha: f64,
@@ -61,16 +66,20 @@ where
         ..
     } = p;
     let (radius, mass, inv_mass, inv_inertia) = (&*radius, &*mass, &*inv_mass, &*inv_inertia);
-    let max_disp = pos
-        .par_chunks_mut(CHUNK)
-        .zip(vel.par_chunks_mut(CHUNK))
-        .zip(omega.par_chunks_mut(CHUNK))
-        .zip(force.par_chunks_mut(CHUNK))
-        .zip(torque.par_chunks_mut(CHUNK))
-        .zip(scratch.par_iter_mut())
+    let mut maxes = vec![0.0; pos.len().div_ceil(CHUNK)];
+    let mut chunks: Vec<_> = pos
+        .chunks_mut(CHUNK)
+        .zip(vel.chunks_mut(CHUNK))
+        .zip(omega.chunks_mut(CHUNK))
+        .zip(force.chunks_mut(CHUNK))
+        .zip(torque.chunks_mut(CHUNK))
+        .zip(scratch.iter_mut().zip(maxes.iter_mut()))
         .enumerate()
-        .map(|(c, (((((pos, vel), omega), force), torque), diss))| {
-            let base = c * CHUNK;
+        .collect();
+    let parts = Parts::new(chunks.iter_mut());
+    team.run(&|t| {
+        while let Some((c, (((((pos, vel), omega), force), torque), (diss, max)))) = parts.claim(t) {
+            let base = *c * CHUNK;
             let mut d = 0.0;
             let mut m2: f64 = 0.0;
             for k in 0..pos.len() {
@@ -96,10 +105,12 @@ where
                 let moved = (pos[k] - ref_pos[i]).norm() + grow;
                 m2 = m2.max(moved);
             }
-            *diss = d;
-            m2
-        })
-        .reduce(|| 0.0, f64::max);
+            **diss = d;
+            **max = m2;
+        }
+    });
+    drop(chunks);
+    let max_disp = maxes.iter().fold(0.0, |a: f64, &b| a.max(b));
     let diss = scratch.iter().sum();
     (max_disp, diss)
 }
