@@ -103,6 +103,7 @@ fn assert_same_summary(a: &Path, b: &Path) {
         let m = v.as_object_mut().expect("object");
         for k in [
             "wall_time_s",
+            "stage_wall_s",
             "particle_steps_per_s",
             "threads",
             "memory_bytes",
@@ -111,7 +112,7 @@ fn assert_same_summary(a: &Path, b: &Path) {
             m.remove(k);
         }
     }
-    assert_eq!(x, y, "summaries differ beyond wall time, threads and allocations");
+    assert_eq!(x, y, "summaries differ beyond wall times, threads and allocations");
 }
 
 /// The files `names` and the summaries of runs `a` (uninterrupted) and `b` (resumed)
