@@ -15,7 +15,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
 
     fn compute_forces(&mut self) {
         self.rebuild_if_needed();
-        self.contact_forces();
+        self.contact_forces(true);
         self.gather();
         self.forces_gathered = true;
     }
@@ -28,7 +28,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
 
     fn step_with(&mut self, control: &mut dyn FnMut(&mut World)) {
         self.rebuild_if_needed();
-        self.contact_forces();
+        self.contact_forces(false);
         control(&mut self.world);
         // Gathering and integrating in one parallel pass saves a synchronisation.
         self.integrate(true);
@@ -101,6 +101,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
     }
 
     fn unbalanced_force_ratio(&self) -> f64 {
+        self.assert_slots_complete("unbalanced_force_ratio");
         let p = &self.world.particles;
         let (mut net, mut nfree) = (0.0, 0usize);
         for i in 0..p.len() {
@@ -163,6 +164,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
     }
 
     fn contacts(&self) -> Vec<ContactRecord> {
+        self.assert_slots_complete("contacts");
         let p = &self.world.particles;
         let mut out = Vec::new();
         for (k, &[i, j]) in self.pairs.iter().enumerate() {

@@ -12,6 +12,7 @@ pub(super) struct Slots<'a> {
     pub(super) first_start: &'a [u32],
     pub(super) second_start: &'a [u32],
     pub(super) second: &'a [u32],
+    pub(super) shared: &'a [bool],
     pub(super) pair_out: &'a [PairSlot],
     pub(super) wadj_start: &'a [u32],
     pub(super) wadj: &'a [u32],
@@ -19,54 +20,221 @@ pub(super) struct Slots<'a> {
 }
 
 impl Slots<'_> {
-    /// Net force and torque on particle `i` of mass `mass`: gravity, its pair slots
-    /// in slot order, then its wall slots in slot order.
+    /// Net force and torque on particle `i` of mass `mass` into `f` and `t`: gravity,
+    /// its pair slots in slot order (for a shared particle; the others come with
+    /// gravity and their pairs already summed by [`pair_group`]), then its wall slots
+    /// in slot order, then its bonds.
     #[inline(always)]
-    pub(super) fn net(&self, i: usize, mass: f64) -> (V3, V3) {
-        let mut f = self.gravity * mass;
-        let mut t = V3::zeros();
-        // In slot order a particle is the second of its pairs before it is the first of
-        // any, (k, i) < (i, j) for k < i: so this is slot order, without a branch.
-        for &e in &self.second[self.second_start[i] as usize..self.second_start[i + 1] as usize] {
-            let s = &self.pair_out[e as usize];
-            f -= s.f;
-            t += s.tj;
-        }
-        for s in &self.pair_out[self.first_start[i] as usize..self.first_start[i + 1] as usize] {
-            f += s.f;
-            t += s.ti;
+    pub(super) fn net(&self, i: usize, mass: f64, f: &mut V3, t: &mut V3) {
+        if self.shared[i] {
+            *f = self.gravity * mass;
+            *t = V3::zeros();
+            // In slot order a particle is the second of its pairs before it is the first
+            // of any, (k, i) < (i, j) for k < i: so this is slot order, without a branch.
+            for &e in &self.second[self.second_start[i] as usize..self.second_start[i + 1] as usize] {
+                let s = &self.pair_out[e as usize];
+                *f -= s.f;
+                *t += s.tj;
+            }
+            for s in &self.pair_out[self.first_start[i] as usize..self.first_start[i + 1] as usize] {
+                *f += s.f;
+                *t += s.ti;
+            }
         }
         for &e in &self.wadj[self.wadj_start[i] as usize..self.wadj_start[i + 1] as usize] {
             let s = &self.wall_out[e as usize];
-            f += s.f;
-            t += s.t;
+            *f += s.f;
+            *t += s.t;
         }
         if !self.badj_start.is_empty() {
             for &e in &self.badj[self.badj_start[i] as usize..self.badj_start[i + 1] as usize] {
                 let s = &self.bond_out[(e & !J_FLAG) as usize];
                 if e & J_FLAG == 0 {
-                    f += s.f;
-                    t += s.ta;
+                    *f += s.f;
+                    *t += s.ta;
                 } else {
-                    f -= s.f;
-                    t += s.tb;
+                    *f -= s.f;
+                    *t += s.tb;
                 }
             }
         }
-        (f, t)
     }
 }
 
-/// One chunk of pair slots (`CHUNK` of them, chunk `c`): the chunk's items, in slot
-/// order.
-pub(super) type PairChunk<'a, L> = (
-    usize,
-    &'a [[u32; 2]],
-    &'a [<L as ContactLaw>::Params],
-    &'a mut [<L as ContactLaw>::History],
-    &'a mut [PairSlot],
-    &'a mut f64,
-);
+/// What the contact kernels read of the particles.
+pub(super) struct Kin<'a> {
+    pub(super) pos: &'a [V3],
+    pub(super) vel: &'a [V3],
+    pub(super) omega: &'a [V3],
+    pub(super) radius: &'a [f64],
+}
+
+/// One group of pair slots (whole chunks of `CHUNK`, from chunk `chunk0`) with the
+/// particle range `base..base + force.len()` whose forces only this group adds to.
+pub(super) struct PairGroup<'a, L: ContactLaw> {
+    pub(super) chunk0: usize,
+    pub(super) pairs: &'a [[u32; 2]],
+    pub(super) params: &'a [L::Params],
+    pub(super) hist: &'a mut [L::History],
+    pub(super) out: &'a mut [PairSlot],
+    pub(super) sums: &'a mut [f64],
+    /// Time spent on the group, ns (for the balance of the runs, not the results).
+    pub(super) ns: &'a mut u64,
+    pub(super) base: usize,
+    pub(super) force: &'a mut [V3],
+    pub(super) torque: &'a mut [V3],
+    pub(super) mass: &'a [f64],
+}
+
+/// The pair slots and the particles cut into the groups of `chunks` (chunk bounds,
+/// one more than the groups) and `lo` (the first particle of each group's range, and
+/// the particle count).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn pair_groups<'a, L: ContactLaw>(
+    chunks: &[usize],
+    lo: &[usize],
+    mut pairs: &'a [[u32; 2]],
+    mut params: &'a [L::Params],
+    mut hist: &'a mut [L::History],
+    mut out: &'a mut [PairSlot],
+    mut sums: &'a mut [f64],
+    ns: &'a mut [u64],
+    (mut force, mut torque, mut mass): (&'a mut [V3], &'a mut [V3], &'a [f64]),
+) -> Vec<PairGroup<'a, L>> {
+    let mut groups = Vec::with_capacity(lo.len() - 1);
+    for (g, ns) in ns.iter_mut().enumerate().take(lo.len() - 1) {
+        let slots = (chunks[g + 1] * CHUNK).min(pairs.len() + chunks[g] * CHUNK) - chunks[g] * CHUNK;
+        let parts = lo[g + 1] - lo[g];
+        let (a, rest) = pairs.split_at(slots);
+        pairs = rest;
+        let (b, rest) = params.split_at(slots);
+        params = rest;
+        let (h, rest) = std::mem::take(&mut hist).split_at_mut(slots);
+        hist = rest;
+        let (o, rest) = std::mem::take(&mut out).split_at_mut(slots);
+        out = rest;
+        let (s, rest) = std::mem::take(&mut sums).split_at_mut(chunks[g + 1] - chunks[g]);
+        sums = rest;
+        let (f, rest) = std::mem::take(&mut force).split_at_mut(parts);
+        force = rest;
+        let (t, rest) = std::mem::take(&mut torque).split_at_mut(parts);
+        torque = rest;
+        let (m, rest) = mass.split_at(parts);
+        mass = rest;
+        groups.push(PairGroup {
+            chunk0: chunks[g],
+            pairs: a,
+            params: b,
+            hist: h,
+            out: o,
+            sums: s,
+            ns,
+            base: lo[g],
+            force: f,
+            torque: t,
+            mass: m,
+        });
+    }
+    groups
+}
+
+/// The forces of one group of particle pairs, and the energy each chunk dissipated
+/// into its sum. The group's particles start from gravity; a pair adds its force and
+/// torques straight to each of its particles that is not `shared` (in slot order, the
+/// order of the gather: the sums are the same), and writes its slot when one of them
+/// is, or when `all` (the slots of every pair, for measurements).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn pair_group<L: ContactLaw>(
+    law: &L,
+    dt: f64,
+    p: &Kin,
+    gravity: V3,
+    suppress: &[bool],
+    shared: &[bool],
+    all: bool,
+    g: &mut PairGroup<'_, L>,
+) {
+    let (pos, vel, omega, radius) = (p.pos, p.vel, p.omega, p.radius);
+    for k in 0..g.force.len() {
+        g.force[k] = gravity * g.mass[k];
+        g.torque[k] = V3::zeros();
+    }
+    let base = g.base;
+    // The running sums of the current first particle (the pairs are sorted by it),
+    // kept out of memory until its run of pairs ends: the same additions in the same
+    // order.
+    let (mut cur, mut acc_f, mut acc_t) = (usize::MAX, V3::zeros(), V3::zeros());
+    let chunks = g
+        .pairs
+        .chunks(CHUNK)
+        .zip(g.params.chunks(CHUNK))
+        .zip(g.hist.chunks_mut(CHUNK))
+        .zip(g.out.chunks_mut(CHUNK));
+    for (c, (((pairs, params), hist), out)) in chunks.enumerate() {
+        let first = (g.chunk0 + c) * CHUNK;
+        let mut d = 0.0;
+        for k in 0..pairs.len() {
+            let [i, j] = pairs[k];
+            let (i, j) = (i as usize, j as usize);
+            let (si, sj) = (shared[i], shared[j]);
+            if i != cur {
+                if cur != usize::MAX && !shared[cur] {
+                    (g.force[cur - base], g.torque[cur - base]) = (acc_f, acc_t);
+                }
+                cur = i;
+                if !si {
+                    (acc_f, acc_t) = (g.force[i - base], g.torque[i - base]);
+                }
+            }
+            let write = all || si || sj;
+            let touch = if !suppress.is_empty() && suppress[first + k] {
+                // An intact cohesive bond is this pair's interaction.
+                None
+            } else {
+                geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j])
+            };
+            let Some(t) = touch else {
+                hist[k] = L::History::default();
+                if write {
+                    out[k] = PairSlot::default();
+                }
+                continue;
+            };
+            let ca = t.normal * t.arm_a;
+            let cb = -t.normal * t.arm_b;
+            let geo = ContactGeom {
+                normal: t.normal,
+                overlap: t.overlap,
+                vrel: (vel[i] + omega[i].cross(&ca)) - (vel[j] + omega[j].cross(&cb)),
+                omega_a: omega[i],
+                omega_b: omega[j],
+            };
+            let c = law.force(&params[k], &geo, &mut hist[k], dt);
+            d += c.dissipated;
+            let (mut ti, mut tj) = (ca.cross(&c.force), cb.cross(&(-c.force)));
+            if L::MOMENTS {
+                ti += c.moment;
+                tj -= c.moment;
+            }
+            if write {
+                out[k] = PairSlot { f: c.force, ti, tj };
+            }
+            if !si {
+                acc_f += c.force;
+                acc_t += ti;
+            }
+            if !sj {
+                g.force[j - base] -= c.force;
+                g.torque[j - base] += tj;
+            }
+        }
+        g.sums[c] = d;
+    }
+    if cur != usize::MAX && !shared[cur] {
+        (g.force[cur - base], g.torque[cur - base]) = (acc_f, acc_t);
+    }
+}
 
 /// One chunk of wall slots.
 pub(super) type WallChunk<'a, L> = (
@@ -77,34 +245,15 @@ pub(super) type WallChunk<'a, L> = (
     &'a mut f64,
 );
 
-/// The pair slots cut into chunks of `CHUNK` (fixed: the per-chunk sums, and so the
+/// The wall slots cut into chunks of `CHUNK` (fixed: the per-chunk sums, and so the
 /// results, do not depend on the thread count).
-pub(super) fn pair_chunks<'a, L: ContactLaw>(
-    pairs: &'a [[u32; 2]],
-    params: &'a [L::Params],
-    hist: &'a mut [L::History],
-    out: &'a mut [PairSlot],
-    sums: &'a mut [f64],
-) -> Vec<PairChunk<'a, L>> {
-    pairs
-        .chunks(CHUNK)
-        .zip(params.chunks(CHUNK))
-        .zip(hist.chunks_mut(CHUNK))
-        .zip(out.chunks_mut(CHUNK))
-        .zip(sums.iter_mut())
-        .enumerate()
-        .map(|(c, ((((a, b), h), o), d))| (c, a, b, h, o, d))
-        .collect()
-}
-
-/// The wall slots cut into chunks of `CHUNK`.
 pub(super) fn wall_chunks<'a, L: ContactLaw>(
     wall_pairs: &'a [(u16, u32)],
     params: &'a [L::Params],
     hist: &'a mut [L::History],
     out: &'a mut [WallSlot],
     sums: &'a mut [f64],
-) -> Vec<WallChunk<'a, L>> {
+) -> impl Iterator<Item = WallChunk<'a, L>> {
     wall_pairs
         .chunks(CHUNK)
         .zip(params.chunks(CHUNK))
@@ -112,60 +261,11 @@ pub(super) fn wall_chunks<'a, L: ContactLaw>(
         .zip(out.chunks_mut(CHUNK))
         .zip(sums.iter_mut())
         .map(|((((a, b), h), o), d)| (a, b, h, o, d))
-        .collect()
-}
-
-/// Forces of one chunk of particle pairs into its slots, and the energy the chunk
-/// dissipated into its sum.
-#[inline]
-pub(super) fn pair_chunk<L: ContactLaw>(
-    law: &L,
-    dt: f64,
-    p: &Particles,
-    suppress: &[bool],
-    chunk: &mut PairChunk<'_, L>,
-) {
-    let (pos, vel, omega, radius) = (&p.pos, &p.vel, &p.omega, &p.radius);
-    let (c, pairs, params, hist, out, diss) = chunk;
-    let mut d = 0.0;
-    for k in 0..pairs.len() {
-        if !suppress.is_empty() && suppress[*c * CHUNK + k] {
-            // An intact cohesive bond is this pair's interaction.
-            hist[k] = L::History::default();
-            out[k] = PairSlot::default();
-            continue;
-        }
-        let [i, j] = pairs[k];
-        let (i, j) = (i as usize, j as usize);
-        let Some(t) = geom::sphere_sphere(&pos[i], radius[i], &pos[j], radius[j]) else {
-            hist[k] = L::History::default();
-            out[k] = PairSlot::default();
-            continue;
-        };
-        let ca = t.normal * t.arm_a;
-        let cb = -t.normal * t.arm_b;
-        let g = ContactGeom {
-            normal: t.normal,
-            overlap: t.overlap,
-            vrel: (vel[i] + omega[i].cross(&ca)) - (vel[j] + omega[j].cross(&cb)),
-            omega_a: omega[i],
-            omega_b: omega[j],
-        };
-        let c = law.force(&params[k], &g, &mut hist[k], dt);
-        d += c.dissipated;
-        let (mut ti, mut tj) = (ca.cross(&c.force), cb.cross(&(-c.force)));
-        if L::MOMENTS {
-            ti += c.moment;
-            tj -= c.moment;
-        }
-        out[k] = PairSlot { f: c.force, ti, tj };
-    }
-    **diss = d;
 }
 
 /// Forces of one chunk of particle-wall candidates into their slots.
 #[inline]
-pub(super) fn wall_chunk<L: ContactLaw>(law: &L, dt: f64, p: &Particles, walls: &[Wall], chunk: &mut WallChunk<'_, L>) {
+pub(super) fn wall_chunk<L: ContactLaw>(law: &L, dt: f64, p: &Kin, walls: &[Wall], chunk: &mut WallChunk<'_, L>) {
     let (pairs, params, hist, out, diss) = chunk;
     let mut d = 0.0;
     for k in 0..pairs.len() {

@@ -1,7 +1,8 @@
 //! The engine: a scene compiled into state plus the stages one step runs.
 //!
 //! One step, as data flows:
-//! `rebuild neighbour list if needed -> pair forces (parallel, one slot per pair) ->
+//! `rebuild neighbour list if needed -> pair forces (parallel: straight into the
+//! particles private to one thread's run of pairs, into slots for the shared ones) ->
 //! gather per particle (parallel, fixed order) -> wall contacts (parallel compute,
 //! sequential apply) -> [controllers change wall velocities] -> integrate
 //! (leapfrog with local damping) -> move walls`.
@@ -333,6 +334,20 @@ pub struct Simulation<L: ContactLaw> {
     pair_params: Vec<L::Params>,
     pair_hist: Vec<L::History>,
     pair_out: Vec<PairSlot>,
+    // every pair slot written at the last force pass (else only those of shared
+    // particles)
+    slots_complete: bool,
+    // the pair slots in runs of whole chunks, one per team member, and the first
+    // particle of each run's range (`index_groups`); per particle, whether its forces
+    // are gathered from the slots
+    group_chunks: Vec<usize>,
+    group_lo: Vec<usize>,
+    shared: Vec<bool>,
+    // where the runs are cut (fractions of the slots), the time each took since the
+    // cuts last moved (ns) and the passes since then
+    group_frac: Vec<f64>,
+    group_ns: Vec<u64>,
+    group_passes: u32,
     // per particle: its pair slots as the first (a range) and as the second (CSR)
     first_start: Vec<u32>,
     second_start: Vec<u32>,
@@ -470,6 +485,13 @@ impl<L: ContactLaw> Simulation<L> {
             pair_params: Vec::new(),
             pair_hist: Vec::new(),
             pair_out: Vec::new(),
+            slots_complete: false,
+            group_chunks: Vec::new(),
+            group_lo: Vec::new(),
+            shared: Vec::new(),
+            group_frac: Vec::new(),
+            group_ns: Vec::new(),
+            group_passes: 0,
             first_start: Vec::new(),
             second_start: Vec::new(),
             second: Vec::new(),

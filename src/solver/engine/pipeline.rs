@@ -5,6 +5,9 @@
 use super::kernels::*;
 use super::*;
 
+/// Force passes between two moves of the cuts between the runs of pair slots.
+const REBALANCE_PASSES: u32 = 128;
+
 impl<L: ContactLaw> Simulation<L> {
     /// Particle `i` as a contact partner. A clump member's contacts take the clump's
     /// mass (their dashpots damp the body).
@@ -228,6 +231,7 @@ impl<L: ContactLaw> Simulation<L> {
             fill[i as usize] += 1;
         }
         self.pair_sums.resize(self.pairs.len().div_ceil(CHUNK), 0.0);
+        self.group_lo.clear();
         self.wall_sums.resize(self.wall_pairs.len().div_ceil(CHUNK), 0.0);
         self.particle_sums.resize(n.div_ceil(integrate::CHUNK), 0.0);
         if !self.world.bonds.is_empty() {
@@ -268,44 +272,169 @@ impl<L: ContactLaw> Simulation<L> {
         }
     }
 
-    /// Pair and wall contact forces into their slots (one parallel region), then the
-    /// totals on each wall (sequential, in slot order).
-    pub(super) fn contact_forces(&mut self) {
+    /// Pair and wall contact forces (one parallel region), then the totals on each
+    /// wall (sequential, in slot order). The pairs add their forces straight to the
+    /// particles that only one group of slots touches ([`pair_group`]) and fill the
+    /// slots the gather reads; `all` fills every pair slot (for measurements).
+    pub(super) fn contact_forces(&mut self, all: bool) {
+        let size = team_of(&mut self.team).size();
+        self.group_passes += 1;
+        if self.group_passes >= REBALANCE_PASSES {
+            self.rebalance_groups();
+        }
+        if self.group_lo.len() != size + 1 || self.shared.len() != self.world.particles.len() {
+            self.index_groups(size);
+        }
         let w = &mut self.world;
-        let (law, dt, p, walls) = (&self.law, w.dt, &w.particles, &w.walls);
-        let (pairs, pair_params, pair_hist, pair_out, pair_sums) = (
+        let (law, dt, walls, gravity) = (&self.law, w.dt, &w.walls, w.gravity);
+        let Particles {
+            pos,
+            vel,
+            omega,
+            radius,
+            force,
+            torque,
+            mass,
+            ..
+        } = &mut w.particles;
+        let kin = Kin {
+            pos,
+            vel,
+            omega,
+            radius,
+        };
+        let pg = pair_groups::<L>(
+            &self.group_chunks,
+            &self.group_lo,
             &self.pairs,
             &self.pair_params,
             &mut self.pair_hist,
             &mut self.pair_out,
             &mut self.pair_sums,
+            &mut self.group_ns,
+            (force, torque, mass),
         );
-        let (wall_pairs, wall_params, wall_hist, wall_out, wall_sums) = (
+        let wc = wall_chunks::<L>(
             &self.wall_pairs,
             &self.wall_params,
             &mut self.wall_hist,
             &mut self.wall_out,
             &mut self.wall_sums,
         );
-        let suppress = &self.suppress;
-        let team = team_of(&mut self.team);
-        let mut pc = pair_chunks::<L>(pairs, pair_params, pair_hist, pair_out, pair_sums);
-        let mut wc = wall_chunks::<L>(wall_pairs, wall_params, wall_hist, wall_out, wall_sums);
-        let (pp, wp) = (Parts::new(pc.iter_mut()), Parts::new(wc.iter_mut()));
-        // Member t: its share of the pair chunks, then of the wall chunks.
-        team.run(&|t| {
-            while let Some(c) = pp.claim(t) {
-                pair_chunk(law, dt, p, suppress, c);
+        let (suppress, shared) = (&self.suppress, &self.shared);
+        let (pp, wp) = (Parts::new(pg), Parts::new(wc));
+        // Member t: its share of the pair groups, then of the wall chunks.
+        team_of(&mut self.team).run(&|t| {
+            while let Some(mut g) = pp.claim(t) {
+                let start = std::time::Instant::now();
+                pair_group(law, dt, &kin, gravity, suppress, shared, all, &mut g);
+                *g.ns += start.elapsed().as_nanos() as u64;
             }
-            while let Some(c) = wp.claim(t) {
-                wall_chunk(law, dt, p, walls, c);
+            while let Some(mut c) = wp.claim(t) {
+                wall_chunk(law, dt, &kin, walls, &mut c);
             }
         });
-        drop((pc, wc));
+        drop((pp, wp));
+        self.slots_complete = all;
         self.dissipated += self.pair_sums.iter().sum::<f64>() + self.wall_sums.iter().sum::<f64>();
         self.external_work += wall_totals(&mut w.walls, &self.wall_pairs, &self.wall_out, dt);
         if !self.world.bonds.is_empty() {
             self.bond_pass();
+        }
+    }
+
+    /// Move the cuts between the runs of pair slots half way towards where each run
+    /// would take the same time, by the times the runs took since the last move (the
+    /// cost per slot taken as even within each run; half way, so that one slow pass of
+    /// a thread that lost its core moves them little); left alone when the runs took
+    /// the same time within 2%.
+    fn rebalance_groups(&mut self) {
+        let total: u64 = self.group_ns.iter().sum();
+        let (slowest, fastest) = (
+            self.group_ns.iter().copied().max().unwrap_or(0),
+            self.group_ns.iter().copied().min().unwrap_or(0),
+        );
+        if total > 0 && slowest as f64 > 1.02 * fastest as f64 && self.group_frac.len() > 2 {
+            let groups = self.group_ns.len();
+            let old = self.group_frac.clone();
+            // Cumulative time at the old cuts, then the fractions where it reaches k/groups.
+            let mut cum = vec![0.0; groups + 1];
+            for g in 0..groups {
+                cum[g + 1] = cum[g] + self.group_ns[g] as f64 / total as f64;
+            }
+            for k in 1..groups {
+                let want = k as f64 / groups as f64;
+                let g = (0..groups).find(|&g| cum[g + 1] >= want).unwrap_or(groups - 1);
+                let within = if cum[g + 1] > cum[g] {
+                    (want - cum[g]) / (cum[g + 1] - cum[g])
+                } else {
+                    0.5
+                };
+                let even = old[g] + within * (old[g + 1] - old[g]);
+                self.group_frac[k] = 0.5 * (old[k] + even);
+            }
+            self.group_lo.clear();
+        }
+        self.group_ns.iter_mut().for_each(|t| *t = 0);
+        self.group_passes = 0;
+    }
+
+    /// The pair slots hold every pair's force only after [`Engine::compute_forces`]
+    /// (a fused step fills those of shared particles alone): a caller that reads them
+    /// at another time has a bug, which this names.
+    pub(super) fn assert_slots_complete(&self, reader: &str) {
+        assert!(
+            self.slots_complete || self.pairs.is_empty(),
+            "Engine::{reader} read the pair slots after a fused step: call compute_forces first"
+        );
+    }
+
+    /// The pair slots cut into `groups` runs of whole chunks, one per team member
+    /// (`group_chunks`, at the fractions `group_frac` of the slots), with the particle
+    /// range each run adds forces to (`group_lo`: from the first particle of its first
+    /// pair), and the particles that are `shared`: those with pairs in more than one
+    /// run, or in a run whose range they are not in. Every other particle is private
+    /// to one run, so the runs write disjoint ranges. Where the runs are cut changes no
+    /// result, only the balance of the work.
+    pub(super) fn index_groups(&mut self, groups: usize) {
+        let (n, np) = (self.world.particles.len(), self.pairs.len());
+        let chunks = np.div_ceil(CHUNK);
+        if self.group_frac.len() != groups + 1 {
+            self.group_frac = (0..=groups).map(|g| g as f64 / groups as f64).collect();
+            self.group_ns = vec![0; groups];
+            self.group_passes = 0;
+        }
+        self.group_chunks = self
+            .group_frac
+            .iter()
+            .map(|f| ((f * chunks as f64).round() as usize).min(chunks))
+            .collect();
+        self.group_lo = (0..=groups)
+            .map(|g| match g {
+                0 => 0,
+                g if g == groups || self.group_chunks[g] * CHUNK >= np => n,
+                g => self.pairs[self.group_chunks[g] * CHUNK][0] as usize,
+            })
+            .collect();
+        const NONE: usize = usize::MAX;
+        const MANY: usize = usize::MAX - 1;
+        let mut run_of = vec![NONE; n];
+        for g in 0..groups {
+            let slots = (self.group_chunks[g] * CHUNK).min(np)..(self.group_chunks[g + 1] * CHUNK).min(np);
+            for pair in &self.pairs[slots] {
+                for &q in pair {
+                    let r = &mut run_of[q as usize];
+                    *r = if *r == NONE || *r == g { g } else { MANY };
+                }
+            }
+        }
+        self.shared.clear();
+        self.shared.resize(n, false);
+        for g in 0..groups {
+            let range = self.group_lo[g]..self.group_lo[g + 1];
+            for (s, &r) in self.shared[range.clone()].iter_mut().zip(&run_of[range]) {
+                *s = r != NONE && r != g;
+            }
         }
     }
 
@@ -452,6 +581,7 @@ impl<L: ContactLaw> Simulation<L> {
             first_start: &self.first_start,
             second_start: &self.second_start,
             second: &self.second,
+            shared: &self.shared,
             pair_out: &self.pair_out,
             wadj_start: &self.wadj_start,
             wadj: &self.wadj,
@@ -470,7 +600,7 @@ impl<L: ContactLaw> Simulation<L> {
         team.run(&|t| {
             while let Some((c, ((force, torque), mass))) = parts.claim(t) {
                 for k in 0..force.len() {
-                    (force[k], torque[k]) = slots.net(*c * CHUNK + k, mass[k]);
+                    slots.net(*c * CHUNK + k, mass[k], &mut force[k], &mut torque[k]);
                 }
             }
         });
@@ -486,6 +616,7 @@ impl<L: ContactLaw> Simulation<L> {
             first_start: &self.first_start,
             second_start: &self.second_start,
             second: &self.second,
+            shared: &self.shared,
             pair_out: &self.pair_out,
             wadj_start: &self.wadj_start,
             wadj: &self.wadj,
@@ -494,7 +625,7 @@ impl<L: ContactLaw> Simulation<L> {
         let w = &mut self.world;
         let (dt, alpha) = (w.dt, w.local_damping);
         let (disp, diss) = if gather {
-            let net = |i: usize, m: f64, f: &mut V3, t: &mut V3| (*f, *t) = slots.net(i, m);
+            let net = |i: usize, m: f64, f: &mut V3, t: &mut V3| slots.net(i, m, f, t);
             integrate::leapfrog(
                 team_of(&mut self.team),
                 &mut w.particles,
