@@ -161,10 +161,6 @@ pub(super) fn pair_group<L: ContactLaw>(
         g.torque[k] = V3::zeros();
     }
     let base = g.base;
-    // The running sums of the current first particle (the pairs are sorted by it),
-    // kept out of memory until its run of pairs ends: the same additions in the same
-    // order.
-    let (mut cur, mut acc_f, mut acc_t) = (usize::MAX, V3::zeros(), V3::zeros());
     let chunks = g
         .pairs
         .chunks(CHUNK)
@@ -178,15 +174,6 @@ pub(super) fn pair_group<L: ContactLaw>(
             let [i, j] = pairs[k];
             let (i, j) = (i as usize, j as usize);
             let (si, sj) = (shared[i], shared[j]);
-            if i != cur {
-                if cur != usize::MAX && !shared[cur] {
-                    (g.force[cur - base], g.torque[cur - base]) = (acc_f, acc_t);
-                }
-                cur = i;
-                if !si {
-                    (acc_f, acc_t) = (g.force[i - base], g.torque[i - base]);
-                }
-            }
             let write = all || si || sj;
             let touch = if !suppress.is_empty() && suppress[first + k] {
                 // An intact cohesive bond is this pair's interaction.
@@ -221,8 +208,8 @@ pub(super) fn pair_group<L: ContactLaw>(
                 out[k] = PairSlot { f: c.force, ti, tj };
             }
             if !si {
-                acc_f += c.force;
-                acc_t += ti;
+                g.force[i - base] += c.force;
+                g.torque[i - base] += ti;
             }
             if !sj {
                 g.force[j - base] -= c.force;
@@ -230,9 +217,6 @@ pub(super) fn pair_group<L: ContactLaw>(
             }
         }
         g.sums[c] = d;
-    }
-    if cur != usize::MAX && !shared[cur] {
-        (g.force[cur - base], g.torque[cur - base]) = (acc_f, acc_t);
     }
 }
 
