@@ -90,8 +90,10 @@ impl VtkWriter {
     /// - `force`: force on A, N (3 components);
     /// - `id_a`, `id_b`: stable ids of the two particles (Int32).
     ///
-    /// Contact forces are those of the last force computation: call this after a step
-    /// or after [`Engine::compute_forces`].
+    /// Contact forces are those of the last force computation: call this after
+    /// [`Engine::compute_forces`] (as [`Engine::contacts`] requires; after a fused
+    /// [`Engine::step`] only the slots of shared particles are written, and
+    /// `contacts` panics with a message saying so).
     pub fn snapshot(&mut self, e: &dyn Engine) -> io::Result<()> {
         let w = e.world();
         let label = format!("{:06}", w.step);

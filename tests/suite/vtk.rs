@@ -117,9 +117,12 @@ fn snapshots_and_collections() {
 
     let mut steps = Vec::new();
     for _ in 0..2 {
-        for _ in 0..5 {
+        for _ in 0..4 {
             e.step();
         }
+        // Contact forces are current only after compute_forces (a fused step writes
+        // the slots of shared particles alone); the snapshot's step then advances.
+        e.compute_forces();
         w.snapshot(e.as_ref()).unwrap();
         let world = e.world();
         let p = &world.particles;
@@ -160,6 +163,10 @@ fn snapshots_and_collections() {
         assert_eq!(fn_, expected);
         assert!(fn_.iter().all(|&f| f > 0.0), "overlapping spheres push apart: {fn_:?}");
         assert_eq!(array(&vtp, "force").len(), 3 * pp.len());
+        if steps.len() < 2 {
+            // (The last snapshot is repeated at its step below.)
+            e.advance();
+        }
     }
     assert!(steps[1].0 > steps[0].0);
 
