@@ -59,7 +59,8 @@ impl<L: ContactLaw> Engine for Simulation<L> {
                     .elastic_energy(&self.pair_params[k], t.overlap, &self.pair_hist[k]);
             }
         }
-        for (k, &(wi, i)) in self.wall_pairs.iter().enumerate() {
+        for k in self.wall_slots_by_wall() {
+            let (wi, i) = self.wall_pairs[k];
             let i = i as usize;
             let gap = w.walls[wi as usize].gap(&p.pos[i], p.radius[i]);
             if gap < 0.0 {
@@ -118,7 +119,11 @@ impl<L: ContactLaw> Engine for Simulation<L> {
                 nc += 1;
             }
         }
-        for s in self.wall_out.iter().filter(|s| s.touching) {
+        for s in self
+            .wall_slots_by_wall()
+            .map(|k| &self.wall_out[k])
+            .filter(|s| s.touching)
+        {
             cf += s.f.norm();
             nc += 1;
         }
@@ -184,8 +189,8 @@ impl<L: ContactLaw> Engine for Simulation<L> {
                 });
             }
         }
-        for (k, &(wi, i)) in self.wall_pairs.iter().enumerate() {
-            let s = &self.wall_out[k];
+        for k in self.wall_slots_by_wall() {
+            let ((wi, i), s) = (self.wall_pairs[k], &self.wall_out[k]);
             if s.touching {
                 let iu = i as usize;
                 out.push(ContactRecord {
@@ -310,7 +315,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
                 });
             }
         }
-        for &(k, i) in &self.wall_pairs {
+        for (k, i) in self.wall_slots_by_wall().map(|k| self.wall_pairs[k]) {
             let r = p.radius[i as usize];
             if let (Some(w), true) = (self.world.walls.get(k as usize), r > 0.0) {
                 keep(Overlap {
@@ -408,6 +413,15 @@ impl<L: ContactLaw> Engine for Simulation<L> {
         self.wall_pairs = s.wall_pairs;
         self.wall_params = s.wall_params;
         self.wall_hist = s.wall_hist;
+        if !self.wall_pairs.is_sorted_by_key(wall_key) {
+            // A state of a version that kept the candidates by wall: the same slots in
+            // this version's order (stable: a wall's particles keep their order).
+            let mut order: Vec<usize> = (0..self.wall_pairs.len()).collect();
+            order.sort_by_key(|&k| wall_key(&self.wall_pairs[k]));
+            self.wall_pairs = order.iter().map(|&k| self.wall_pairs[k]).collect();
+            self.wall_params = order.iter().map(|&k| self.wall_params[k]).collect();
+            self.wall_hist = order.iter().map(|&k| self.wall_hist[k]).collect();
+        }
         self.ref_pos = s.ref_pos;
         self.ref_radius = s.ref_radius;
         self.wall_ref = s.wall_ref;

@@ -14,8 +14,7 @@ pub(super) struct Slots<'a> {
     pub(super) second: &'a [u32],
     pub(super) shared: &'a [bool],
     pub(super) pair_out: &'a [PairSlot],
-    pub(super) wadj_start: &'a [u32],
-    pub(super) wadj: &'a [u32],
+    pub(super) wall_start: &'a [u32],
     pub(super) wall_out: &'a [WallSlot],
 }
 
@@ -41,8 +40,7 @@ impl Slots<'_> {
                 *t += s.ti;
             }
         }
-        for &e in &self.wadj[self.wadj_start[i] as usize..self.wadj_start[i + 1] as usize] {
-            let s = &self.wall_out[e as usize];
+        for s in &self.wall_out[self.wall_start[i] as usize..self.wall_start[i + 1] as usize] {
             *f += s.f;
             *t += s.t;
         }
@@ -69,15 +67,52 @@ pub(super) struct Kin<'a> {
     pub(super) radius: &'a [f64],
 }
 
-/// One group of pair slots (whole chunks of `CHUNK`, from chunk `chunk0`) with the
-/// particle range `base..base + force.len()` whose forces only this group adds to.
-pub(super) struct PairGroup<'a, L: ContactLaw> {
-    pub(super) chunk0: usize,
+/// The pair lists: candidates, parameters, histories, output slots, and one sum per
+/// chunk of `CHUNK`.
+pub(super) struct PairLists<'a, L: ContactLaw> {
     pub(super) pairs: &'a [[u32; 2]],
     pub(super) params: &'a [L::Params],
     pub(super) hist: &'a mut [L::History],
     pub(super) out: &'a mut [PairSlot],
     pub(super) sums: &'a mut [f64],
+}
+
+/// The particle-wall lists, likewise.
+pub(super) struct WallLists<'a, L: ContactLaw> {
+    pub(super) pairs: &'a [(u16, u32)],
+    pub(super) params: &'a [L::Params],
+    pub(super) hist: &'a mut [L::History],
+    pub(super) out: &'a mut [WallSlot],
+    pub(super) sums: &'a mut [f64],
+}
+
+/// The first `slots` entries of `l` (and the sums of their `chunks` chunks), leaving
+/// the rest in `l`.
+macro_rules! take_front {
+    ($l:expr, $ty:ident, $slots:expr, $chunks:expr) => {{
+        let (a, pairs) = $l.pairs.split_at($slots);
+        let (b, params) = $l.params.split_at($slots);
+        let (h, hist) = std::mem::take(&mut $l.hist).split_at_mut($slots);
+        let (o, out) = std::mem::take(&mut $l.out).split_at_mut($slots);
+        let (s, sums) = std::mem::take(&mut $l.sums).split_at_mut($chunks);
+        ($l.pairs, $l.params, $l.hist, $l.out, $l.sums) = (pairs, params, hist, out, sums);
+        $ty {
+            pairs: a,
+            params: b,
+            hist: h,
+            out: o,
+            sums: s,
+        }
+    }};
+}
+
+/// One group of pair slots (whole chunks of `CHUNK`, from chunk `chunk0`) with the
+/// particle range `base..base + force.len()` whose forces only this group adds to, and
+/// the wall candidates (whole chunks) whose first particle is in that range.
+pub(super) struct PairGroup<'a, L: ContactLaw> {
+    pub(super) chunk0: usize,
+    pub(super) pairs: PairLists<'a, L>,
+    pub(super) walls: WallLists<'a, L>,
     /// Time spent on the group, ns (for the balance of the runs, not the results).
     pub(super) ns: &'a mut u64,
     pub(super) base: usize,
@@ -86,35 +121,25 @@ pub(super) struct PairGroup<'a, L: ContactLaw> {
     pub(super) mass: &'a [f64],
 }
 
-/// The pair slots and the particles cut into the groups of `chunks` (chunk bounds,
-/// one more than the groups) and `lo` (the first particle of each group's range, and
-/// the particle count).
-#[allow(clippy::too_many_arguments)]
+/// The pair and wall lists and the particles cut into the groups of `chunks` and
+/// `wchunks` (pair and wall chunk bounds, one more than the groups) and `lo` (the
+/// first particle of each group's range, and the particle count).
 pub(super) fn pair_groups<'a, L: ContactLaw>(
     chunks: &[usize],
+    wchunks: &[usize],
     lo: &[usize],
-    mut pairs: &'a [[u32; 2]],
-    mut params: &'a [L::Params],
-    mut hist: &'a mut [L::History],
-    mut out: &'a mut [PairSlot],
-    mut sums: &'a mut [f64],
+    mut pl: PairLists<'a, L>,
+    mut wl: WallLists<'a, L>,
     ns: &'a mut [u64],
     (mut force, mut torque, mut mass): (&'a mut [V3], &'a mut [V3], &'a [f64]),
 ) -> Vec<PairGroup<'a, L>> {
     let mut groups = Vec::with_capacity(lo.len() - 1);
     for (g, ns) in ns.iter_mut().enumerate().take(lo.len() - 1) {
-        let slots = (chunks[g + 1] * CHUNK).min(pairs.len() + chunks[g] * CHUNK) - chunks[g] * CHUNK;
+        let slots = (chunks[g + 1] * CHUNK).min(pl.pairs.len() + chunks[g] * CHUNK) - chunks[g] * CHUNK;
+        let wslots = (wchunks[g + 1] * CHUNK).min(wl.pairs.len() + wchunks[g] * CHUNK) - wchunks[g] * CHUNK;
         let parts = lo[g + 1] - lo[g];
-        let (a, rest) = pairs.split_at(slots);
-        pairs = rest;
-        let (b, rest) = params.split_at(slots);
-        params = rest;
-        let (h, rest) = std::mem::take(&mut hist).split_at_mut(slots);
-        hist = rest;
-        let (o, rest) = std::mem::take(&mut out).split_at_mut(slots);
-        out = rest;
-        let (s, rest) = std::mem::take(&mut sums).split_at_mut(chunks[g + 1] - chunks[g]);
-        sums = rest;
+        let pairs = take_front!(pl, PairLists, slots, chunks[g + 1] - chunks[g]);
+        let walls = take_front!(wl, WallLists, wslots, wchunks[g + 1] - wchunks[g]);
         let (f, rest) = std::mem::take(&mut force).split_at_mut(parts);
         force = rest;
         let (t, rest) = std::mem::take(&mut torque).split_at_mut(parts);
@@ -123,11 +148,8 @@ pub(super) fn pair_groups<'a, L: ContactLaw>(
         mass = rest;
         groups.push(PairGroup {
             chunk0: chunks[g],
-            pairs: a,
-            params: b,
-            hist: h,
-            out: o,
-            sums: s,
+            pairs,
+            walls,
             ns,
             base: lo[g],
             force: f,
@@ -161,12 +183,13 @@ pub(super) fn pair_group<L: ContactLaw>(
         g.torque[k] = V3::zeros();
     }
     let base = g.base;
-    let chunks = g
+    let l = &mut g.pairs;
+    let chunks = l
         .pairs
         .chunks(CHUNK)
-        .zip(g.params.chunks(CHUNK))
-        .zip(g.hist.chunks_mut(CHUNK))
-        .zip(g.out.chunks_mut(CHUNK));
+        .zip(l.params.chunks(CHUNK))
+        .zip(l.hist.chunks_mut(CHUNK))
+        .zip(l.out.chunks_mut(CHUNK));
     for (c, (((pairs, params), hist), out)) in chunks.enumerate() {
         let first = (g.chunk0 + c) * CHUNK;
         let mut d = 0.0;
@@ -216,7 +239,7 @@ pub(super) fn pair_group<L: ContactLaw>(
                 g.torque[j - base] += tj;
             }
         }
-        g.sums[c] = d;
+        l.sums[c] = d;
     }
 }
 

@@ -1,11 +1,12 @@
 //! The engine: a scene compiled into state plus the stages one step runs.
 //!
 //! One step, as data flows:
-//! `rebuild neighbour list if needed -> pair forces (parallel: straight into the
-//! particles private to one thread's run of pairs, into slots for the shared ones) ->
-//! gather per particle (parallel, fixed order) -> wall contacts (parallel compute,
-//! sequential apply) -> [controllers change wall velocities] -> integrate
-//! (leapfrog with local damping) -> move walls`.
+//! `rebuild neighbour list if needed -> pair forces, then the wall contacts of the same
+//! particles (parallel: pair forces straight into the particles private to one thread's
+//! run of pairs, into slots for the shared ones; wall forces into slots) -> the walls'
+//! totals (sequential, in slot order) -> bonds -> [controllers change wall velocities]
+//! -> gather per particle (fixed order) fused with the integration (leapfrog with local
+//! damping; parallel) -> move walls`.
 //!
 //! Parallel loops work on fixed-size chunks and every sum runs in a fixed order, so the
 //! results are bitwise identical for any number of threads.
@@ -341,6 +342,7 @@ pub struct Simulation<L: ContactLaw> {
     // particle of each run's range (`index_groups`); per particle, whether its forces
     // are gathered from the slots
     group_chunks: Vec<usize>,
+    group_wchunks: Vec<usize>,
     group_lo: Vec<usize>,
     shared: Vec<bool>,
     // where the runs are cut (fractions of the slots), the time each took since the
@@ -352,7 +354,9 @@ pub struct Simulation<L: ContactLaw> {
     first_start: Vec<u32>,
     second_start: Vec<u32>,
     second: Vec<u32>,
-    // particle-wall candidates, sorted by (wall, particle)
+    // particle-wall candidates (wall, particle), sorted by particle then wall
+    // ([`wall_key`]): a particle's wall slots are a range, and each run of pair slots
+    // takes the wall chunks of its particles (`group_wchunks`)
     wall_pairs: Vec<(u16, u32)>,
     wall_params: Vec<L::Params>,
     wall_hist: Vec<L::History>,
@@ -366,9 +370,8 @@ pub struct Simulation<L: ContactLaw> {
     needs_rebuild: bool,
     forces_gathered: bool,
     rebuilds: u64,
-    // per-particle wall slots (CSR)
-    wadj_start: Vec<u32>,
-    wadj: Vec<u32>,
+    // per particle: its wall slots (a range)
+    wall_start: Vec<u32>,
     // one value per parallel chunk, summed in order (determinism)
     pair_sums: Vec<f64>,
     wall_sums: Vec<f64>,
@@ -411,6 +414,15 @@ fn team_of(slot: &mut Option<Team>) -> &mut Team {
 }
 
 const J_FLAG: u32 = 1 << 31;
+
+/// The order of the particle-wall candidates `(wall, particle)`: by particle, then
+/// wall. Each wall still meets its particles in increasing order, so its totals sum
+/// in the same order as with candidates sorted by wall; a particle's wall slots are
+/// in wall order, as the gather always added them.
+#[inline]
+fn wall_key(&(w, i): &(u16, u32)) -> (u32, u16) {
+    (i, w)
+}
 
 impl<L: ContactLaw> Simulation<L> {
     /// The engine of `law` around a built `world` (particles sorted, walls named,
@@ -487,6 +499,7 @@ impl<L: ContactLaw> Simulation<L> {
             pair_out: Vec::new(),
             slots_complete: false,
             group_chunks: Vec::new(),
+            group_wchunks: Vec::new(),
             group_lo: Vec::new(),
             shared: Vec::new(),
             group_frac: Vec::new(),
@@ -507,8 +520,7 @@ impl<L: ContactLaw> Simulation<L> {
             needs_rebuild: true,
             forces_gathered: false,
             rebuilds: 0,
-            wadj_start: Vec::new(),
-            wadj: Vec::new(),
+            wall_start: Vec::new(),
             pair_sums: Vec::new(),
             wall_sums: Vec::new(),
             particle_sums: Vec::new(),

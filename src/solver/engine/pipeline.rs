@@ -8,6 +8,26 @@ use super::*;
 /// Force passes between two moves of the cuts between the runs of pair slots.
 const REBALANCE_PASSES: u32 = 128;
 
+/// The slots of engine `$s` as the gather reads them (a macro, not a method: the
+/// borrows stay on the fields, so the particles can be borrowed mutably beside them).
+macro_rules! slots {
+    ($s:expr) => {
+        Slots {
+            gravity: $s.world.gravity,
+            badj_start: &$s.badj_start,
+            badj: &$s.badj,
+            bond_out: &$s.bond_out,
+            first_start: &$s.first_start,
+            second_start: &$s.second_start,
+            second: &$s.second,
+            shared: &$s.shared,
+            pair_out: &$s.pair_out,
+            wall_start: &$s.wall_start,
+            wall_out: &$s.wall_out,
+        }
+    };
+}
+
 impl<L: ContactLaw> Simulation<L> {
     /// Particle `i` as a contact partner. A clump member's contacts take the clump's
     /// mass (their dashpots damp the body).
@@ -143,10 +163,10 @@ impl<L: ContactLaw> Simulation<L> {
         self.pairs = pairs;
         let n = p.len();
 
-        // Particle-wall candidates.
+        // Particle-wall candidates, in the order of `wall_key`.
         let mut wall_pairs = Vec::new();
-        for (wi, wall) in w.walls.iter().enumerate() {
-            for i in 0..n {
+        for i in 0..n {
+            for (wi, wall) in w.walls.iter().enumerate() {
                 if wall.gap(&p.pos[i], p.radius[i]) < w.skin {
                     wall_pairs.push((wi as u16, i as u32));
                 }
@@ -155,7 +175,7 @@ impl<L: ContactLaw> Simulation<L> {
         let mut whist = vec![L::History::default(); wall_pairs.len()];
         let mut k = 0;
         for (slot, pr) in wall_pairs.iter().enumerate() {
-            while k < self.wall_pairs.len() && self.wall_pairs[k] < *pr {
+            while k < self.wall_pairs.len() && wall_key(&self.wall_pairs[k]) < wall_key(pr) {
                 k += 1;
             }
             if k < self.wall_pairs.len() && self.wall_pairs[k] == *pr {
@@ -215,20 +235,13 @@ impl<L: ContactLaw> Simulation<L> {
             self.second[fill[j as usize] as usize] = slot as u32;
             fill[j as usize] += 1;
         }
-        self.wadj_start.clear();
-        self.wadj_start.resize(n + 1, 0);
+        self.wall_start.clear();
+        self.wall_start.resize(n + 1, 0);
         for &(_, i) in &self.wall_pairs {
-            self.wadj_start[i as usize + 1] += 1;
+            self.wall_start[i as usize + 1] += 1;
         }
         for i in 0..n {
-            self.wadj_start[i + 1] += self.wadj_start[i];
-        }
-        self.wadj.clear();
-        self.wadj.resize(self.wall_pairs.len(), 0);
-        let mut fill: Vec<u32> = self.wadj_start[..n].to_vec();
-        for (slot, &(_, i)) in self.wall_pairs.iter().enumerate() {
-            self.wadj[fill[i as usize] as usize] = slot as u32;
-            fill[i as usize] += 1;
+            self.wall_start[i + 1] += self.wall_start[i];
         }
         self.pair_sums.resize(self.pairs.len().div_ceil(CHUNK), 0.0);
         self.group_lo.clear();
@@ -240,6 +253,14 @@ impl<L: ContactLaw> Simulation<L> {
             // Also when the last bonds went with removed particles: no stale marks.
             self.mark_suppressed();
         }
+    }
+
+    /// The wall slots by wall, then particle: the order of the measurements over wall
+    /// contacts (the unbalanced force ratio, the energies, the contact records), so
+    /// that their sums do not depend on how the slots are kept.
+    pub(super) fn wall_slots_by_wall(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.world.walls.len())
+            .flat_map(move |w| (0..self.wall_pairs.len()).filter(move |&k| self.wall_pairs[k].0 as usize == w))
     }
 
     /// Largest distance any wall moved since the last rebuild, m.
@@ -305,36 +326,41 @@ impl<L: ContactLaw> Simulation<L> {
         };
         let pg = pair_groups::<L>(
             &self.group_chunks,
+            &self.group_wchunks,
             &self.group_lo,
-            &self.pairs,
-            &self.pair_params,
-            &mut self.pair_hist,
-            &mut self.pair_out,
-            &mut self.pair_sums,
+            PairLists {
+                pairs: &self.pairs,
+                params: &self.pair_params,
+                hist: &mut self.pair_hist,
+                out: &mut self.pair_out,
+                sums: &mut self.pair_sums,
+            },
+            WallLists {
+                pairs: &self.wall_pairs,
+                params: &self.wall_params,
+                hist: &mut self.wall_hist,
+                out: &mut self.wall_out,
+                sums: &mut self.wall_sums,
+            },
             &mut self.group_ns,
             (force, torque, mass),
         );
-        let wc = wall_chunks::<L>(
-            &self.wall_pairs,
-            &self.wall_params,
-            &mut self.wall_hist,
-            &mut self.wall_out,
-            &mut self.wall_sums,
-        );
         let (suppress, shared) = (&self.suppress, &self.shared);
-        let (pp, wp) = (Parts::new(pg), Parts::new(wc));
-        // Member t: its share of the pair groups, then of the wall chunks.
+        let pp = Parts::new(pg);
+        // Member t: its share of the groups, each its pairs, then the wall candidates
+        // of its particles (so that the gather finds their slots in its own cache).
         team_of(&mut self.team).run(&|t| {
             while let Some(mut g) = pp.claim(t) {
                 let start = std::time::Instant::now();
                 pair_group(law, dt, &kin, gravity, suppress, shared, all, &mut g);
+                let w = &mut g.walls;
+                for mut c in wall_chunks::<L>(w.pairs, w.params, w.hist, w.out, w.sums) {
+                    wall_chunk(law, dt, &kin, walls, &mut c);
+                }
                 *g.ns += start.elapsed().as_nanos() as u64;
             }
-            while let Some(mut c) = wp.claim(t) {
-                wall_chunk(law, dt, &kin, walls, &mut c);
-            }
         });
-        drop((pp, wp));
+        drop(pp);
         self.slots_complete = all;
         self.dissipated += self.pair_sums.iter().sum::<f64>() + self.wall_sums.iter().sum::<f64>();
         self.external_work += wall_totals(&mut w.walls, &self.wall_pairs, &self.wall_out, dt);
@@ -414,6 +440,20 @@ impl<L: ContactLaw> Simulation<L> {
                 0 => 0,
                 g if g == groups || self.group_chunks[g] * CHUNK >= np => n,
                 g => self.pairs[self.group_chunks[g] * CHUNK][0] as usize,
+            })
+            .collect();
+        // Each run's wall chunks: those whose first candidate's particle is in its range.
+        let wchunks = self.wall_pairs.len().div_ceil(CHUNK);
+        self.group_wchunks = (0..=groups)
+            .map(|g| match g {
+                0 => 0,
+                g if g == groups => wchunks,
+                g => {
+                    let lo = self.group_lo[g];
+                    // The first chunk that starts at or after the range's first candidate.
+                    let first = self.wall_pairs.partition_point(|&(_, i)| (i as usize) < lo);
+                    first.div_ceil(CHUNK)
+                }
             })
             .collect();
         const NONE: usize = usize::MAX;
@@ -573,20 +613,7 @@ impl<L: ContactLaw> Simulation<L> {
 
     /// Net force and torque on every particle (parallel, fixed order).
     pub(super) fn gather(&mut self) {
-        let slots = Slots {
-            gravity: self.world.gravity,
-            badj_start: &self.badj_start,
-            badj: &self.badj,
-            bond_out: &self.bond_out,
-            first_start: &self.first_start,
-            second_start: &self.second_start,
-            second: &self.second,
-            shared: &self.shared,
-            pair_out: &self.pair_out,
-            wadj_start: &self.wadj_start,
-            wadj: &self.wadj,
-            wall_out: &self.wall_out,
-        };
+        let slots = slots!(self);
         let p = &mut self.world.particles;
         let mut chunks: Vec<_> = p
             .force
@@ -608,20 +635,7 @@ impl<L: ContactLaw> Simulation<L> {
 
     /// Integrate (gathering the forces first when `gather`), move walls, advance time.
     pub(super) fn integrate(&mut self, gather: bool) {
-        let slots = Slots {
-            gravity: self.world.gravity,
-            badj_start: &self.badj_start,
-            badj: &self.badj,
-            bond_out: &self.bond_out,
-            first_start: &self.first_start,
-            second_start: &self.second_start,
-            second: &self.second,
-            shared: &self.shared,
-            pair_out: &self.pair_out,
-            wadj_start: &self.wadj_start,
-            wadj: &self.wadj,
-            wall_out: &self.wall_out,
-        };
+        let slots = slots!(self);
         let w = &mut self.world;
         let (dt, alpha) = (w.dt, w.local_damping);
         let (disp, diss) = if gather {

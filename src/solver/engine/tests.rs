@@ -81,6 +81,45 @@ fn a_saved_state_continues_bit_for_bit() {
     assert!(b.load_state(&saved[..saved.len() / 2]).is_err());
 }
 
+/// A state saved by a version that kept the particle-wall candidates by wall, then
+/// particle, loads into this version's order and continues bit for bit.
+#[test]
+fn a_state_with_the_wall_candidates_by_wall_continues_bit_for_bit() {
+    use crate::solver::contact::linear::{LinearHistory, LinearParams};
+    let mut s = boxed(300);
+    // Strong gravity: the grains reach the floor and the side walls within the run.
+    s.simulation.gravity = [3e3, 0.0, -3e4];
+    let mut a = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
+    for _ in 0..3000 {
+        a.step();
+    }
+    let mut old: SavedState<LinearParams, LinearHistory> = bincode::deserialize(&a.save_state()).unwrap();
+    let mut order: Vec<usize> = (0..old.wall_pairs.len()).collect();
+    order.sort_by_key(|&k| old.wall_pairs[k]);
+    old.wall_pairs = order.iter().map(|&k| old.wall_pairs[k]).collect();
+    old.wall_params = order.iter().map(|&k| old.wall_params[k]).collect();
+    old.wall_hist = order.iter().map(|&k| old.wall_hist[k]).collect();
+    assert!(
+        !old.wall_pairs.is_sorted_by_key(wall_key),
+        "the box's candidates differ in the two orders"
+    );
+    assert!(
+        old.wall_hist.iter().filter(|h| h.fs != V3::zeros()).count() > 3,
+        "wall springs to carry"
+    );
+    let mut b = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
+    b.load_state(&bincode::serialize(&old).unwrap()).unwrap();
+    assert_eq!(a.wall_pairs, b.wall_pairs);
+    for _ in 0..2500 {
+        a.step();
+        b.step();
+    }
+    assert!(a.world.walls.iter().any(|w| w.contacts > 0));
+    assert_eq!(a.world.particles.pos, b.world.particles.pos);
+    assert_eq!(a.world.particles.omega, b.world.particles.omega);
+    assert_eq!(a.energies(), b.energies());
+}
+
 #[test]
 fn rebuilding_every_step_changes_nothing() {
     // Histories are carried across rebuilds: forcing a rebuild at every step must
