@@ -252,6 +252,13 @@ pub struct HydrateSummary {
     pub steps: u64,
     /// Hydrate particles that found no room at full size and grew from the small size.
     pub grown: usize,
+    /// Steps the growth held while a wall stress was over 1.1 sigma'o (the walls making
+    /// room); at most `hydrate.growth_steps`, after which the growth goes on regardless.
+    #[serde(default)]
+    pub growth_held: u64,
+    /// Largest wall stress (axial or radial) during the growth, Pa.
+    #[serde(default)]
+    pub growth_peak_stress: f64,
 }
 
 /// `summary.json` of a reference run: the keys a Rust run's summary shares.

@@ -256,16 +256,19 @@ pub fn place_distributed(
         }
         let every = (h.growth_steps / 20).max(1);
         let mut control = |w: &mut World| consolidation_control(w, &mut servo, target);
+        let peak = std::cell::Cell::new(0.0f64);
         let hold = |w: &World| {
             let (_, _, sa, sr) = wall_stresses(w);
+            peak.set(peak.get().max(sa.max(sr)));
             sa.max(sr) > 1.1 * target
         };
-        grown = h.growth_steps
-            + grow(e, &full, h.growth_steps, &mut control, hold, |e, k| {
-                if k % every == 0 {
-                    each(e);
-                }
-            });
+        summary.growth_held = grow(e, &full, h.growth_steps, &mut control, hold, |e, k| {
+            if k % every == 0 {
+                each(e);
+            }
+        });
+        summary.growth_peak_stress = peak.get();
+        grown = h.growth_steps + summary.growth_held;
     }
     // Relaxation at sigma'o.
     let mut relax = 0u64;

@@ -444,7 +444,8 @@ pub fn grow(
     let n = steps.max(1);
     let (mut k, mut held) = (0u64, 0u64);
     while k < n {
-        let grows = held >= n || !hold(e.world());
+        let holding = hold(e.world());
+        let grows = held >= n || !holding;
         if grows {
             k += 1;
             let f = k as f64 / n as f64;

@@ -86,7 +86,7 @@ pub(super) fn hydrate(
     ctx.e.advance();
     ctx.progress.update("hydrate", 1.0, "done");
     ctx.progress.stage_done();
-    hydrate_warnings(&mut ctx.prog.warnings, h, &summary);
+    hydrate_warnings(&mut ctx.prog.warnings, h, &summary, target);
     ctx.prog.hydrate = Some(summary);
     Ok(())
 }
@@ -106,6 +106,7 @@ pub(super) fn hydrate_warnings(
     list: &mut Vec<String>,
     h: &crate::compile::scene::HydrateCfg,
     s: &crate::study::protocol::hydrate::HydrateSummary,
+    target: f64,
 ) {
     use crate::compile::scene::Habit;
     let asked = h.saturation;
@@ -126,6 +127,20 @@ pub(super) fn hydrate_warnings(
             }
         }
         Habit::Distributed => {
+            if s.particles > 0 && s.growth_held >= h.growth_steps {
+                super::super::warn(
+                    list,
+                    format!(
+                        "distributed hydrate: the growth held for {} steps (its limit, hydrate.growth_steps) while the \
+                         walls made room at sigma'o, then went on regardless, and a wall stress reached {:.3} MPa \
+                         (sigma'o {:.3} MPa): the specimen was grown jammed; a larger hydrate.growth_steps grows the \
+                         hydrate more slowly",
+                        s.growth_held,
+                        s.growth_peak_stress / 1e6,
+                        target / 1e6
+                    ),
+                );
+            }
             if s.particles > 0 && s.free as f64 > 0.05 * s.particles as f64 {
                 super::super::warn(
                     list,
@@ -137,5 +152,38 @@ pub(super) fn hydrate_warnings(
                 );
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A growth that used up its holding is reported with the wall stress it reached;
+    /// one that held less is not.
+    #[test]
+    fn a_growth_that_ran_out_of_holding_is_a_warning_with_its_peak_stress() {
+        let p = crate::compile::scene::presets::find("hydrate-dist-sh50-small").expect("preset");
+        let scene = crate::compile::scene::parse(p.toml, p.name).expect("parses");
+        let h = scene.hydrate.clone().expect("a hydrate scene");
+        let mut s = crate::study::protocol::hydrate::HydrateSummary {
+            habit: "distributed".into(),
+            particles: 4000,
+            growth_held: h.growth_steps - 1,
+            growth_peak_stress: 1.1e6,
+            ..Default::default()
+        };
+        let mut list = Vec::new();
+        hydrate_warnings(&mut list, &h, &s, 1e6);
+        assert!(list.is_empty(), "{list:?}");
+        s.growth_held = h.growth_steps;
+        s.growth_peak_stress = 38.4e6;
+        hydrate_warnings(&mut list, &h, &s, 1e6);
+        assert_eq!(list.len(), 1, "{list:?}");
+        assert!(
+            list[0].contains("hydrate.growth_steps") && list[0].contains("38.400 MPa"),
+            "{}",
+            list[0]
+        );
     }
 }
