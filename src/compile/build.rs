@@ -184,9 +184,12 @@ pub fn world_of(scene: &Scene, base_dir: &Path) -> Result<World, EngineError> {
     let n = particles.len();
     let mean_r = particles.radius.iter().sum::<f64>() / n.max(1) as f64;
     let skin = scene.simulation.skin.unwrap_or(DEFAULT_SKIN * mean_r);
-    // Spatial order for locality (ids keep the input order).
+    // Spatial order for locality (ids keep the input order), in cells of the default
+    // skin whatever the scene's: the order sets the order of every sum, so a skin of
+    // its own would change the results in their last digits, where it should change
+    // only the cost.
     let rmax = particles.radius.iter().cloned().fold(0.0, f64::max);
-    particles.sort_by_cell(2.0 * rmax + skin);
+    particles.sort_by_cell(2.0 * rmax + DEFAULT_SKIN * mean_r);
     particles.shrink_to_fit();
     let world = World {
         particles,

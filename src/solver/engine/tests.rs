@@ -81,6 +81,31 @@ fn a_saved_state_continues_bit_for_bit() {
     assert!(b.load_state(&saved[..saved.len() / 2]).is_err());
 }
 
+/// The skin changes the cost, not the results: a scene with four times the default
+/// skin lists more pairs and rebuilds less often, and its particles move bit for bit
+/// as with the default (the particles are ordered in cells of the default skin).
+#[test]
+fn the_skin_changes_no_result() {
+    let mut s = boxed(300);
+    s.simulation.gravity = [3e3, 0.0, -3e4];
+    let mut a = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
+    s.simulation.skin = Some(4.0 * a.world.skin);
+    let mut b = crate::compile::build::simulation::<Linear>(&s, Path::new(".")).unwrap();
+    assert_eq!(a.world.particles.id, b.world.particles.id, "the same order");
+    for _ in 0..12000 {
+        a.step();
+        b.step();
+    }
+    assert!(
+        a.contact_count().0 > 100 && a.rebuilds() > b.rebuilds(),
+        "{:?}",
+        (a.contact_count(), a.rebuilds())
+    );
+    assert!(b.pairs.len() > a.pairs.len());
+    assert_eq!(a.world.particles.pos, b.world.particles.pos);
+    assert_eq!(a.world.particles.omega, b.world.particles.omega);
+}
+
 /// A state saved by a version that kept the particle-wall candidates by wall, then
 /// particle, loads into this version's order and continues bit for bit.
 #[test]
