@@ -656,9 +656,9 @@ impl StageKind {
 /// The end of the consolidation: its figures, the reference state of the shear, and
 /// the material's friction back for what follows.
 fn consolidated(ctx: &mut Ctx, scene: &crate::compile::scene::Scene, t: &crate::compile::scene::TriaxialCfg) {
+    let wall = ctx.wall_now();
     let e = ctx.e.as_mut();
     ctx.prog.stage_steps[1] = e.world().step - ctx.prog.stage_steps[0];
-    let wall = ctx.prog.wall_before + ctx.started.elapsed().as_secs_f64();
     ctx.prog.stage_wall_s[1] = wall - ctx.prog.stage_wall_s[0];
     e.compute_forces();
     let st = pr::state(e, &ctx.prog.reference).ok();

@@ -32,11 +32,11 @@ pub(super) fn prepare_stage(
             }
         }
     }
+    ctx.prog.stage_wall_s[0] = ctx.wall_now();
     let e = ctx.e.as_mut();
     e.world_mut().walls[pr::TOP].velocity = V3::zeros();
     e.world_mut().walls[pr::CYLINDER].radial_velocity = 0.0;
     ctx.prog.stage_steps[0] = e.world().step;
-    ctx.prog.stage_wall_s[0] = ctx.prog.wall_before + ctx.started.elapsed().as_secs_f64();
     e.compute_forces();
     ctx.prog.porosity_prepared = pr::state(e, &ctx.prog.reference)
         .map(|s| s.porosity)

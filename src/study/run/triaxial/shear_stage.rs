@@ -97,7 +97,7 @@ pub(super) fn shear_cycle(
             || stop_at_q.is_some_and(|q| row[8] >= q);
         if done {
             ctx.prog.stage_steps[2] = e.world().step - sh.shear_start;
-            ctx.prog.stage_wall_s[2] = ctx.prog.wall_before + ctx.started.elapsed().as_secs_f64() - sh.wall_start;
+            ctx.prog.stage_wall_s[2] = ctx.wall_now() - sh.wall_start;
             if stop_at_q.is_none() && row[3] < t.axial_strain {
                 super::super::warn(
                     &mut ctx.prog.warnings,
