@@ -38,7 +38,7 @@ pub struct HertzMindlin {
 }
 
 /// Per-contact parameters.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HertzParams {
     /// Effective Young's modulus, Pa.
     pub e_star: f64,

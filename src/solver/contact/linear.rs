@@ -33,7 +33,7 @@ pub struct Linear {
 }
 
 /// Per-contact parameters of the linear law.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinearParams {
     /// Contact normal stiffness, N/m.
     pub kn: f64,

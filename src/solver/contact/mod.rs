@@ -170,8 +170,17 @@ pub trait ContactLaw: Send + Sync + Sized + 'static {
     /// The law's properties of one material (kn and ks for the linear law, E and nu
     /// for Hertz-Mindlin), resolved once from the material's fields.
     type Props: Copy + Send + Sync + Default + std::fmt::Debug;
-    /// Per-contact parameters, computed once when the pair enters the neighbour list.
-    type Params: Copy + Send + Sync + Default + std::fmt::Debug + serde::Serialize + serde::de::DeserializeOwned;
+    /// Per-contact parameters, computed once when the pair enters the neighbour list
+    /// (slots with equal parameters share one stored value: `==` must mean the same
+    /// forces).
+    type Params: Copy
+        + PartialEq
+        + Send
+        + Sync
+        + Default
+        + std::fmt::Debug
+        + serde::Serialize
+        + serde::de::DeserializeOwned;
     /// Per-contact history (tangential spring, ...), typed; `Default` is "no contact".
     type History: Copy
         + Default

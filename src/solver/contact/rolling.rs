@@ -29,7 +29,7 @@ pub struct LinearRolling {
 }
 
 /// Per-contact parameters: the linear law's and the rolling spring's.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RollingParams {
     /// The linear law's parameters.
     pub linear: LinearParams,

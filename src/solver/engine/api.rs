@@ -56,7 +56,7 @@ impl<L: ContactLaw> Engine for Simulation<L> {
             if let Some(t) = geom::sphere_sphere(&p.pos[i], p.radius[i], &p.pos[j], p.radius[j]) {
                 elastic += self
                     .law
-                    .elastic_energy(&self.pair_params[k], t.overlap, &self.pair_hist[k]);
+                    .elastic_energy(self.pair_params.get(k), t.overlap, &self.pair_hist[k]);
             }
         }
         for k in self.wall_slots_by_wall() {
@@ -64,7 +64,9 @@ impl<L: ContactLaw> Engine for Simulation<L> {
             let i = i as usize;
             let gap = w.walls[wi as usize].gap(&p.pos[i], p.radius[i]);
             if gap < 0.0 {
-                elastic += self.law.elastic_energy(&self.wall_params[k], -gap, &self.wall_hist[k]);
+                elastic += self
+                    .law
+                    .elastic_energy(self.wall_params.get(k), -gap, &self.wall_hist[k]);
             }
         }
         let b = &w.bonds;
@@ -151,12 +153,12 @@ impl<L: ContactLaw> Engine for Simulation<L> {
         self.world.particles.bytes()
             + self.world.clumps.bytes()
             + self.pairs.capacity() * size_of::<[u32; 2]>()
-            + self.pair_params.capacity() * size_of::<L::Params>()
+            + self.pair_params.bytes()
             + self.pair_hist.capacity() * size_of::<L::History>()
             + self.pair_out.capacity() * size_of::<PairSlot>()
             + (self.first_start.capacity() + self.second_start.capacity() + self.second.capacity()) * 4
             + self.wall_pairs.capacity() * size_of::<(u16, u32)>()
-            + self.wall_params.capacity() * size_of::<L::Params>()
+            + self.wall_params.bytes()
             + self.wall_hist.capacity() * size_of::<L::History>()
             + self.wall_out.capacity() * size_of::<WallSlot>()
             + self.ref_pos.capacity() * size_of::<V3>()
@@ -277,10 +279,10 @@ impl<L: ContactLaw> Engine for Simulation<L> {
             world: self.world.clone(),
             dt_crit: self.dt_crit,
             pairs: self.pairs.clone(),
-            pair_params: self.pair_params.clone(),
+            pair_params: self.pair_params.to_slots(),
             pair_hist: self.pair_hist.clone(),
             wall_pairs: self.wall_pairs.clone(),
-            wall_params: self.wall_params.clone(),
+            wall_params: self.wall_params.to_slots(),
             wall_hist: self.wall_hist.clone(),
             ref_pos: self.ref_pos.clone(),
             ref_radius: self.ref_radius.clone(),
@@ -408,10 +410,10 @@ impl<L: ContactLaw> Engine for Simulation<L> {
         self.resolve_props().map_err(|e| e.to_string())?;
         self.dt_crit = s.dt_crit;
         self.pairs = s.pairs;
-        self.pair_params = s.pair_params;
+        self.pair_params = ParamTable::from_slots(s.pair_params);
         self.pair_hist = s.pair_hist;
         self.wall_pairs = s.wall_pairs;
-        self.wall_params = s.wall_params;
+        let mut wall_params = s.wall_params;
         self.wall_hist = s.wall_hist;
         if !self.wall_pairs.is_sorted_by_key(wall_key) {
             // A state of a version that kept the candidates by wall: the same slots in
@@ -419,9 +421,10 @@ impl<L: ContactLaw> Engine for Simulation<L> {
             let mut order: Vec<usize> = (0..self.wall_pairs.len()).collect();
             order.sort_by_key(|&k| wall_key(&self.wall_pairs[k]));
             self.wall_pairs = order.iter().map(|&k| self.wall_pairs[k]).collect();
-            self.wall_params = order.iter().map(|&k| self.wall_params[k]).collect();
+            wall_params = order.iter().map(|&k| wall_params[k]).collect();
             self.wall_hist = order.iter().map(|&k| self.wall_hist[k]).collect();
         }
+        self.wall_params = ParamTable::from_slots(wall_params);
         self.ref_pos = s.ref_pos;
         self.ref_radius = s.ref_radius;
         self.wall_ref = s.wall_ref;
@@ -466,20 +469,20 @@ impl<L: ContactLaw> Engine for Simulation<L> {
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
             if let (Some(a), Some(b)) = (map[i as usize], map[j as usize]) {
                 pairs.push([a, b]);
-                params.push(self.pair_params[k]);
+                params.push(*self.pair_params.get(k));
                 hist.push(self.pair_hist[k]);
             }
         }
-        (self.pairs, self.pair_params, self.pair_hist) = (pairs, params, hist);
+        (self.pairs, self.pair_params, self.pair_hist) = (pairs, ParamTable::from_slots(params), hist);
         let (mut wp, mut wpar, mut wh) = (Vec::new(), Vec::new(), Vec::new());
         for (k, &(w, i)) in self.wall_pairs.iter().enumerate() {
             if let Some(a) = map[i as usize] {
                 wp.push((w, a));
-                wpar.push(self.wall_params[k]);
+                wpar.push(*self.wall_params.get(k));
                 wh.push(self.wall_hist[k]);
             }
         }
-        (self.wall_pairs, self.wall_params, self.wall_hist) = (wp, wpar, wh);
+        (self.wall_pairs, self.wall_params, self.wall_hist) = (wp, ParamTable::from_slots(wpar), wh);
         self.bonds_indexed = usize::MAX;
         self.needs_rebuild = true;
     }

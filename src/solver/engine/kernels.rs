@@ -71,7 +71,9 @@ pub(super) struct Kin<'a> {
 /// chunk of `CHUNK`.
 pub(super) struct PairLists<'a, L: ContactLaw> {
     pub(super) pairs: &'a [[u32; 2]],
-    pub(super) params: &'a [L::Params],
+    /// Each slot's entry in `table` ([`super::params::ParamTable`]).
+    pub(super) params: &'a [u32],
+    pub(super) table: &'a [L::Params],
     pub(super) hist: &'a mut [L::History],
     pub(super) out: &'a mut [PairSlot],
     pub(super) sums: &'a mut [f64],
@@ -80,7 +82,8 @@ pub(super) struct PairLists<'a, L: ContactLaw> {
 /// The particle-wall lists, likewise.
 pub(super) struct WallLists<'a, L: ContactLaw> {
     pub(super) pairs: &'a [(u16, u32)],
-    pub(super) params: &'a [L::Params],
+    pub(super) params: &'a [u32],
+    pub(super) table: &'a [L::Params],
     pub(super) hist: &'a mut [L::History],
     pub(super) out: &'a mut [WallSlot],
     pub(super) sums: &'a mut [f64],
@@ -99,6 +102,7 @@ macro_rules! take_front {
         $ty {
             pairs: a,
             params: b,
+            table: $l.table,
             hist: h,
             out: o,
             sums: s,
@@ -184,6 +188,7 @@ pub(super) fn pair_group<L: ContactLaw>(
     }
     let base = g.base;
     let l = &mut g.pairs;
+    let table = l.table;
     let chunks = l
         .pairs
         .chunks(CHUNK)
@@ -220,7 +225,7 @@ pub(super) fn pair_group<L: ContactLaw>(
                 omega_a: omega[i],
                 omega_b: omega[j],
             };
-            let c = law.force(&params[k], &geo, &mut hist[k], dt);
+            let c = law.force(&table[params[k] as usize], &geo, &mut hist[k], dt);
             d += c.dissipated;
             let (mut ti, mut tj) = (ca.cross(&c.force), cb.cross(&(-c.force)));
             if L::MOMENTS {
@@ -246,6 +251,7 @@ pub(super) fn pair_group<L: ContactLaw>(
 /// One chunk of wall slots.
 pub(super) type WallChunk<'a, L> = (
     &'a [(u16, u32)],
+    &'a [u32],
     &'a [<L as ContactLaw>::Params],
     &'a mut [<L as ContactLaw>::History],
     &'a mut [WallSlot],
@@ -256,7 +262,8 @@ pub(super) type WallChunk<'a, L> = (
 /// results, do not depend on the thread count).
 pub(super) fn wall_chunks<'a, L: ContactLaw>(
     wall_pairs: &'a [(u16, u32)],
-    params: &'a [L::Params],
+    params: &'a [u32],
+    table: &'a [L::Params],
     hist: &'a mut [L::History],
     out: &'a mut [WallSlot],
     sums: &'a mut [f64],
@@ -267,13 +274,13 @@ pub(super) fn wall_chunks<'a, L: ContactLaw>(
         .zip(hist.chunks_mut(CHUNK))
         .zip(out.chunks_mut(CHUNK))
         .zip(sums.iter_mut())
-        .map(|((((a, b), h), o), d)| (a, b, h, o, d))
+        .map(move |((((a, b), h), o), d)| (a, b, table, h, o, d))
 }
 
 /// Forces of one chunk of particle-wall candidates into their slots.
 #[inline]
 pub(super) fn wall_chunk<L: ContactLaw>(law: &L, dt: f64, p: &Kin, walls: &[Wall], chunk: &mut WallChunk<'_, L>) {
-    let (pairs, params, hist, out, diss) = chunk;
+    let (pairs, params, table, hist, out, diss) = chunk;
     let mut d = 0.0;
     for k in 0..pairs.len() {
         let (wi, i) = (pairs[k].0 as usize, pairs[k].1 as usize);
@@ -298,7 +305,7 @@ pub(super) fn wall_chunk<L: ContactLaw>(law: &L, dt: f64, p: &Kin, walls: &[Wall
             omega_a: p.omega[i],
             omega_b: V3::zeros(),
         };
-        let c = law.force(&params[k], &g, &mut hist[k], dt);
+        let c = law.force(&table[params[k] as usize], &g, &mut hist[k], dt);
         d += c.dissipated;
         let mut torque = ca.cross(&c.force);
         if L::MOMENTS {

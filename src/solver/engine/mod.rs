@@ -17,7 +17,7 @@ use crate::solver::integrate;
 use crate::solver::team::{Parts, Team};
 use crate::solver::world::{Particles, Wall, WallShape};
 use crate::V3;
-use rayon::prelude::*;
+use params::ParamTable;
 
 /// Default Verlet skin as a fraction of the mean radius. Smaller means fewer listed
 /// pairs that do not touch (a quarter of them at 0.1 in a dense packing) and more
@@ -332,7 +332,7 @@ pub struct Simulation<L: ContactLaw> {
     dt_crit: f64,
     // particle pairs within the skin, sorted by (i, j)
     pairs: Vec<[u32; 2]>,
-    pair_params: Vec<L::Params>,
+    pair_params: ParamTable<L::Params>,
     pair_hist: Vec<L::History>,
     pair_out: Vec<PairSlot>,
     // every pair slot written at the last force pass (else only those of shared
@@ -358,7 +358,7 @@ pub struct Simulation<L: ContactLaw> {
     // ([`wall_key`]): a particle's wall slots are a range, and each run of pair slots
     // takes the wall chunks of its particles (`group_wchunks`)
     wall_pairs: Vec<(u16, u32)>,
-    wall_params: Vec<L::Params>,
+    wall_params: ParamTable<L::Params>,
     wall_hist: Vec<L::History>,
     wall_out: Vec<WallSlot>,
     // Verlet bookkeeping
@@ -494,7 +494,7 @@ impl<L: ContactLaw> Simulation<L> {
             props: Vec::new(),
             dt_crit: 0.0,
             pairs: Vec::new(),
-            pair_params: Vec::new(),
+            pair_params: ParamTable::default(),
             pair_hist: Vec::new(),
             pair_out: Vec::new(),
             slots_complete: false,
@@ -509,7 +509,7 @@ impl<L: ContactLaw> Simulation<L> {
             second_start: Vec::new(),
             second: Vec::new(),
             wall_pairs: Vec::new(),
-            wall_params: Vec::new(),
+            wall_params: ParamTable::default(),
             wall_hist: Vec::new(),
             wall_out: Vec::new(),
             grid: CellGrid::default(),
@@ -569,5 +569,6 @@ mod tests;
 
 mod api;
 mod kernels;
+mod params;
 mod pipeline;
 pub mod stiffness;

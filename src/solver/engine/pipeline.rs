@@ -155,10 +155,10 @@ impl<L: ContactLaw> Simulation<L> {
         }
         let mats = &w.materials;
         let props = &self.props;
-        self.pair_params = pairs
-            .par_iter()
-            .map(|&[i, j]| self.law.params(&self.body(i as usize), &self.body(j as usize)))
-            .collect();
+        self.pair_params = ParamTable::build(pairs.len(), |k| {
+            let [i, j] = pairs[k];
+            self.law.params(&self.body(i as usize), &self.body(j as usize))
+        });
         self.pair_hist = hist;
         self.pairs = pairs;
         let n = p.len();
@@ -182,18 +182,16 @@ impl<L: ContactLaw> Simulation<L> {
                 whist[slot] = self.wall_hist[k];
             }
         }
-        self.wall_params = wall_pairs
-            .iter()
-            .map(|&(wi, i)| {
-                let wall_body = Body {
-                    material: &mats[w.walls[wi as usize].material as usize],
-                    props: &props[w.walls[wi as usize].material as usize],
-                    radius: f64::INFINITY,
-                    mass: f64::INFINITY,
-                };
-                self.law.params(&self.body(i as usize), &wall_body)
-            })
-            .collect();
+        self.wall_params = ParamTable::build(wall_pairs.len(), |k| {
+            let (wi, i) = wall_pairs[k];
+            let wall_body = Body {
+                material: &mats[w.walls[wi as usize].material as usize],
+                props: &props[w.walls[wi as usize].material as usize],
+                radius: f64::INFINITY,
+                mass: f64::INFINITY,
+            };
+            self.law.params(&self.body(i as usize), &wall_body)
+        });
         self.wall_hist = whist;
         self.wall_pairs = wall_pairs;
 
@@ -330,14 +328,16 @@ impl<L: ContactLaw> Simulation<L> {
             &self.group_lo,
             PairLists {
                 pairs: &self.pairs,
-                params: &self.pair_params,
+                params: self.pair_params.idx(),
+                table: self.pair_params.table(),
                 hist: &mut self.pair_hist,
                 out: &mut self.pair_out,
                 sums: &mut self.pair_sums,
             },
             WallLists {
                 pairs: &self.wall_pairs,
-                params: &self.wall_params,
+                params: self.wall_params.idx(),
+                table: self.wall_params.table(),
                 hist: &mut self.wall_hist,
                 out: &mut self.wall_out,
                 sums: &mut self.wall_sums,
@@ -354,7 +354,7 @@ impl<L: ContactLaw> Simulation<L> {
                 let start = std::time::Instant::now();
                 pair_group(law, dt, &kin, gravity, suppress, shared, all, &mut g);
                 let w = &mut g.walls;
-                for mut c in wall_chunks::<L>(w.pairs, w.params, w.hist, w.out, w.sums) {
+                for mut c in wall_chunks::<L>(w.pairs, w.params, w.table, w.hist, w.out, w.sums) {
                     wall_chunk(law, dt, &kin, walls, &mut c);
                 }
                 *g.ns += start.elapsed().as_nanos() as u64;
