@@ -36,6 +36,8 @@ pub mod harness;
 pub mod record;
 pub mod solver;
 pub mod study;
+#[cfg(test)]
+pub(crate) mod testdir;
 
 /// 3-vector of f64 used throughout.
 pub type V3 = nalgebra::Vector3<f64>;

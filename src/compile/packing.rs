@@ -169,7 +169,7 @@ mod tests {
                 line: 0,
             },
         ];
-        let dir = tempfile::tempdir().unwrap();
+        let dir = crate::testdir::tempdir().unwrap();
         let p = dir.path().join("p.csv");
         write(&p, &rows).unwrap();
         let back = read(&p).unwrap();

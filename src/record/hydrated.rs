@@ -280,7 +280,7 @@ mod tests {
 
     #[test]
     fn a_start_point_reads_back_and_its_bond_forces_are_its_strengths_times_the_area() {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = crate::testdir::tempdir().unwrap();
         let s = start();
         let b = &s.bonds[0];
         let area = std::f64::consts::PI * 1e-8;
@@ -296,7 +296,7 @@ mod tests {
 
     #[test]
     fn a_damaged_start_point_is_refused_naming_the_entry() {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = crate::testdir::tempdir().unwrap();
         type Damage = fn(&mut HydratedStart);
         let cases: [(Damage, &str); 4] = [
             (|s| s.bonds[0].b = 7, "bonds[0]"),

@@ -71,7 +71,7 @@ fn every_bad_scene_is_refused_with_a_one_line_message() {
     assert!(cases.len() >= 16, "only {} bad scenes in tests/scenes/bad", cases.len());
 
     // Files that cannot carry an `# expect:` line.
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let zero = tmp.path().join("zero-bytes.toml");
     std::fs::write(&zero, b"").unwrap();
     cases.push((zero, vec!["missing field `simulation`".into()]));

@@ -8,7 +8,7 @@ use crate::common::hydem;
 
 #[test]
 fn a_small_calibration_tabulates_every_number_and_lambda_grows_as_kn_falls() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let out = tmp.path().join("cal");
     let args = [
         "calibrate",

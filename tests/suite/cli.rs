@@ -4,8 +4,6 @@
 use crate::common;
 
 use common::{hydem, one_line_error_problem, read_series, read_summary};
-use predicates::prelude::*;
-use std::time::Instant;
 
 const SUBCOMMANDS: &[&[&str]] = &[
     &["run"],
@@ -18,11 +16,7 @@ const SUBCOMMANDS: &[&[&str]] = &[
 
 #[test]
 fn help_exits_zero() {
-    hydem(30)
-        .arg("--help")
-        .assert()
-        .success()
-        .stdout(predicate::str::contains("Usage"));
+    hydem(30).arg("--help").assert().success().stdout_has("Usage");
     for cmd in SUBCOMMANDS {
         let out = hydem(30).args(*cmd).arg("--help").assert().success();
         let stdout = String::from_utf8_lossy(&out.get_output().stdout).to_string();
@@ -36,20 +30,14 @@ fn help_exits_zero() {
         .arg("--version")
         .assert()
         .success()
-        .stdout(predicate::str::contains(env!("CARGO_PKG_VERSION")));
+        .stdout_has(env!("CARGO_PKG_VERSION"));
 }
 
+/// `hydem run` with no scene runs the default preset: the README's main command is
+/// that run (`cargo run --release -- run`), made once for the suite.
 #[test]
 fn run_without_a_scene_runs_the_default_preset() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("default");
-    let t0 = Instant::now();
-    hydem(600)
-        .args(["run", "-o", out.to_str().unwrap()])
-        .assert()
-        .success()
-        .stdout(predicate::str::contains("dense-1mpa-small"));
-    println!("default run: {:.1} s", t0.elapsed().as_secs_f64());
+    let out = common::default_scene_run();
     let s = read_summary(&out.join("summary.json"));
     // The main job is a triaxial test on the small dense specimen.
     assert_eq!(s["scene"], "dense-1mpa-small");
@@ -62,11 +50,16 @@ fn run_without_a_scene_runs_the_default_preset() {
 
 #[test]
 fn verify_passes() {
-    hydem(120)
-        .arg("verify")
-        .assert()
-        .success()
-        .stdout(predicate::str::is_match(r"all \d+ checks within tolerance").unwrap());
+    let a = hydem(120).arg("verify").assert().success();
+    let out = String::from_utf8_lossy(&a.get_output().stdout).to_string();
+    // "all N checks within tolerance", N a number.
+    assert!(
+        out.lines().any(|l| l
+            .strip_prefix("all ")
+            .and_then(|r| r.strip_suffix(" checks within tolerance"))
+            .is_some_and(|n| n.parse::<usize>().is_ok())),
+        "{out}"
+    );
 }
 
 #[test]
@@ -75,7 +68,7 @@ fn scene_list_and_show() {
         .args(["scene", "list"])
         .assert()
         .success()
-        .stdout(predicate::str::contains("settle-small"));
+        .stdout_has("settle-small");
     let out = hydem(30).args(["scene", "show", "settle-small"]).assert().success();
     let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
     let value: toml::Value = toml::from_str(&text).expect("`scene show` prints TOML");
@@ -102,7 +95,7 @@ fn assert_one_line_error(args: &[&str], needle: &str) {
 fn unknown_preset_is_a_one_line_error() {
     assert_one_line_error(&["scene", "show", "no-such-preset"], "no-such-preset");
     assert_one_line_error(&["check", "no-such-preset"], "no-such-preset");
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let out = tmp.path().join("o");
     assert_one_line_error(
         &["run", "no-such-preset", "-o", out.to_str().unwrap()],
@@ -112,7 +105,7 @@ fn unknown_preset_is_a_one_line_error() {
 
 #[test]
 fn unwritable_output_directory_is_a_one_line_error() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let file = tmp.path().join("a-file");
     std::fs::write(&file, b"not a directory").unwrap();
     let scene = common::scenes("good").join("two-spheres.toml");
@@ -128,8 +121,8 @@ fn unwritable_output_directory_is_a_one_line_error() {
 fn a_list_into_a_closed_pipe_stops_quietly() {
     use std::io::{BufRead, BufReader};
     use std::process::Stdio;
-    let tmp = tempfile::tempdir().unwrap();
-    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("hydem"))
+    let tmp = common::tempdir().unwrap();
+    let mut child = std::process::Command::new(common::hydem_bin())
         .args([
             "calibrate",
             "--readings",

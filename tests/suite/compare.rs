@@ -8,7 +8,7 @@ use common::hydem;
 
 #[test]
 fn compare_refuses_bad_arguments_with_the_field_named() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let out = tmp.path().join("r");
     let cases: Vec<(Vec<String>, &str)> = vec![
         (vec![], "nothing to compare"),
@@ -73,7 +73,7 @@ fn compare_refuses_bad_arguments_with_the_field_named() {
 
 #[test]
 fn the_rust_sweep_reports_every_setting_with_errors_and_a_floor() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let out = tmp.path().join("sweep");
     let o = hydem(1200)
         .args(["sweep", "dense-1mpa-small-xc", "--codes", "rust", "-j", "2", "-o"])
@@ -107,7 +107,7 @@ fn the_rust_sweep_reports_every_setting_with_errors_and_a_floor() {
 
 #[test]
 fn replicas_from_seeds_are_specimens_of_their_own() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let out = tmp.path().join("seeds");
     let o = hydem(600)
         .args(["compare", "dense-1mpa-small-xc", "--codes", "rust", "--replicas", "2"])

@@ -17,7 +17,7 @@ fn golden_dir(scene: &str, code: &str) -> PathBuf {
 }
 
 fn check_golden(scene: &str, code: &str, files: &[&str]) {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let out = tmp.path().join("deck");
     let scene_path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/golden/{scene}.toml"));
     hydem(120)
@@ -82,20 +82,18 @@ fn a_deck_holds_only_what_its_scene_uses() {
 
 #[test]
 fn liggghts_refuses_local_damping_by_name() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     hydem(60)
         .args(["deck", "liggghts", "dense-1mpa-small", "-o"])
         .arg(tmp.path())
         .assert()
         .code(2)
-        .stderr(predicates::str::contains(
-            "liggghts cannot express Cundall local damping (damping.local)",
-        ));
+        .stderr_has("liggghts cannot express Cundall local damping (damping.local)");
 }
 
 #[test]
 fn a_damping_ratio_is_refused_by_both_codes() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let scene = tmp.path().join("ratio.toml");
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/tiny-gamma.toml"))
         .unwrap()
@@ -109,15 +107,13 @@ fn a_damping_ratio_is_refused_by_both_codes() {
             .arg(tmp.path().join(code))
             .assert()
             .code(2)
-            .stderr(predicates::str::contains(format!(
-                "{code} cannot express viscous damping given as a ratio"
-            )));
+            .stderr_has(&format!("{code} cannot express viscous damping given as a ratio"));
     }
 }
 
 /// A reference run with the code's executable replaced by `exe`.
-fn reference_run_with(code: &str, exe: &str, timeout: &str) -> (tempfile::TempDir, PathBuf, String) {
-    let tmp = tempfile::tempdir().unwrap();
+fn reference_run_with(code: &str, exe: &str, timeout: &str) -> (common::TempDir, PathBuf, String) {
+    let tmp = common::tempdir().unwrap();
     let out = tmp.path().join("run");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/tiny-gamma.toml");
     let var = format!("HYDEM_{}", code.to_uppercase());
@@ -154,7 +150,7 @@ fn a_failing_code_is_named_with_its_log() {
 
 #[test]
 fn a_hanging_code_is_killed_at_the_timeout() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let fake = tmp.path().join("slow-yade");
     std::fs::write(&fake, "#!/bin/sh\necho started\nsleep 30\n").unwrap();
     std::process::Command::new("chmod")
@@ -181,7 +177,7 @@ fn unreadable_output_is_named() {
 
 #[test]
 fn a_constant_servo_gain_reaches_both_decks() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/tiny-gamma.toml");
     let text = std::fs::read_to_string(golden).unwrap();
     // A gain whose decimal form is short (the templates print floats as Rust does).
@@ -217,7 +213,7 @@ fn a_constant_servo_gain_reaches_both_decks() {
 /// rigid patches in YADE.
 #[test]
 fn hydrate_a_deck_cannot_express_is_refused_by_name() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let cases = [
         ("liggghts", "hydrate-dist-sh20-small-xc", "[hydrate] with bonds"),
         ("liggghts", "hydrate-patchy-sh20-small-xc", "rigid clusters only"),
@@ -253,7 +249,7 @@ fn hydrate_a_deck_cannot_express_is_refused_by_name() {
 /// the list of the start point's hydrate particles it shrinks.
 #[test]
 fn the_yade_dissociation_deck_shrinks_the_start_points_hydrate_under_each_boundary() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let start = tmp.path().join("start");
     hydem(600)
         .args([

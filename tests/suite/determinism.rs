@@ -12,7 +12,7 @@ use std::time::Instant;
 #[test]
 fn series_is_identical_on_1_2_and_4_threads() {
     let scene = scenes("determinism").join("box-2800.toml");
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let mut outputs = Vec::new();
     for threads in [1, 2, 4] {
         let out = tmp.path().join(format!("j{threads}"));

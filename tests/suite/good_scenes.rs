@@ -141,7 +141,7 @@ fn run_and_check(scene: &Path, out: &Path) -> Value {
 fn good_scenes_check_and_run() {
     let files = toml_files(&scenes("good"));
     assert!(files.len() >= 3, "only {} good scenes", files.len());
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     for f in &files {
         let stem = f.file_stem().unwrap().to_string_lossy().to_string();
         let s = run_and_check(f, &tmp.path().join(&stem));
@@ -157,7 +157,7 @@ fn good_scenes_check_and_run() {
 /// The same scene gives the same hash; changing the packing file's bytes changes it.
 #[test]
 fn scene_hash_covers_the_packing_file() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let dir = tmp.path().join("scene");
     std::fs::create_dir_all(dir.join("data")).unwrap();
     let good = scenes("good");

@@ -441,7 +441,7 @@ velocity = [1e-3, 0.0, 0.0]
 /// before any step.
 #[test]
 fn a_run_stops_after_the_hydrate_stage_and_shears_from_its_start_point() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let start = tmp.path().join("start");
     let a = hydem(600)
         .args([

@@ -36,7 +36,7 @@ fn mtime(p: &std::path::Path) -> std::time::SystemTime {
 
 #[test]
 fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let dir = tmp.path().join("paper");
     let cases = two_cases();
     let log = |_: &str| {};
@@ -175,7 +175,7 @@ fn a_two_run_matrix_runs_reports_skips_on_rerun_and_collects() {
 
 #[test]
 fn paper_refuses_bad_options_with_one_line() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     for (args, needle) in [
         (vec!["paper", "--scale", "huge", "--list"], "--scale"),
         (vec!["paper", "--only", "no-such-case", "--list"], "--only"),
@@ -291,7 +291,7 @@ fn the_paper_presets_are_the_literal_presets_under_the_chosen_reading() {
 
 #[test]
 fn the_estimate_prices_the_cases_and_runs_nothing() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let dir = tmp.path().join("est");
     let o = hydem(120)
         .args([

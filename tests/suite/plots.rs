@@ -14,7 +14,7 @@ use resvg::usvg::roxmltree;
 use std::path::{Path, PathBuf};
 
 /// A temporary directory, or `$HYDEM_KEEP_PLOTS/<name>` (kept) when that is set.
-fn workdir(name: &str) -> (Option<tempfile::TempDir>, PathBuf) {
+fn workdir(name: &str) -> (Option<crate::common::TempDir>, PathBuf) {
     match std::env::var_os("HYDEM_KEEP_PLOTS") {
         Some(d) => {
             let p = PathBuf::from(d).join(name);
@@ -22,7 +22,7 @@ fn workdir(name: &str) -> (Option<tempfile::TempDir>, PathBuf) {
             (None, p)
         }
         None => {
-            let t = tempfile::tempdir().unwrap();
+            let t = crate::common::tempdir().unwrap();
             let p = t.path().to_path_buf();
             (Some(t), p)
         }
@@ -190,7 +190,7 @@ fn triaxial_plots_of_a_run() {
 
 #[test]
 fn triaxial_plots_errors_name_the_file() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     // No series.csv.
     let err = triaxial_plots(tmp.path()).unwrap_err();
     assert!(
@@ -371,7 +371,7 @@ fn csl_recovers_an_exact_line() {
 
 #[test]
 fn two_runs_give_a_fit_without_intercept_errors() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let runs = exact_runs(tmp.path(), &[2.0e5, 8.0e5]);
     let out = tmp.path().join("out");
     let r = csl(&runs, &out).unwrap();
@@ -385,7 +385,7 @@ fn two_runs_give_a_fit_without_intercept_errors() {
 
 #[test]
 fn csl_errors_name_the_file_and_the_problem() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let out = tmp.path().join("out");
     // One run with metrics, one without: too few points, and the message says which run
     // was left out and why.
@@ -454,7 +454,7 @@ fn csl_errors_name_the_file_and_the_problem() {
 
 #[test]
 fn chart_api_renders_requested_sizes() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let c = Chart::new("scatter and fit", "x (m)", "y (N)")
         .with(Series::markers(
             "data",

@@ -81,7 +81,7 @@ fn two_body_checks_agree_in_all_three_codes() {
     if !codes_available() {
         return;
     }
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let a = hydem(900)
         .args(["verify", "--codes", "rust,yade,liggghts", "-o"])
         .arg(tmp.path())
@@ -286,7 +286,7 @@ fn a_halved_bond_strength_in_one_code_makes_compare_fail_and_name_it() {
         return;
     }
     let (_, _, dir) = report();
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let scene_dir = dir.join("runs").join("hydrate-dist-sh20-small-xc");
     let text = String::from_utf8(
         hydem(30)
@@ -389,7 +389,7 @@ fn a_different_friction_in_one_code_makes_compare_fail_and_name_it() {
         return;
     }
     let (_, _, dir) = report();
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let scene_dir = dir.join("runs").join("dense-1mpa-small-xc");
     let text = String::from_utf8(
         hydem(30)

@@ -19,7 +19,7 @@ kn = 1e5
 /// so `line N` points at the line before the bad one.
 #[test]
 fn packing_error_line_counts_blank_lines_and_crlf() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let scene = tmp.path().join("s.toml");
     std::fs::write(
         &scene,
@@ -44,7 +44,7 @@ fn packing_error_line_counts_blank_lines_and_crlf() {
 /// `{:#}` prints).
 #[test]
 fn io_errors_print_the_os_error_once() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let file = tmp.path().join("a-file");
     std::fs::write(&file, b"x").unwrap();
     let scene = common::scenes("good").join("two-spheres.toml");
@@ -67,7 +67,7 @@ fn io_errors_print_the_os_error_once() {
 /// given by `[[particles]]` or `[packing]`.
 #[test]
 fn generated_grains_do_not_overlap_given_particles() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = common::tempdir().unwrap();
     let scene = tmp.path().join("s.toml");
     std::fs::write(
         &scene,

@@ -37,7 +37,8 @@ struct Row {
 type Run = (Vec<Row>, serde_json::Value);
 
 /// One run of each preset, shared by the tests of this file (they run in threads; a
-/// second caller waits for the first run to finish).
+/// second caller waits for the first run to finish). The dense one is the README's main
+/// job (the default scene), run once for the whole suite.
 fn run(preset: &str) -> &'static Run {
     use std::sync::OnceLock;
     static DENSE: OnceLock<Run> = OnceLock::new();
@@ -50,9 +51,14 @@ fn run(preset: &str) -> &'static Run {
 }
 
 fn run_once(preset: &str) -> Run {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("run");
-    hydem(600).args(["run", preset, "-o"]).arg(&out).assert().success();
+    let dir = common::tempdir().unwrap();
+    let out = if preset == "dense-1mpa-small" {
+        common::default_scene_run().to_path_buf()
+    } else {
+        let out = dir.path().join("run");
+        hydem(600).args(["run", preset, "-o"]).arg(&out).assert().success();
+        out
+    };
     let text = std::fs::read_to_string(out.join("series.csv")).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

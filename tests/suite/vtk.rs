@@ -110,7 +110,7 @@ fn read(path: &Path) -> String {
 
 #[test]
 fn snapshots_and_collections() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = crate::common::tempdir().unwrap();
     let mut e = engine();
     let mut w = VtkWriter::new(dir.path()).unwrap();
     assert!(dir.path().join("vtk").is_dir());
@@ -219,7 +219,7 @@ fn empty_contacts_are_valid() {
     s.simulation.gravity = [0.0, 0.0, -9.81];
     let mut e = build_engine(&s, Path::new(".")).unwrap();
     e.step();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = crate::common::tempdir().unwrap();
     let mut w = VtkWriter::new(dir.path()).unwrap();
     w.snapshot(e.as_ref()).unwrap();
     let vtp = read(&dir.path().join("vtk/contacts_000001.vtp"));

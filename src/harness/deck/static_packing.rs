@@ -243,7 +243,7 @@ mod tests {
 
     #[test]
     fn both_decks_carry_the_scene_s_contacts_walls_and_grains() {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = crate::testdir::tempdir().unwrap();
         let (s, rows) = scene(dir.path(), 0.0);
         let lig = static_packing(Code::Liggghts, &s, &rows, 1e-7, 1e-5, 2000, 100).unwrap();
         let deck = &lig.files[0].1;
@@ -278,7 +278,7 @@ mod tests {
 
     #[test]
     fn a_damped_scene_is_refused_by_name() {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = crate::testdir::tempdir().unwrap();
         let (s, rows) = scene(dir.path(), 0.3);
         for code in [Code::Yade, Code::Liggghts] {
             let err = static_packing(code, &s, &rows, 1e-7, 1e-5, 10, 1)

@@ -141,7 +141,7 @@ fn legend_avoids_the_data() {
 
 #[test]
 fn png_has_the_svg_size() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = crate::testdir::tempdir().unwrap();
     let c = Chart::new("sine", "x (rad)", "sin x (-)").with(Series::line(
         "sin",
         (0..100).map(|i| (i as f64 * 0.1, (i as f64 * 0.1).sin())).collect(),
@@ -161,7 +161,7 @@ fn png_has_the_svg_size() {
 
 #[test]
 fn text_is_drawn_when_a_font_exists() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = crate::testdir::tempdir().unwrap();
     let path = dir.path().join("text.png");
     let svg = r#"<svg xmlns="http://www.w3.org/2000/svg" width="200" height="60"><text x="10" y="40" font-size="30" font-family="sans-serif">Hello</text></svg>"#;
     to_png(svg, &path).unwrap();

@@ -324,7 +324,7 @@ mod tests {
 
     #[test]
     fn a_second_lock_fails_naming_the_first_holder_and_the_lock_is_released_on_drop() {
-        let tmp = tempfile::tempdir().unwrap();
+        let tmp = crate::testdir::tempdir().unwrap();
         let a = DirLock::acquire(tmp.path(), "first").unwrap();
         let e = DirLock::acquire(tmp.path(), "second").unwrap_err().to_string();
         assert!(e.contains("in use by process") && e.contains("first"), "{e}");
@@ -334,7 +334,7 @@ mod tests {
 
     #[test]
     fn results_are_refused_then_replaced_on_request_and_other_files_kept() {
-        let tmp = tempfile::tempdir().unwrap();
+        let tmp = crate::testdir::tempdir().unwrap();
         let d = tmp.path();
         claim(d, false).unwrap();
         std::fs::write(d.join("series.csv"), "a\n").unwrap();
@@ -349,7 +349,7 @@ mod tests {
 
     #[test]
     fn an_input_among_the_outputs_is_refused() {
-        let tmp = tempfile::tempdir().unwrap();
+        let tmp = crate::testdir::tempdir().unwrap();
         let d = tmp.path();
         let packing = d.join("series.csv");
         std::fs::write(&packing, "x,y,z,r\n").unwrap();

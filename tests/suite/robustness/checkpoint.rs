@@ -45,7 +45,7 @@ pub(super) fn run_to_end(scene: &Path, out: &Path, threads: &str) {
 /// Start a checkpointed run, kill it (SIGKILL) once `ready` holds for its output
 /// directory and a checkpoint exists; returns the series rows at the kill.
 pub(super) fn run_and_kill(scene: &Path, out: &Path, every: u64, ready: impl Fn(&str) -> bool) -> String {
-    let bin = assert_cmd::cargo::cargo_bin("hydem");
+    let bin = crate::common::hydem_bin();
     let mut child = std::process::Command::new(bin)
         .args([
             "run",
@@ -139,7 +139,7 @@ fn resume(dir: &Path) {
 
 #[test]
 fn a_triaxial_run_killed_in_the_shear_resumes_bit_for_bit() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let scene = derived("dense-1mpa-small", tmp.path(), &[("axial_strain", "0.05")]);
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     run_to_end(&scene, &a, "2");
@@ -161,7 +161,7 @@ fn a_triaxial_run_killed_in_the_shear_resumes_bit_for_bit() {
 fn a_hydrate_run_killed_after_breaks_resumes_bit_for_bit() {
     // Bonds, their breaks (breaks.csv is cut back and continued too) and the retimed
     // step after breaks.
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let scene = derived("hydrate-dist-sh05-small", tmp.path(), &[("axial_strain", "0.02")]);
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     run_to_end(&scene, &a, "2");
@@ -182,7 +182,7 @@ fn a_hydrate_run_killed_after_breaks_resumes_bit_for_bit() {
 
 #[test]
 fn a_plain_run_killed_resumes_bit_for_bit() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let scene = derived("settle-small", tmp.path(), &[("output_interval", "500")]);
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     run_to_end(&scene, &a, "2");
@@ -194,7 +194,7 @@ fn a_plain_run_killed_resumes_bit_for_bit() {
 
 #[test]
 fn resume_without_a_checkpoint_says_why() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let o = hydem(30)
         .args(["resume", tmp.path().to_str().unwrap()])
         .output()

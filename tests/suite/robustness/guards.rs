@@ -71,7 +71,7 @@ fn stopped_problems(what: &str, out: &Path, stderr: &str, ok: bool, expect: &[St
 fn each_guard_stops_the_scene_built_to_trigger_it() {
     let files = toml_files(&scenes("guards"));
     assert!(files.len() >= 3, "guard scenes missing");
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let mut problems = Vec::new();
     for f in &files {
         let expect = expectations(f);
@@ -90,7 +90,7 @@ fn each_guard_stops_the_scene_built_to_trigger_it() {
 
 #[test]
 fn a_nan_in_the_state_stops_the_run_at_the_next_row() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let dir = tmp.path();
     let path = crate::common::root().join("scenes").join("settle-small.toml");
     let mut loaded = hydem::compile::scene::load(&path).unwrap();

@@ -46,11 +46,11 @@ fn refused(args: &[&str], needles: &[&str]) -> String {
 
 #[test]
 fn a_directory_in_use_or_holding_results_is_refused_and_loses_nothing() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let scene = derived("settle-small", tmp.path(), &[("duration", "0.02")]);
     let out = tmp.path().join("out");
     let (s, o) = (scene.to_str().unwrap(), out.to_str().unwrap());
-    let bin = assert_cmd::cargo::cargo_bin("hydem");
+    let bin = crate::common::hydem_bin();
     let mut first = std::process::Command::new(bin)
         .args(["run", s, "-o", o, "-q", "-j", "1"])
         .stdout(Stdio::null())
@@ -99,7 +99,7 @@ fn a_directory_in_use_or_holding_results_is_refused_and_loses_nothing() {
 
 #[test]
 fn an_input_is_never_overwritten_by_an_output() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let out = tmp.path().join("out");
     std::fs::create_dir_all(&out).unwrap();
     // A packing file called series.csv, in the output directory.
@@ -134,7 +134,7 @@ fn an_input_is_never_overwritten_by_an_output() {
 
 #[test]
 fn a_damaged_or_foreign_checkpoint_is_refused_and_nothing_changes() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let scene = derived("settle-small", tmp.path(), &[("output_interval", "500")]);
     let dir = tmp.path().join("killed");
     run_and_kill(&scene, &dir, 2000, |s| s.lines().count() > 12);
@@ -186,7 +186,7 @@ fn a_damaged_or_foreign_checkpoint_is_refused_and_nothing_changes() {
 
 #[test]
 fn runs_beyond_the_machine_or_the_step_limit_are_refused_before_they_start() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     // 1e8 grains: refused on memory before anything is allocated.
     let big = derived(
         "dense-1mpa-small",
@@ -247,7 +247,7 @@ fn runs_beyond_the_machine_or_the_step_limit_are_refused_before_they_start() {
 
 #[test]
 fn accepted_but_meaningless_settings_warn_on_stderr_and_in_the_summary() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let scene = tmp.path().join("young.toml");
     std::fs::write(
         &scene,

@@ -5,7 +5,7 @@ use crate::common::hydem;
 
 #[test]
 fn the_presets_time_step_is_stable_with_margin_on_the_baseline() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = crate::common::tempdir().unwrap();
     let o = hydem(300)
         .args(["stability", "--only", "baseline", "-o", tmp.path().to_str().unwrap()])
         .output()
