@@ -262,15 +262,25 @@ pub(super) enum Command {
         /// Print the default tolerance file and exit.
         #[arg(long)]
         print_tolerances: bool,
-        /// Replicas per code and scene (replica 0 as prepared, others perturbed).
+        /// Replicas per code and scene: replica k is the scene with its seed + k, a
+        /// specimen of its own prepared by the Rust solver and run by every code (the
+        /// checks pair the codes' runs of each specimen).
         #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u16).range(1..=100))]
         replicas: u16,
-        /// Largest move of a grain centre per coordinate in a replica, m (0, 1e-6].
+        /// Replicas of one scene, overriding --replicas for it: NAME=COUNT (repeatable),
+        /// e.g. where a run costs more or its checks need more.
+        #[arg(long, value_name = "SCENE=COUNT")]
+        replicas_for: Vec<String>,
+        /// Replicas as copies of one specimen instead, replica k >= 1 with every grain
+        /// centre moved by up to --perturbation: they sample the chaos of one specimen's
+        /// trajectory, not the specimen's variability (checks unpaired).
+        #[arg(long)]
+        perturbed: bool,
+        /// Largest move of a grain centre per coordinate in a perturbed replica, m (0, 1e-6].
         #[arg(long, default_value_t = 1e-12)]
         perturbation: f64,
-        /// Replicas from seeds: replica k is the scene with seed + k (a specimen of its
-        /// own, shared by all codes) instead of the perturbed specimen.
-        #[arg(long)]
+        /// Replicas from seeds (the default; kept for old command lines).
+        #[arg(long, hide = true, conflicts_with = "perturbed")]
         replica_seeds: bool,
         /// Runs at once, each on one thread.
         #[arg(short = 'j', long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]

@@ -289,8 +289,10 @@ fn real_main() -> Result<ExitCode> {
             tolerances,
             print_tolerances,
             replicas,
+            replicas_for,
+            perturbed,
             perturbation,
-            replica_seeds,
+            replica_seeds: _,
             jobs,
             timeout,
             out,
@@ -332,6 +334,20 @@ fn real_main() -> Result<ExitCode> {
                 }
                 loaded.push(l);
             }
+            let mut per_scene = Vec::new();
+            for spec in &replicas_for {
+                let parsed = spec
+                    .split_once('=')
+                    .and_then(|(n, k)| Some((n.to_string(), k.parse::<usize>().ok()?)));
+                match parsed {
+                    Some((name, k)) if (1..=100).contains(&k) && loaded.iter().any(|l| l.scene.name.as_deref() == Some(&name)) => {
+                        per_scene.push((name, k))
+                    }
+                    _ => bail!(
+                        "--replicas-for {spec}: must be SCENE=COUNT with SCENE one of the scenes given and COUNT in 1..=100"
+                    ),
+                }
+            }
             let log = |m: &str| eprintln!("hydem compare: {m}");
             let _lock =
                 hydem::study::run::outdir::DirLock::acquire(&out, &std::env::args().collect::<Vec<_>>().join(" "))?;
@@ -339,8 +355,9 @@ fn real_main() -> Result<ExitCode> {
                 scenes: loaded,
                 solvers,
                 replicas: replicas as usize,
+                replicas_for: per_scene,
                 perturbation,
-                seeds: replica_seeds,
+                seeds: !perturbed,
                 jobs: jobs as usize,
                 timeout_s: timeout,
                 out: out.clone(),
@@ -367,7 +384,8 @@ fn real_main() -> Result<ExitCode> {
                 command: std::env::args().collect::<Vec<_>>().join(" "),
                 date: hydem::record::clock::now_utc(),
                 replicas: (!plan.scenes.is_empty())
-                    .then_some((plan.replicas, if replica_seeds { 0.0 } else { perturbation })),
+                    .then_some((plan.replicas, if perturbed { perturbation } else { 0.0 })),
+                replicas_for: plan.replicas_for.clone(),
                 seeds: plan
                     .scenes
                     .iter()
@@ -382,9 +400,10 @@ fn real_main() -> Result<ExitCode> {
                 eprintln!("hydem compare: could not run or compute {}: {}", p.what, p.why);
             }
             println!(
-                "{} checks, {} failed, {} problems; report: {}",
+                "{} checks, {} failed, {} underpowered, {} problems; report: {}",
                 cmp.checks.len(),
-                cmp.checks.iter().filter(|c| !c.pass).count(),
+                cmp.checks.iter().filter(|c| !c.pass()).count(),
+                compare::report::underpowered(&cmp).len(),
                 cmp.problems.len(),
                 files
                     .iter()

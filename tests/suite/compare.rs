@@ -111,7 +111,7 @@ fn replicas_from_seeds_are_specimens_of_their_own() {
     let out = tmp.path().join("seeds");
     let o = hydem(600)
         .args(["compare", "dense-1mpa-small-xc", "--codes", "rust", "--replicas", "2"])
-        .args(["--replica-seeds", "-j", "2", "-o"])
+        .args(["-j", "2", "-o"])
         .arg(&out)
         .output()
         .unwrap();

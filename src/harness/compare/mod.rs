@@ -10,11 +10,15 @@
 //! difference of the codes and the spread within one code is the chaos of granular
 //! shear that a difference must be judged against.
 //!
-//! Pass rule for a metric and a pair of codes a, b (means over replicas, sd their
-//! standard deviations, n their counts):
-//! `|mean_b - mean_a| <= tolerance + spread_factor * sqrt(sd_a^2 / n_a + sd_b^2 / n_b)`.
+//! The decision rule of each check and its power are in [`power`]: the difference of
+//! the means (paired per specimen when the replicas are independent specimens), its
+//! standard error, the minimum detectable difference at the replica count, and a
+//! threshold that catches a difference of the tolerance with the stated power while a
+//! negligible one is flagged at most at the stated false-alarm rate.
 
 mod curves;
+pub mod figures;
+pub mod power;
 pub mod report;
 pub mod sweep;
 pub mod tolerances;
@@ -68,6 +72,11 @@ pub struct RunRecord {
     pub scene_hash: String,
     /// Replica index (0: the specimen as prepared), when the comparator made it.
     pub replica: Option<usize>,
+    /// Which specimen the run started from, when the comparator made it (file
+    /// `specimen`): `seed <n>` for an independent specimen (replicas from seeds), or
+    /// `perturbed <k> of seed <n>` for a copy of one specimen moved by a perturbation.
+    /// Checks pair two codes' runs of the same independent specimen.
+    pub specimen: Option<String>,
     /// The code's version line, if known.
     pub code_version: Option<String>,
     /// Grains.
@@ -87,6 +96,9 @@ pub struct RunRecord {
     /// The shear curve.
     #[serde(skip)]
     pub curve: Curve,
+    /// The dissociation stage, when the run has one.
+    #[serde(skip)]
+    pub diss_curve: Option<analysis::DissociationCurve>,
     /// Metrics of the smoothed curve, or why they could not be computed.
     pub metrics: Result<TestMetrics, String>,
 }
@@ -108,6 +120,7 @@ pub fn load_run(dir: &Path, options: &analysis::Options) -> Result<RunRecord, Co
         .ok_or_else(|| fail("summary.json has no scene".into()))?;
     let curve = read_shear_curve(&dir.join("series.csv")).map_err(fail)?;
     let mut metrics = analysis::metrics(&curve, options).map_err(|e| e.to_string());
+    let mut diss_curve = None;
     if let Some(d) = s.dissociation.as_ref() {
         // A shear to q0 is too short for the shear's metrics: the stage's own judge it.
         let diss = read_dissociation_curve(&dir.join("series.csv")).map_err(fail)?;
@@ -118,16 +131,22 @@ pub fn load_run(dir: &Path, options: &analysis::Options) -> Result<RunRecord, Co
         } else {
             Err(format!("dissociation: {} rows, too few to measure", diss.time.len()))
         };
+        diss_curve = Some(diss);
     }
     let replica = std::fs::read_to_string(dir.join("replica"))
         .ok()
         .and_then(|t| t.trim().parse().ok());
+    let specimen = std::fs::read_to_string(dir.join("specimen"))
+        .ok()
+        .map(|t| t.trim().to_string())
+        .filter(|t| !t.is_empty());
     Ok(RunRecord {
         dir: dir.to_path_buf(),
         solver,
         scene,
         scene_hash: s.scene_hash.unwrap_or_default(),
         replica,
+        specimen,
         code_version: s.code_version.or_else(|| s.version.map(|v| format!("hydem {v}"))),
         particles: s.particles.unwrap_or(0),
         dt: s.dt.unwrap_or(f64::NAN),
@@ -137,6 +156,7 @@ pub fn load_run(dir: &Path, options: &analysis::Options) -> Result<RunRecord, Co
         inertial_number: s.inertial_number,
         hydrate: s.hydrate.is_some(),
         curve,
+        diss_curve,
         metrics,
     })
 }
@@ -185,17 +205,19 @@ pub struct Check {
     pub a_stat: Stat,
     /// Over b's replicas.
     pub b_stat: Stat,
-    /// mean_b - mean_a.
-    pub difference: f64,
     /// The tolerance in the metric's unit.
     pub tolerance: f64,
-    /// spread_factor times the standard error of the difference.
-    pub spread: f64,
-    /// Whether |difference| <= tolerance + spread.
-    pub pass: bool,
-    /// Whether the spread term exceeds the tolerance (the replicas cannot resolve a
-    /// difference of the tolerance's size).
-    pub spread_limited: bool,
+    /// The verdict: the difference (mean_b - mean_a), its standard error, the
+    /// minimum detectable difference, the threshold, pass or fail, underpowered or not.
+    #[serde(flatten)]
+    pub verdict: power::Verdict,
+}
+
+impl Check {
+    /// Whether the check holds.
+    pub fn pass(&self) -> bool {
+        self.verdict.pass
+    }
 }
 
 /// Something the comparator could not compute or run.
@@ -214,6 +236,9 @@ pub struct CodeCsl {
     pub solver: Code,
     /// One fit per replica index present in every scene.
     pub fits: Vec<analysis::CslSlopes>,
+    /// The specimens of each fit (its runs' `specimen`, joined by `+` in scene order),
+    /// when every run of the fit has one: what pairs two codes' fits.
+    pub specimens: Vec<Option<String>>,
     /// Whether lambda and Gamma are judged (p' span at least `csl_min_p_ratio`).
     pub slopes_judged: bool,
 }
@@ -233,12 +258,15 @@ pub struct Comparison {
     pub skipped: Vec<Skipped>,
     /// Tolerances used.
     pub tolerances: Tolerances,
+    /// The hydrate stages of the Rust preparations of the hydrate scenes (plotted).
+    #[serde(skip)]
+    pub hydrate_stages: Vec<figures::HydrateStage>,
 }
 
 impl Comparison {
     /// Whether every check passed.
     pub fn all_pass(&self) -> bool {
-        self.checks.iter().all(|c| c.pass)
+        self.checks.iter().all(|c| c.pass())
     }
 
     /// 0 when every check passes and nothing failed to run, 1 when a check fails,
@@ -254,12 +282,32 @@ impl Comparison {
     }
 }
 
-fn judge(scope: &str, metric: Metric, a: Code, b: Code, va: &[f64], vb: &[f64], t: &Tolerances) -> Option<Check> {
-    let (sa, sb) = (Stat::of(va)?, Stat::of(vb)?);
+/// One metric's value in one run, with the specimen the run started from.
+#[derive(Clone, Debug)]
+struct Value {
+    specimen: Option<String>,
+    x: f64,
+}
+
+/// Judge `metric` between codes a and b. The values are paired by specimen when every
+/// value of both codes comes from an independent specimen (`seed ...`) and at least two
+/// specimens are common to both; otherwise the means are compared unpaired.
+fn judge(scope: &str, metric: Metric, a: Code, b: Code, va: &[Value], vb: &[Value], t: &Tolerances) -> Option<Check> {
+    let xs = |v: &[Value]| v.iter().map(|v| v.x).collect::<Vec<f64>>();
+    let (sa, sb) = (Stat::of(&xs(va))?, Stat::of(&xs(vb))?);
     let tol = t.metrics.get(metric.name())?.absolute(sa.mean);
-    let se = (sa.sd * sa.sd / sa.n as f64 + sb.sd * sb.sd / sb.n as f64).sqrt();
-    let spread = t.spread_factor * se;
-    let difference = sb.mean - sa.mean;
+    let independent = |v: &[Value]| {
+        v.iter()
+            .all(|v| v.specimen.as_deref().is_some_and(|s| s.starts_with("seed ")))
+    };
+    let pairs: Vec<(f64, f64)> = if independent(va) && independent(vb) {
+        va.iter()
+            .filter_map(|x| vb.iter().find(|y| y.specimen == x.specimen).map(|y| (x.x, y.x)))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let verdict = power::judge(&xs(va), &xs(vb), Some(&pairs), tol, &t.rule)?;
     Some(Check {
         scope: scope.into(),
         metric,
@@ -267,11 +315,8 @@ fn judge(scope: &str, metric: Metric, a: Code, b: Code, va: &[f64], vb: &[f64], 
         b,
         a_stat: sa,
         b_stat: sb,
-        difference,
         tolerance: tol,
-        spread,
-        pass: difference.abs() <= tol + spread,
-        spread_limited: spread > tol,
+        verdict,
     })
 }
 
@@ -321,10 +366,16 @@ pub fn judge_runs(
         .collect();
     let mut checks = Vec::new();
     for (scene, codes) in &by_scene {
-        let values = |s: Code, metric: Metric| -> Vec<f64> {
+        let values = |s: Code, metric: Metric| -> Vec<Value> {
             codes.get(&s).map_or(Vec::new(), |rs| {
                 rs.iter()
-                    .filter_map(|r| r.metrics.as_ref().ok().and_then(|m| metric.of_test(m)))
+                    .filter_map(|r| {
+                        let x = r.metrics.as_ref().ok().and_then(|m| metric.of_test(m))?;
+                        Some(Value {
+                            specimen: r.specimen.clone(),
+                            x,
+                        })
+                    })
                     .collect()
             })
         };
@@ -352,15 +403,18 @@ pub fn judge_runs(
     if by_scene.len() >= 2 {
         for &s in &solvers {
             let mut fits = Vec::new();
+            let mut specimens = Vec::new();
             let mut p_range = (f64::INFINITY, 0.0f64);
             for k in 0.. {
                 let mut points = Vec::new();
+                let mut ids = Vec::new();
                 for codes in by_scene.values() {
                     let run = codes
                         .get(&s)
                         .and_then(|rs| rs.iter().find(|r| r.replica.unwrap_or(0) == k));
-                    if let Some(m) = run.and_then(|r| r.metrics.as_ref().ok()) {
-                        points.push(analysis::CsPoint::from(m));
+                    if let Some(r) = run.filter(|r| r.metrics.is_ok()) {
+                        points.push(analysis::CsPoint::from(r.metrics.as_ref().expect("filtered")));
+                        ids.push(r.specimen.clone());
                     }
                 }
                 if points.len() < by_scene.len() {
@@ -370,7 +424,19 @@ pub fn judge_runs(
                     p_range = (p_range.0.min(p.p), p_range.1.max(p.p));
                 }
                 match analysis::fit_csl_slopes(&points) {
-                    Ok(f) => fits.push(f),
+                    Ok(f) => {
+                        fits.push(f);
+                        // Independent only if every specimen of the fit is.
+                        let id = ids.iter().cloned().collect::<Option<Vec<String>>>().map(|v| {
+                            if v.iter().all(|s| s.starts_with("seed ")) {
+                                let seeds: Vec<&str> = v.iter().map(|s| &s["seed ".len()..]).collect();
+                                format!("seed {}", seeds.join("+"))
+                            } else {
+                                v.join("+")
+                            }
+                        });
+                        specimens.push(id);
+                    }
                     Err(e) => {
                         problems.push(Problem {
                             what: format!("CSL {} replica {k}", s.name()),
@@ -384,6 +450,7 @@ pub fn judge_runs(
             csl.push(CodeCsl {
                 solver: s,
                 fits,
+                specimens,
                 slopes_judged,
             });
         }
@@ -396,7 +463,18 @@ pub fn judge_runs(
                 if slope && !(ca.slopes_judged && cb.slopes_judged) {
                     continue;
                 }
-                let v = |c: &CodeCsl| c.fits.iter().filter_map(|f| metric.of_slopes(f)).collect::<Vec<_>>();
+                let v = |c: &CodeCsl| {
+                    c.fits
+                        .iter()
+                        .zip(&c.specimens)
+                        .filter_map(|(f, id)| {
+                            Some(Value {
+                                specimen: id.clone(),
+                                x: metric.of_slopes(f)?,
+                            })
+                        })
+                        .collect::<Vec<_>>()
+                };
                 if let Some(c) = judge("CSL", metric, a, b, &v(ca), &v(cb), &tolerances) {
                     checks.push(c);
                 }
@@ -412,14 +490,28 @@ pub fn judge_runs(
                 .into(),
         });
     }
-    Comparison {
+    let hydrate_stages = figures::load_hydrate_stages(&runs);
+    let mut c = Comparison {
         runs,
         checks,
         csl,
         problems,
         skipped,
         tolerances,
-    }
+        hydrate_stages,
+    };
+    // A plot that would mislead is a problem of the comparison, not a picture.
+    let degenerate: Vec<Problem> = figures::figures(&c)
+        .iter()
+        .filter_map(|f| {
+            figures::degenerate(&f.chart).map(|why| Problem {
+                what: format!("figure {}", f.stem),
+                why,
+            })
+        })
+        .collect();
+    c.problems.extend(degenerate);
+    c
 }
 
 /// A scene a code cannot express (its deck writer refuses it by name): not run, not
@@ -458,8 +550,10 @@ pub struct Plan {
     pub scenes: Vec<LoadedScene>,
     /// Codes, each runs every scene and replica.
     pub solvers: Vec<Code>,
-    /// Replicas per scene and code (>= 1).
+    /// Replicas per scene and code (>= 1), unless `replicas_for` names the scene.
     pub replicas: usize,
+    /// Replicas of particular scenes (scene name, count >= 1), overriding `replicas`.
+    pub replicas_for: Vec<(String, usize)>,
     /// Largest displacement of a grain centre per coordinate in a replica, m.
     pub perturbation: f64,
     /// Replicas from seeds instead: replica k is the scene with `seed + k`, a specimen
@@ -475,6 +569,17 @@ pub struct Plan {
     pub out: PathBuf,
 }
 
+impl Plan {
+    /// Replicas of a scene of the plan.
+    pub fn replicas_of(&self, loaded: &LoadedScene) -> usize {
+        let name = loaded.scene.name.as_deref().unwrap_or_default();
+        self.replicas_for
+            .iter()
+            .find(|(n, _)| n == name)
+            .map_or(self.replicas, |(_, k)| *k)
+    }
+}
+
 /// The scene of replica `k`: the scene itself, or with `seed + k` when replicas are seeds.
 pub fn replica_scene(plan: &Plan, loaded: &LoadedScene, k: usize) -> LoadedScene {
     let mut l = loaded.clone();
@@ -484,6 +589,17 @@ pub fn replica_scene(plan: &Plan, loaded: &LoadedScene, k: usize) -> LoadedScene
         }
     }
     l
+}
+
+/// The specimen of replica `k` (the run's file `specimen`): `seed <n>` when replicas are
+/// seeds (`loaded` is already the replica's scene), else `perturbed <k> of seed <n>`.
+pub fn specimen_id(plan: &Plan, loaded: &LoadedScene, k: usize) -> String {
+    let seed = loaded.scene.triaxial.as_ref().map_or(0, |t| t.seed);
+    if plan.seeds {
+        format!("seed {seed}")
+    } else {
+        format!("perturbed {k} of seed {seed} by {:e} m", plan.perturbation)
+    }
 }
 
 /// Directory of a run of the plan.
@@ -565,7 +681,14 @@ fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Code, k: usize) -> Result<
     let name = loaded.scene.name.clone().unwrap_or_default();
     let hash = crate::study::run::scene_hash(loaded);
     let dir = run_dir(&plan.out, &name, solver, k);
+    let label = |dir: &Path| -> Result<(), String> {
+        std::fs::write(dir.join("replica"), format!("{k}\n")).map_err(|e| e.to_string())?;
+        std::fs::write(dir.join("specimen"), format!("{}\n", specimen_id(plan, loaded, k))).map_err(|e| e.to_string())
+    };
     if finished(&dir, &hash) {
+        // A run of an earlier compare: its labels follow this plan (replica 0 is the
+        // same specimen whether the replicas are seeds or perturbations).
+        label(&dir)?;
         return Ok(dir);
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -591,7 +714,7 @@ fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Code, k: usize) -> Result<
                 .map_err(|e| e.to_string())?;
         }
     }
-    std::fs::write(dir.join("replica"), format!("{k}\n")).map_err(|e| e.to_string())?;
+    label(&dir)?;
     Ok(dir)
 }
 
@@ -604,7 +727,8 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
         let name = loaded.scene.name.clone().unwrap_or_default();
         let base = plan.out.join("runs").join(&name);
         // One preparation, or one per replica when the replicas are seeds.
-        let preparations = if plan.seeds { plan.replicas } else { 1 };
+        let replicas = plan.replicas_of(loaded);
+        let preparations = if plan.seeds { replicas } else { 1 };
         for j in 0..preparations {
             let l = replica_scene(plan, loaded, j);
             let prep = base.join(if plan.seeds {
@@ -648,7 +772,7 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
             }
         }
         let hydrate = crate::study::protocol::hydrate::has_hydrate(&loaded.scene);
-        for k in 0..plan.replicas {
+        for k in 0..replicas {
             let specimen = base.join(format!("specimen-r{k}"));
             let (from, j, delta) = if plan.seeds {
                 (base.join(format!("prepare-r{k}")), 0, 0.0)
@@ -688,7 +812,7 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
                     .filter(move |s| {
                         **s == Code::Rust || crate::harness::deck::check_expressible(**s, &l.scene).is_ok()
                     })
-                    .flat_map(move |&s| (0..plan.replicas).map(move |k| (l, s, k)))
+                    .flat_map(move |&s| (0..plan.replicas_of(l)).map(move |k| (l, s, k)))
             })
             .filter(|(l, s, k)| phase || *s == Code::Rust || rust_ok.contains(&(l.scene.name.clone(), *k)))
             .collect();
@@ -726,7 +850,7 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
                     if crate::harness::deck::check_expressible(s, &l.scene).is_err() {
                         continue;
                     }
-                    for k in 0..plan.replicas {
+                    for k in 0..plan.replicas_of(l) {
                         if !rust_ok.contains(&(l.scene.name.clone(), k)) {
                             problems.push(Problem {
                                 what: format!("{} {} replica {k}", l.scene.name.clone().unwrap_or_default(), s.name()),

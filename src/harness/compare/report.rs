@@ -2,9 +2,9 @@
 //! pull requests), `report.html` (one self-contained page, the plots inline as SVG),
 //! and the plots as SVG and PNG files.
 
-use super::{Check, Code, CompareError, Comparison, RunRecord};
+use super::figures::figures;
+use super::{Check, Code, CompareError, Comparison};
 use crate::record::metric::Metric;
-use crate::record::plot::{Chart, Series};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -21,122 +21,14 @@ pub struct Meta {
     /// Replicas per code and scene, and their perturbation (m; 0 when the replicas are
     /// seeds), when the comparator ran them.
     pub replicas: Option<(usize, f64)>,
+    /// Scenes run with another number of replicas than `replicas` (name, count).
+    pub replicas_for: Vec<(String, usize)>,
     /// Seed of each scene the comparator ran (its specimen's placement).
     pub seeds: BTreeMap<String, u64>,
 }
 
-/// A chart and its file stem.
-struct Figure {
-    stem: String,
-    caption: String,
-    chart: Chart,
-}
-
-/// Mean curve of a code's replicas on a common grid of eps_a (step 0.002) up to the
-/// shortest replica's end: (eps_a, q MPa, e).
-fn mean_curve(runs: &[&RunRecord]) -> Vec<(f64, f64, f64)> {
-    let end = runs
-        .iter()
-        .filter_map(|r| r.curve.eps_a.last().copied())
-        .fold(f64::INFINITY, f64::min);
-    if !end.is_finite() || runs.is_empty() {
-        return Vec::new();
-    }
-    let n = (end / 0.002).floor() as usize;
-    (0..=n)
-        .map(|i| {
-            let x = (i as f64 * 0.002).min(end);
-            let (mut q, mut e) = (0.0, 0.0);
-            for r in runs {
-                q += interpolate(&r.curve.eps_a, &r.curve.q, x);
-                e += interpolate(&r.curve.eps_a, &r.curve.e, x);
-            }
-            (x, q / runs.len() as f64 / 1e6, e / runs.len() as f64)
-        })
-        .collect()
-}
-
-fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
-    let i = xs.partition_point(|&v| v < x);
-    if i == 0 {
-        return ys.first().copied().unwrap_or(f64::NAN);
-    }
-    if i >= xs.len() {
-        return ys.last().copied().unwrap_or(f64::NAN);
-    }
-    let t = (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
-    ys[i - 1] + t * (ys[i] - ys[i - 1])
-}
-
-fn figures(c: &Comparison) -> Vec<Figure> {
-    let by_scene = super::by_scene(&c.runs);
-    let mut out = Vec::new();
-    for (scene, codes) in &by_scene {
-        let mut q = Chart::new(format!("{scene}: q against axial strain"), "eps_a (%)", "q (MPa)");
-        let mut e = Chart::new(format!("{scene}: void ratio against axial strain"), "eps_a (%)", "e");
-        for (s, runs) in codes {
-            let m = mean_curve(runs);
-            let name = format!("{} (mean of {})", s.name(), runs.len());
-            let color = *s as usize;
-            let points = m.iter().map(|p| (100.0 * p.0, p.1)).collect();
-            q = q.with(Series::line(name.clone(), points).colored(color));
-            let points = m.iter().map(|p| (100.0 * p.0, p.2)).collect();
-            e = e.with(Series::line(name, points).colored(color));
-        }
-        out.push(Figure {
-            stem: format!("{scene}-q"),
-            caption: format!("{scene}: q against eps_a, each code's mean curve over its replicas"),
-            chart: q,
-        });
-        out.push(Figure {
-            stem: format!("{scene}-e"),
-            caption: format!("{scene}: void ratio against eps_a, each code's mean curve over its replicas"),
-            chart: e,
-        });
-    }
-    if !c.csl.is_empty() {
-        let mut pq = Chart::new("Critical states: q against p'", "p' (MPa)", "q (MPa)");
-        let mut ep = Chart::new("Critical states: e against log10(p' / 1 kPa)", "log10(p' / 1 kPa)", "e");
-        for csl in &c.csl {
-            let pts: Vec<(f64, f64, f64)> = c
-                .runs
-                .iter()
-                .filter(|r| r.solver == csl.solver)
-                .filter_map(|r| r.metrics.as_ref().ok())
-                .map(|m| (m.p_cs, m.q_cs, m.e_cs))
-                .collect();
-            let color = csl.solver as usize;
-            let points = pts.iter().map(|p| (p.0 / 1e6, p.1 / 1e6)).collect();
-            pq = pq.with(Series::markers(csl.solver.name(), points).colored(color));
-            let points = pts.iter().map(|p| ((p.0 / 1e3).log10(), p.2)).collect();
-            ep = ep.with(Series::markers(csl.solver.name(), points).colored(color));
-            if let Some(m) = super::Stat::of(&csl.fits.iter().map(|f| f.m).collect::<Vec<_>>()) {
-                let top = pts.iter().map(|p| p.0).fold(0.0, f64::max) * 1.1 / 1e6;
-                pq = pq.with(
-                    Series::dashed(
-                        format!("{} M = {:.3}", csl.solver.name(), m.mean),
-                        vec![(0.0, 0.0), (top, m.mean * top)],
-                    )
-                    .colored(color),
-                );
-            }
-        }
-        out.push(Figure {
-            stem: "csl-pq".into(),
-            caption: "Critical states of every run (mean over 15-20% strain) and each code's CSL q = M p'".into(),
-            chart: pq,
-        });
-        out.push(Figure {
-            stem: "csl-elogp".into(),
-            caption: "Critical states of every run in the e - log p' plane".into(),
-            chart: ep,
-        });
-    }
-    out
-}
-
 fn verdict(c: &Comparison) -> String {
-    let failed = c.checks.iter().filter(|k| !k.pass).count();
+    let failed = c.checks.iter().filter(|k| !k.pass()).count();
     match c.exit_code() {
         0 => format!("PASS: all {} checks hold", c.checks.len()),
         1 => format!("FAIL: {failed} of {} checks fail", c.checks.len()),
@@ -152,45 +44,75 @@ fn verdict(c: &Comparison) -> String {
 pub fn failures(c: &Comparison) -> Vec<String> {
     c.checks
         .iter()
-        .filter(|k| !k.pass)
+        .filter(|k| !k.pass())
         .map(|k| {
+            let v = &k.verdict;
             format!(
-                "{}: {} differs between {} and {}: {} against {} (difference {}, allowed {} = tolerance {} + spread {})",
+                "{}: {} differs between {} and {}: {} against {} (difference {}, threshold {} for a tolerance of {}; SE {}, {} design{})",
                 k.scope,
                 k.metric,
                 k.a.name(),
                 k.b.name(),
                 k.metric.show(k.a_stat.mean),
                 k.metric.show(k.b_stat.mean),
-                k.metric.show(k.difference),
-                k.metric.show(k.tolerance + k.spread),
+                k.metric.show(v.difference),
+                k.metric.show(v.threshold),
                 k.metric.show(k.tolerance),
-                k.metric.show(k.spread),
+                if v.se.is_finite() { k.metric.show(v.se) } else { "none".into() },
+                design_name(v.design),
+                if v.underpowered { ", underpowered" } else { "" },
             )
         })
         .collect()
 }
 
-fn check_row(k: &Check) -> [String; 9] {
+fn design_name(d: super::power::Design) -> &'static str {
+    match d {
+        super::power::Design::Paired => "paired",
+        super::power::Design::Unpaired => "unpaired",
+    }
+}
+
+/// The checks whose replicas cannot detect a difference equal to the tolerance.
+pub fn underpowered(c: &Comparison) -> Vec<&Check> {
+    c.checks.iter().filter(|k| k.verdict.underpowered).collect()
+}
+
+fn check_row(k: &Check) -> [String; 10] {
     let stat = |s: &super::Stat| format!("{} ± {} ({})", k.metric.show(s.mean), k.metric.show(s.sd), s.n);
+    let v = &k.verdict;
     [
         k.scope.clone(),
         k.metric.label(),
         format!("{} / {}", k.a.name(), k.b.name()),
         stat(&k.a_stat),
         stat(&k.b_stat),
-        k.metric.show(k.difference),
+        k.metric.show(v.difference),
         k.metric.show(k.tolerance),
-        k.metric.show(k.spread),
+        if v.mdd.is_finite() {
+            k.metric.show(v.mdd)
+        } else {
+            "-".into()
+        },
+        format!(
+            "{} ({}{})",
+            k.metric.show(v.threshold),
+            design_name(v.design),
+            if v.dof.is_finite() {
+                format!(", {:.1} dof", v.dof)
+            } else {
+                String::new()
+            }
+        ),
         format!(
             "{}{}",
-            if k.pass { "pass" } else { "FAIL" },
-            if k.spread_limited { " (spread-limited)" } else { "" }
+            if v.pass { "pass" } else { "FAIL" },
+            if v.underpowered { " (underpowered)" } else { "" }
         ),
     ]
 }
 
-const CHECK_HEADER: [&str; 9] = [
+const CHECK_HEADER: [&str; 10] = [
     "scope",
     "metric",
     "codes a / b",
@@ -198,7 +120,8 @@ const CHECK_HEADER: [&str; 9] = [
     "b: mean ± sd (n)",
     "b - a",
     "tolerance",
-    "2 SE (spread)",
+    "MDD",
+    "threshold (design)",
     "verdict",
 ];
 
@@ -333,12 +256,26 @@ fn tolerance_rows(c: &Comparison) -> Vec<[String; 3]> {
 }
 
 fn rule(c: &Comparison) -> String {
+    let r = &c.tolerances.rule;
     format!(
-        "A metric passes for codes a and b when |mean_b - mean_a| <= tolerance + {} x sqrt(sd_a^2/n_a + sd_b^2/n_b) \
-         (means and standard deviations over each code's replicas; the root is the standard error of the difference). \
-         Metrics are read from curves smoothed over {} of axial strain; critical state over eps_a >= 0.15, e of the whole \
-         specimen (the decks record no interior region); lambda and Gamma are judged only when the critical-state p' span a ratio of {} or more.",
-        c.tolerances.spread_factor, c.tolerances.smooth_window, c.tolerances.csl_min_p_ratio
+        "Each check compares a metric of two codes: d = mean_b - mean_a over their replicas (paired per specimen when \
+         the replicas are independent specimens run by both codes, else unpaired) and its standard error SE. With \
+         t_a = t({:.3}) and t_b = t({:.3}) the Student quantiles at SE's degrees of freedom, a check fails when \
+         |d| > threshold = max({:.3} tol, {} tol + t_a SE), so a difference of {} tolerance fails at most with \
+         probability {}; its minimum detectable difference MDD = threshold + t_b SE fails with probability {}. A check \
+         whose MDD exceeds its tolerance is marked underpowered: its replicas could not reliably detect a difference of \
+         that size. Metrics are read from curves smoothed over {} of axial strain; critical state over eps_a >= 0.15, e \
+         of the whole specimen (the decks record no interior region); lambda and Gamma are judged only when the \
+         critical-state p' span a ratio of {} or more.",
+        1.0 - r.false_alarm,
+        r.power,
+        0.5 * (1.0 + r.negligible),
+        r.negligible,
+        r.negligible,
+        r.false_alarm,
+        r.power,
+        c.tolerances.smooth_window,
+        c.tolerances.csl_min_p_ratio
     )
 }
 
@@ -373,7 +310,7 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
     .map_err(|e| werr(&json_path, e.to_string()))?;
     written.push(json_path);
 
-    let checks: Vec<[String; 9]> = c.checks.iter().map(check_row).collect();
+    let checks: Vec<[String; 10]> = c.checks.iter().map(check_row).collect();
     let runs = run_rows(c);
     let versions: BTreeMap<&str, String> = c
         .runs
@@ -400,6 +337,9 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
             "replicas: {n} per code and scene, from seeds (replica k: the scene's seed + k, its own specimen, shared by all codes)"
         )),
         None => {}
+    }
+    for (scene, n) in &meta.replicas_for {
+        meta_lines.push(format!("replicas of {scene}: {n}"));
     }
     for (code, v) in &versions {
         meta_lines.push(format!("{code}: {v}"));

@@ -20,6 +20,7 @@ fn record(solver: Code, scene: &str, k: usize, q_scale: f64) -> RunRecord {
         scene: scene.into(),
         scene_hash: String::new(),
         replica: Some(k),
+        specimen: None,
         code_version: None,
         particles: 1,
         dt: 1.0,
@@ -29,32 +30,79 @@ fn record(solver: Code, scene: &str, k: usize, q_scale: f64) -> RunRecord {
         inertial_number: None,
         hydrate: false,
         curve: c,
+        diss_curve: None,
         metrics,
     }
 }
 
+fn values(xs: &[f64], specimen: impl Fn(usize) -> Option<String>) -> Vec<Value> {
+    xs.iter()
+        .enumerate()
+        .map(|(k, &x)| Value {
+            specimen: specimen(k),
+            x,
+        })
+        .collect()
+}
+
 #[test]
-fn the_rule_uses_tolerance_plus_spread() {
+fn checks_pair_independent_specimens_and_state_their_power() {
     let t = Tolerances::default();
-    // peak q: 5% tolerance. Equal means pass; 10% apart without spread fails.
-    let c = judge("s", Metric::PeakQ, Code::Rust, Code::Yade, &[1.0], &[1.04], &t).unwrap();
-    assert!(c.pass && !c.spread_limited);
-    let c = judge("s", Metric::PeakQ, Code::Rust, Code::Yade, &[1.0], &[1.10], &t).unwrap();
-    assert!(!c.pass);
-    // The same 10% with a replica spread of 0.1 in each code (n = 3): 2 * 0.0816
-    // = 0.163 of spread, so it passes and is marked as limited by the spread.
+    let seeds = |k: usize| Some(format!("seed {}", k + 1));
+    // Three specimens whose peak q varies by 10% from one to the next, both codes
+    // following them 2% apart: unpaired the spread hides the 2%; paired it does not.
+    let a = [0.9, 1.0, 1.1];
+    let b = [0.918, 1.02, 1.122];
     let c = judge(
         "s",
         Metric::PeakQ,
         Code::Rust,
         Code::Yade,
-        &[0.9, 1.0, 1.1],
-        &[1.0, 1.1, 1.2],
+        &values(&a, seeds),
+        &values(&b, seeds),
         &t,
     )
     .unwrap();
-    assert!((c.spread - 2.0 * (2.0f64 * 0.01 / 3.0).sqrt()).abs() < 1e-12);
-    assert!(c.pass && c.spread_limited);
+    assert_eq!(c.verdict.design, power::Design::Paired);
+    assert!(c.verdict.se < 0.002 && c.pass() && !c.verdict.underpowered, "{c:?}");
+    let c = judge(
+        "s",
+        Metric::PeakQ,
+        Code::Rust,
+        Code::Yade,
+        &values(&a, |_| None),
+        &values(&b, |_| None),
+        &t,
+    )
+    .unwrap();
+    assert_eq!(c.verdict.design, power::Design::Unpaired);
+    assert!(c.pass() && c.verdict.underpowered, "{c:?}");
+    // Perturbed copies of one specimen are not independent: unpaired.
+    let copies = |k: usize| Some(format!("perturbed {k} of seed 1 by 1e-12 m"));
+    let c = judge(
+        "s",
+        Metric::PeakQ,
+        Code::Rust,
+        Code::Yade,
+        &values(&a, copies),
+        &values(&b, copies),
+        &t,
+    )
+    .unwrap();
+    assert_eq!(c.verdict.design, power::Design::Unpaired);
+    // 10% apart on the same specimens: caught.
+    let far = [0.99, 1.1, 1.21];
+    let c = judge(
+        "s",
+        Metric::PeakQ,
+        Code::Rust,
+        Code::Yade,
+        &values(&a, seeds),
+        &values(&far, seeds),
+        &t,
+    )
+    .unwrap();
+    assert!(!c.pass(), "{c:?}");
 }
 
 #[test]
@@ -67,12 +115,12 @@ fn a_weaker_code_fails_on_peak_q_and_is_named() {
     ];
     let cmp = judge_runs(runs, Tolerances::default(), Vec::new(), Vec::new());
     assert_eq!(cmp.exit_code(), 1);
-    let failed: Vec<&Check> = cmp.checks.iter().filter(|c| !c.pass).collect();
+    let failed: Vec<&Check> = cmp.checks.iter().filter(|c| !c.pass()).collect();
     assert!(failed
         .iter()
         .any(|c| c.metric == Metric::PeakQ && c.a == Code::Rust && c.b == Code::Liggghts));
     // e, p' and the strain at the peak are the same: they pass.
-    assert!(cmp.checks.iter().any(|c| c.metric == Metric::ECs && c.pass));
+    assert!(cmp.checks.iter().any(|c| c.metric == Metric::ECs && c.pass()));
 }
 
 #[test]

@@ -50,8 +50,9 @@ pub struct Tolerances {
     /// Full width (axial strain) of the moving average of q and eps_v before the
     /// peak, E50 and dilatancy are read.
     pub smooth_window: f64,
-    /// Multiplier of the standard error of the difference of means in the pass rule.
-    pub spread_factor: f64,
+    /// The decision rule: false-alarm rate, power and the negligible fraction of a
+    /// tolerance ([`super::power`]).
+    pub rule: super::power::Rule,
     /// Least ratio of the largest to the smallest critical-state p' for lambda and Gamma.
     pub csl_min_p_ratio: f64,
     /// Per metric (keys: [`Metric::name`]).
@@ -133,11 +134,23 @@ impl Tolerances {
             Ok(x)
         };
         let smooth_window = number("smooth_window", 0.0, 0.1, "a number in [0, 0.1] (axial strain)")?;
-        let spread_factor = number("spread_factor", 0.0, 10.0, "a number in [0, 10]")?;
+        if table.contains_key("spread_factor") {
+            return Err(invalid(
+                "spread_factor",
+                &table["spread_factor"],
+                "no longer a setting: the rule is set by false_alarm, power and negligible (docs/compare.md); \
+                 copy the shipped file (hydem compare --print-tolerances)",
+            ));
+        }
+        let rule = super::power::Rule {
+            false_alarm: number("false_alarm", 1e-4, 0.25, "a probability in [1e-4, 0.25]")?,
+            power: number("power", 0.5, 0.9999, "a probability in [0.5, 0.9999]")?,
+            negligible: number("negligible", 0.0, 0.5, "a fraction of the tolerance in [0, 0.5]")?,
+        };
         let csl_min_p_ratio = number("csl_min_p_ratio", 1.0, 1e6, "a number in [1, 1e6]")?;
         let mut metrics = BTreeMap::new();
         for (key, value) in &table {
-            if ["smooth_window", "spread_factor", "csl_min_p_ratio"].contains(&key.as_str()) {
+            if ["smooth_window", "false_alarm", "power", "negligible", "csl_min_p_ratio"].contains(&key.as_str()) {
                 continue;
             }
             if Metric::parse(key).is_none() {
@@ -218,7 +231,7 @@ impl Tolerances {
         }
         Ok(Tolerances {
             smooth_window,
-            spread_factor,
+            rule,
             csl_min_p_ratio,
             metrics,
         })
@@ -257,7 +270,12 @@ mod tests {
             ),
             (base.replace("[gamma]", "[gama]"), "gama"),
             (base.replace("abs = 0.02", "abs = \"x\""), "e_cs.abs"),
-            (base.replace("spread_factor = 2.0\n", ""), "spread_factor"),
+            (base.replace("power = 0.9\n", ""), "power"),
+            (base.replace("false_alarm = 0.05", "false_alarm = 0.5"), "false_alarm"),
+            (
+                base.replace("negligible = 0.1", "negligible = 0.1\nspread_factor = 2.0"),
+                "spread_factor",
+            ),
         ];
         for (text, field) in cases {
             let err = Tolerances::parse(&text, "t.toml").unwrap_err().to_string();

@@ -130,6 +130,9 @@ pub enum Style {
     Dashed,
     /// A marker at each point, no line (scatter points).
     Markers,
+    /// A filled, translucent region: the points are its outline (for a band between two
+    /// curves, the upper one forward and the lower one back, as [`Series::band`] makes).
+    Band,
 }
 
 /// One named series of (x, y) points.
@@ -173,6 +176,18 @@ impl Series {
             name: name.into(),
             points,
             style: Style::Markers,
+            color: None,
+        }
+    }
+
+    /// The region between `lower` and `upper`, two curves sampled at the same x (a
+    /// replica envelope); drawn under the lines.
+    pub fn band(name: impl Into<String>, lower: &[(f64, f64)], upper: &[(f64, f64)]) -> Self {
+        let points = upper.iter().copied().chain(lower.iter().rev().copied()).collect();
+        Series {
+            name: name.into(),
+            points,
+            style: Style::Band,
             color: None,
         }
     }
@@ -328,21 +343,33 @@ impl Chart {
 
         // Series, clipped to the plot area.
         s.push_str("<g class=\"series\" clip-path=\"url(#plot-area)\">\n");
-        // Lines first, markers on top of them; colours and classes by series index.
+        // Bands first, then lines, markers on top; colours and classes by series index.
+        let bands = self.series.iter().enumerate().filter(|(_, se)| se.style == Style::Band);
         let lines = self
             .series
             .iter()
             .enumerate()
-            .filter(|(_, se)| se.style != Style::Markers);
+            .filter(|(_, se)| matches!(se.style, Style::Line | Style::Dashed));
         let markers = self
             .series
             .iter()
             .enumerate()
             .filter(|(_, se)| se.style == Style::Markers);
-        for (k, se) in lines.chain(markers) {
+        for (k, se) in bands.chain(lines).chain(markers) {
             let color = PALETTE[se.color.unwrap_or(k) % PALETTE.len()];
             let _ = writeln!(s, r#"<g class="series-{k}"><desc>{}</desc>"#, esc(&se.name));
             match se.style {
+                Style::Band => {
+                    let mut pts = String::with_capacity(se.points.len() * 16);
+                    for (x, y) in se.finite() {
+                        let _ = write!(pts, "{:.2},{:.2} ", sx(x), sy(y));
+                    }
+                    let _ = writeln!(
+                        s,
+                        r#"<polygon points="{}" fill="{color}" fill-opacity="0.18" stroke="none"/>"#,
+                        pts.trim_end()
+                    );
+                }
                 Style::Markers => {
                     for (x, y) in se.finite() {
                         let _ = writeln!(
@@ -526,6 +553,15 @@ impl Chart {
             let yc = by + 4.0 + row * (k as f64 + 0.5);
             let (x0, x1) = (bx + 10.0, bx + 38.0);
             match se.style {
+                Style::Band => {
+                    let _ = writeln!(
+                        s,
+                        r#"<rect x="{x0:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{color}" fill-opacity="0.18"/>"#,
+                        yc - 0.4 * LEGEND_SIZE,
+                        x1 - x0,
+                        0.8 * LEGEND_SIZE
+                    );
+                }
                 Style::Markers => {
                     let _ = writeln!(
                         s,
