@@ -212,10 +212,39 @@ def start_shear(m):
     set_friction(0.5)
 
 
+NEXT = [0]  # the next step at which control() has anything to do
+
+
 def control():
-    # Runs at every step between the contact forces and the integration; the wall
-    # forces (a loop over the NSEG segments) are read only at steps that need them.
+    # Runs at every step between the contact forces and the integration, and returns at
+    # once until the next step that has work (a servo update, a check, a row, the
+    # dissociation's blocks, or the shear's last steps): a Python call per step is
+    # cheap, computing the wall state at every step is not (the loop over the NSEG
+    # segments is done only at steps that need it).
     it = O.iter
+    if it < NEXT[0]:
+        return
+    step(it)
+    NEXT[0] = next_event(O.iter)
+
+
+def next_event(it):
+    """The first step after `it` at which step() may act (never late: at worst early)."""
+    nxt = [it + INTERVAL - it % INTERVAL]
+    stage = state["stage"]
+    if stage == 1:
+        nxt.append(it + CHECK_EVERY - it % CHECK_EVERY)
+    elif stage == 2:
+        nxt.append(state["next_row"])
+        # The shear ends once 1 - H/H0 >= AXIAL_STRAIN: H falls by STRAIN_RATE H0 dt a
+        # step, so not before about AXIAL_STRAIN / (STRAIN_RATE dt) steps; from ten steps
+        # earlier every step is looked at.
+        last = state["shear_start"] + int(AXIAL_STRAIN / (STRAIN_RATE * O.dt)) - 10
+        nxt.append(max(it + 1, last))
+    return max(it + 1, min(nxt))
+
+
+def step(it):
     stage = state["stage"]
     due = it % INTERVAL == 0
     check = stage == 1 and it > 0 and it % CHECK_EVERY == 0
