@@ -18,6 +18,7 @@
 
 mod curves;
 pub mod figures;
+pub mod planted;
 pub mod power;
 pub mod report;
 pub mod sweep;
