@@ -84,6 +84,18 @@ pub const PRESETS: &[Preset] = &[
         toml: include_str!("../../../scenes/dense-1mpa-small-xc.toml"),
     },
     Preset {
+        name: "dense-1mpa-xc",
+        about: "dense-1mpa-small-xc at the size of dense-1mpa-small (D 6 x H 12 mm, about 1,020 grains): \
+                the powered cross-code comparison",
+        toml: include_str!("../../../scenes/dense-1mpa-xc.toml"),
+    },
+    Preset {
+        name: "loose-1mpa-xc",
+        about: "loose-1mpa-small-xc at the size of loose-1mpa-small (D 6 x H 12 mm, about 800 grains): \
+                the powered cross-code comparison",
+        toml: include_str!("../../../scenes/loose-1mpa-xc.toml"),
+    },
+    Preset {
         name: "loose-1mpa-small-xc",
         about:
             "loose-1mpa-small with viscous damping per unit mass and servo every 2 steps: runs in YADE and LIGGGHTS too",
