@@ -4,7 +4,9 @@
 # Tries the install first and updates the package lists only if that fails. Exits
 # non-zero, with a one-line reason on stderr, when there is no apt-get, no root and no
 # sudo, or the install fails; the calling script decides whether that is fatal.
+# Installs run one at a time (ci/apt-lock.sh).
 set -euo pipefail
+. "$(dirname "$0")/apt-lock.sh"
 
 if ! command -v apt-get >/dev/null 2>&1; then
     echo "apt-install: no apt-get on this machine" >&2
@@ -18,8 +20,9 @@ if [ "$(id -u)" -ne 0 ]; then
     fi
 fi
 export DEBIAN_FRONTEND=noninteractive
-if ! $SUDO apt-get install -y -q "$@"; then
-    $SUDO apt-get update -q && $SUDO apt-get install -y -q "$@" || {
+# 9>&-: no process apt starts keeps the install lock (ci/apt-lock.sh) open.
+if ! $SUDO apt-get install -y -q "$@" 9>&-; then
+    $SUDO apt-get update -q 9>&- && $SUDO apt-get install -y -q "$@" 9>&- || {
         echo "apt-install: apt-get install $* failed" >&2
         exit 1
     }

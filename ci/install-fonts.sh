@@ -4,6 +4,7 @@
 # non-interactive. Without fontconfig the check is on the font directories instead.
 # Not fatal: without fonts the PNGs still render, without text, and the tests pass.
 set -euo pipefail
+. "$(dirname "$0")/apt-lock.sh"
 
 have_fonts() {
     if command -v fc-list >/dev/null 2>&1; then

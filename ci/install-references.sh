@@ -5,6 +5,7 @@
 # Exit status non-zero when they cannot be installed; callers decide whether that is
 # fatal (under CI it is: the cross-code tests then fail, they are never skipped).
 set -euo pipefail
+. "$(dirname "$0")/apt-lock.sh"
 
 missing=()
 command -v yade >/dev/null 2>&1 || missing+=(yade)

@@ -5,6 +5,7 @@
 # non-zero, with a one-line reason, when Chromium cannot be installed or the screenshot
 # is not written.
 set -euo pipefail
+. "$(dirname "$0")/apt-lock.sh"
 
 html=${1:?usage: screenshot-report.sh REPORT.html OUT.png [WIDTH HEIGHT]}
 png=${2:?usage: screenshot-report.sh REPORT.html OUT.png [WIDTH HEIGHT]}
@@ -28,6 +29,6 @@ out="$(cd "$(dirname "$png")" && pwd)/$(basename "$png")"
 rm -f "$out"
 # --no-sandbox: CI containers run as root, where Chromium's sandbox refuses to start.
 "$browser" --headless --no-sandbox --disable-gpu --hide-scrollbars \
-    --window-size="$width,$height" --screenshot="$out" "$url" >/dev/null 2>&1 || true
+    --window-size="$width,$height" --screenshot="$out" "$url" >/dev/null 2>&1 9>&- || true
 [ -s "$out" ] || { echo "screenshot-report: $browser wrote no screenshot of $url" >&2; exit 1; }
 echo "screenshot-report: $out"
