@@ -127,3 +127,47 @@ fn replicas_from_seeds_are_specimens_of_their_own() {
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("from seeds (replica k: the scene's seed + k"), "{md}");
 }
+
+/// The power test's small form (the benchmark, `hydem-power` with 10 sets of 8
+/// specimens, is in docs/compare.md, "The power test"): one set of four specimens of
+/// `dense-1mpa-small-xc` (seeds 1-4), hydem against hydem with the grains' friction
+/// times 0.62 and times 0.94. Measured over the benchmark's 80 specimens, these move E50
+/// by -0.88 and -0.10 tolerances (on these four: -0.81 and -0.10). Judged by the
+/// comparator's rule, paired: the full bias must be flagged and the tenth must not.
+/// The full bias must be between half a tolerance and a little over one: a larger one
+/// would be caught by any rule. Fixed seeds, so the outcome is deterministic; a rule
+/// that lost its power (or flagged negligible differences) fails here.
+#[test]
+fn a_planted_bias_near_one_tolerance_is_caught_and_one_of_a_tenth_is_not() {
+    let tmp = common::tempdir().unwrap();
+    let out = tmp.path().join("power");
+    let o = common::Cmd::new(env!("CARGO_BIN_EXE_hydem-power"), 900)
+        .args(["dense-1mpa-small-xc", "--metric", "e50", "--knob", "friction"])
+        .args(["--full", "0.62", "--tenth", "0.94", "--sets", "1", "--specimens", "4"])
+        .args(["-j", "2", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("power-test.json")).unwrap()).unwrap();
+    assert_eq!(json["problems"].as_array().map(Vec::len), Some(0), "{stdout}");
+    let sets = json["sets"].as_array().unwrap();
+    assert_eq!(sets.len(), 1, "{stdout}");
+    let shift = json["full_shift"].as_f64().unwrap() / json["tolerance"].as_f64().unwrap();
+    assert!(
+        (-1.15..=-0.5).contains(&shift),
+        "the full bias moved E50 by {shift} tolerances: {stdout}"
+    );
+    assert_eq!(
+        sets[0]["full"]["pass"], false,
+        "the full bias was not flagged: {stdout}"
+    );
+    assert_eq!(sets[0]["tenth"]["pass"], true, "the tenth was flagged: {stdout}");
+}
