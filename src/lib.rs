@@ -36,8 +36,9 @@ pub mod harness;
 pub mod record;
 pub mod solver;
 pub mod study;
-#[cfg(test)]
-pub(crate) mod testdir;
+/// Temporary directories for the unit and integration tests (not part of the API).
+#[doc(hidden)]
+pub mod testdir;
 
 /// 3-vector of f64 used throughout.
 pub type V3 = nalgebra::Vector3<f64>;

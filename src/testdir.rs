@@ -1,5 +1,5 @@
-//! A temporary directory for the unit tests, removed (with its contents) on drop: the
-//! crate has no dev-dependencies (Cargo.toml says why).
+//! A temporary directory for the unit and integration tests, removed (with its contents)
+//! on drop: the crate has no dev-dependencies (Cargo.toml says why).
 
 use std::path::{Path, PathBuf};
 
@@ -28,7 +28,7 @@ pub fn tempdir() -> std::io::Result<TempDir> {
         .map_or(0, |d| d.subsec_nanos());
     loop {
         let k = NEXT.fetch_add(1, Ordering::Relaxed);
-        let p = std::env::temp_dir().join(format!("hydem-unit-{}-{nanos:x}-{k}", std::process::id()));
+        let p = std::env::temp_dir().join(format!("hydem-test-{}-{nanos:x}-{k}", std::process::id()));
         match std::fs::create_dir(&p) {
             Ok(()) => return Ok(TempDir(p)),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,

@@ -191,17 +191,7 @@ fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Code, k: usize) -> Result<
     match solver.reference() {
         None => {
             let specimen = plan.out.join("runs").join(&name).join(format!("specimen-r{k}"));
-            let opts = RunOptions {
-                out_dir: dir.clone(),
-                threads: 1,
-                quiet: true,
-                vtk_every: None,
-                prepared: Some(specimen),
-                checkpoint_every: None,
-                replace: true,
-                force: false,
-                stop_after_hydrate: false,
-            };
+            let opts = RunOptions::harness(dir.clone(), 1, Some(specimen));
             crate::study::run::run_triaxial(loaded, &opts).map_err(|e| e.to_string())?;
         }
         Some(code) => {
@@ -248,17 +238,7 @@ pub fn execute(plan: &Plan, log: &(dyn Fn(&str) + Sync)) -> (Vec<PathBuf>, Vec<P
                         String::new()
                     }
                 ));
-                let opts = RunOptions {
-                    out_dir: prep.clone(),
-                    threads: 1,
-                    quiet: true,
-                    vtk_every: None,
-                    prepared: None,
-                    checkpoint_every: None,
-                    replace: true,
-                    force: false,
-                    stop_after_hydrate: false,
-                };
+                let opts = RunOptions::harness(prep.clone(), 1, None);
                 if hydrate {
                     // The specimen of a hydrate scene: consolidated, hydrate placed and bonded.
                     crate::study::run::hydrate_triaxial(&l, &opts).map_err(|e| e.to_string())?;

@@ -132,27 +132,14 @@ fn variant(base: &LoadedScene, seed: u64, knob: Knob, factor: f64) -> LoadedScen
     l
 }
 
-fn options(dir: &Path, prepared: Option<PathBuf>) -> RunOptions {
-    RunOptions {
-        out_dir: dir.to_path_buf(),
-        threads: 1,
-        quiet: true,
-        vtk_every: None,
-        prepared,
-        checkpoint_every: None,
-        replace: true,
-        force: false,
-        stop_after_hydrate: false,
-    }
-}
-
 /// Prepare (or reuse) the specimen of one seed.
 fn prepare(l: &LoadedScene, dir: &Path) -> Result<(), String> {
     let hash = crate::study::run::scene_hash(l);
     let ready = crate::study::run::read_prepared(dir).is_ok_and(|(p, _)| p.scene_hash == hash);
     if !ready {
         let _ = std::fs::remove_dir_all(dir);
-        crate::study::run::prepare_triaxial(l, &options(dir, None)).map_err(|e| format!("{}: {e}", dir.display()))?;
+        crate::study::run::prepare_triaxial(l, &RunOptions::harness(dir.to_path_buf(), 1, None))
+            .map_err(|e| format!("{}: {e}", dir.display()))?;
     }
     Ok(())
 }
@@ -162,8 +149,11 @@ fn run_one(l: &LoadedScene, specimen: &Path, dir: &Path, metric: Metric, t: &Tol
     let hash = crate::study::run::scene_hash(l);
     if !super::finished(dir, &hash) {
         let _ = std::fs::remove_dir_all(dir);
-        crate::study::run::run_triaxial(l, &options(dir, Some(specimen.to_path_buf())))
-            .map_err(|e| format!("{}: {e}", dir.display()))?;
+        crate::study::run::run_triaxial(
+            l,
+            &RunOptions::harness(dir.to_path_buf(), 1, Some(specimen.to_path_buf())),
+        )
+        .map_err(|e| format!("{}: {e}", dir.display()))?;
     }
     let options = crate::record::analysis::Options {
         smooth_window: t.smooth_window,

@@ -162,17 +162,7 @@ pub fn run(
     let ready = crate::study::run::read_prepared(&prep).is_ok_and(|(p, _)| p.scene_hash == hash);
     if !ready {
         log(&format!("{name}: preparing the specimen"));
-        let opts = RunOptions {
-            out_dir: prep.clone(),
-            threads: jobs.max(1),
-            quiet: true,
-            vtk_every: None,
-            prepared: None,
-            checkpoint_every: None,
-            replace: true,
-            force: false,
-            stop_after_hydrate: false,
-        };
+        let opts = RunOptions::harness(prep.clone(), jobs.max(1), None);
         if let Err(e) = crate::study::run::prepare_triaxial(base, &opts) {
             problems.push(Problem {
                 what: format!("{name} preparation"),
@@ -200,17 +190,7 @@ pub fn run(
         let t0 = std::time::Instant::now();
         let r = match solver.reference() {
             None => {
-                let opts = RunOptions {
-                    out_dir: d.clone(),
-                    threads: 1,
-                    quiet: true,
-                    vtk_every: None,
-                    prepared: Some(prep.clone()),
-                    checkpoint_every: None,
-                    replace: true,
-                    force: false,
-                    stop_after_hydrate: false,
-                };
+                let opts = RunOptions::harness(d.clone(), 1, Some(prep.clone()));
                 crate::study::run::run_triaxial(&v, &opts)
                     .map(|_| ())
                     .map_err(|e| e.to_string())
@@ -312,17 +292,7 @@ pub fn run(
             super::write_replica(&prep, &spec, k, 1e-12)?;
             let d = out.join("runs").join(&own_setting.name).join(format!("rust-r{k}"));
             if !finished(&d, &crate::study::run::scene_hash(&v)) {
-                let opts = RunOptions {
-                    out_dir: d.clone(),
-                    threads: 1,
-                    quiet: true,
-                    vtk_every: None,
-                    prepared: Some(spec),
-                    checkpoint_every: None,
-                    replace: true,
-                    force: false,
-                    stop_after_hydrate: false,
-                };
+                let opts = RunOptions::harness(d.clone(), 1, Some(spec));
                 crate::study::run::run_triaxial(&v, &opts).map_err(|e| e.to_string())?;
             }
             let r = load_run(&d, &options).map_err(|e| e.to_string())?;

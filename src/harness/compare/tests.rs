@@ -48,60 +48,36 @@ fn values(xs: &[f64], specimen: impl Fn(usize) -> Option<String>) -> Vec<Value> 
 #[test]
 fn checks_pair_independent_specimens_and_state_their_power() {
     let t = Tolerances::default();
+    let peak = |a: &[f64], b: &[f64], ids: &dyn Fn(usize) -> Option<String>| {
+        judge(
+            "s",
+            Metric::PeakQ,
+            Code::Rust,
+            Code::Yade,
+            &values(a, ids),
+            &values(b, ids),
+            &t,
+        )
+        .unwrap()
+    };
     let seeds = |k: usize| Some(format!("seed {}", k + 1));
     // Three specimens whose peak q varies by 10% from one to the next, both codes
     // following them 2% apart: unpaired the spread hides the 2%; paired it does not.
     let a = [0.9, 1.0, 1.1];
     let b = [0.918, 1.02, 1.122];
-    let c = judge(
-        "s",
-        Metric::PeakQ,
-        Code::Rust,
-        Code::Yade,
-        &values(&a, seeds),
-        &values(&b, seeds),
-        &t,
-    )
-    .unwrap();
+    let c = peak(&a, &b, &seeds);
     assert_eq!(c.verdict.design, power::Design::Paired);
     assert!(c.verdict.se < 0.002 && c.pass() && !c.verdict.underpowered, "{c:?}");
-    let c = judge(
-        "s",
-        Metric::PeakQ,
-        Code::Rust,
-        Code::Yade,
-        &values(&a, |_| None),
-        &values(&b, |_| None),
-        &t,
-    )
-    .unwrap();
+    let c = peak(&a, &b, &|_| None);
     assert_eq!(c.verdict.design, power::Design::Unpaired);
     assert!(c.pass() && c.verdict.underpowered, "{c:?}");
     // Perturbed copies of one specimen are not independent: unpaired.
     let copies = |k: usize| Some(format!("perturbed {k} of seed 1 by 1e-12 m"));
-    let c = judge(
-        "s",
-        Metric::PeakQ,
-        Code::Rust,
-        Code::Yade,
-        &values(&a, copies),
-        &values(&b, copies),
-        &t,
-    )
-    .unwrap();
+    let c = peak(&a, &b, &copies);
     assert_eq!(c.verdict.design, power::Design::Unpaired);
     // 10% apart on the same specimens: caught.
     let far = [0.99, 1.1, 1.21];
-    let c = judge(
-        "s",
-        Metric::PeakQ,
-        Code::Rust,
-        Code::Yade,
-        &values(&a, seeds),
-        &values(&far, seeds),
-        &t,
-    )
-    .unwrap();
+    let c = peak(&a, &far, &seeds);
     assert!(!c.pass(), "{c:?}");
 }
 

@@ -90,17 +90,7 @@ pub fn write_deck(
         }
         None => {
             let dir = out.join("prepare");
-            let opts = RunOptions {
-                out_dir: dir.clone(),
-                threads,
-                quiet: true,
-                vtk_every: None,
-                prepared: None,
-                checkpoint_every: None,
-                replace: true,
-                force: false,
-                stop_after_hydrate: false,
-            };
+            let opts = RunOptions::harness(dir.clone(), threads, None);
             crate::study::run::prepare_triaxial(loaded, &opts)?;
             read_prepared(&dir)?
         }

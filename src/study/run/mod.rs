@@ -119,6 +119,22 @@ pub struct RunOptions {
     pub stop_after_hydrate: bool,
 }
 
+impl RunOptions {
+    /// A run made by a harness (compare, sweep, the power test, a reference run's
+    /// preparation): quiet, on `threads` threads, replacing an earlier run's results in
+    /// `out_dir` (the harness decides what is finished), from `prepared` when given.
+    pub fn harness(out_dir: PathBuf, threads: usize, prepared: Option<PathBuf>) -> RunOptions {
+        RunOptions {
+            out_dir,
+            threads,
+            quiet: true,
+            prepared,
+            replace: true,
+            ..RunOptions::default()
+        }
+    }
+}
+
 /// The run loop's state in a checkpoint.
 #[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub enum RunState {
