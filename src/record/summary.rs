@@ -242,7 +242,8 @@ pub struct HydrateSummary {
     pub cluster_sizes: Vec<usize>,
     /// Fraction of the grains in clusters (patchy Sh reached).
     pub cluster_fraction: f64,
-    /// Hydrate saturation reached (Vh over the pore volume at placement), distributed.
+    /// Hydrate saturation reached (Vh over the pore volume at the end of the stage),
+    /// distributed.
     pub saturation_reached: f64,
     /// Hydrate density multiplier.
     pub density_scale: f64,
@@ -256,9 +257,64 @@ pub struct HydrateSummary {
     /// room); at most `hydrate.growth_steps`, after which the growth goes on regardless.
     #[serde(default)]
     pub growth_held: u64,
+    /// Growth steps of the particles placed small (`hydrate.growth_steps`, raised by
+    /// the slow push to its rate limit); 0 in records older than it.
+    #[serde(default)]
+    pub growth_steps: u64,
     /// Largest wall stress (axial or radial) during the growth, Pa.
     #[serde(default)]
     pub growth_peak_stress: f64,
+    /// What the formation did to the specimen (absent in records older than it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formation: Option<FormationRecord>,
+}
+
+/// The specimen at one end of the hydrate stage.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FormationState {
+    /// Specimen height and radius (between the walls), m.
+    pub height: f64,
+    pub radius: f64,
+    /// Axial and radial wall stresses, Pa.
+    pub sigma_a: f64,
+    pub sigma_r: f64,
+    /// Grain-grain contacts per grain (hydrate contacts and bonds not counted).
+    pub grain_coordination: f64,
+    /// Mean magnitude of the grain-grain contact forces, N.
+    pub grain_contact_force: f64,
+    /// Share of the mean stress (Love-Weber) carried by bonds and by contacts with a
+    /// hydrate particle.
+    pub hydrate_share: f64,
+}
+
+/// What a hydrate formation did, between the consolidated specimen and the specimen the
+/// shear starts from.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FormationRecord {
+    /// `push`, `no_load`, `slow_push` (distributed) or `in_place` (patchy).
+    pub formation: String,
+    pub before: FormationState,
+    pub after: FormationState,
+    /// Axial strain over the stage, compression positive: 1 - H_after / H_before.
+    pub axial_strain: f64,
+    /// Volumetric strain over the stage, compression positive: 1 - V_after / V_before.
+    pub volumetric_strain: f64,
+    /// Deviatoric stress the shear starts from over sigma'o: (sigma_a - sigma_r) / sigma'o.
+    pub q0_over_confining: f64,
+    /// Saturation asked for (`hydrate.saturation`, against `hydrate.pore_volume`).
+    pub saturation_asked: f64,
+    /// Hydrate volume over the pore volume when it was placed (after consolidation).
+    pub saturation_placement: f64,
+    /// Hydrate volume over the pore volume of the prepared specimen (before
+    /// consolidation).
+    pub saturation_initial: f64,
+    /// Every particle asked for was placed.
+    pub fits: bool,
+    /// Hard-sphere sweeps of the no-load placement (0 for the others).
+    pub sweeps: u32,
+    /// Bonds were made only once both wall stresses were within 1% of sigma'o (slow
+    /// push and no-load: whether that was reached within `hydrate.relax_steps`).
+    pub settled: bool,
 }
 
 /// `summary.json` of a reference run: the keys a Rust run's summary shares.

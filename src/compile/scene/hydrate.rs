@@ -41,6 +41,31 @@ pub enum PoreVolume {
     Initial,
 }
 
+/// How distributed hydrate forms in the consolidated skeleton (`hydrate.formation`).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Formation {
+    /// PFC's growth: particles that find no room at full size are placed small and grow
+    /// while the walls hold sigma'o with a proportional servo; they push the grains
+    /// apart (the specimen opens).
+    #[default]
+    Push,
+    /// The skeleton left as it was: grains and walls held fixed while only the hydrate
+    /// is placed and moved (hard-sphere moves, each particle grown to at most its
+    /// clearance); particles that do not reach full size are dropped (Sh reached is
+    /// reported); then moved to contact, bonded at zero force, released and settled
+    /// under the PI servo.
+    NoLoad,
+    /// `push` slowed down: the growing surfaces move at most at the shear's local
+    /// strain rate (growth steps raised to match), PI servo, bonds made only once both
+    /// wall stresses are within 1% of sigma'o.
+    SlowPush,
+}
+
+fn is_push(f: &Formation) -> bool {
+    *f == Formation::Push
+}
+
 /// `[hydrate.bond]`: the bond installed between touching particles.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -103,6 +128,9 @@ pub struct HydrateCfg {
     /// Distributed: which pore volume Sh refers to.
     #[serde(default)]
     pub pore_volume: PoreVolume,
+    /// Distributed: how the hydrate forms (`push`, `no_load`, `slow_push`).
+    #[serde(default, skip_serializing_if = "is_push")]
+    pub formation: Formation,
     /// Distributed: hydrate density multiplier (mass scaling), [1, 1e6]: raises the
     /// critical time step of the light hydrate particles.
     #[serde(default = "one")]
@@ -225,6 +253,7 @@ pub fn distributed_defaults() -> HydrateCfg {
         growth_steps: default_growth_steps(),
         relax_steps: default_relax_steps(),
         pore_volume: PoreVolume::default(),
+        formation: Formation::Push,
         density_scale: one(),
         clusters: None,
         bond_gap: None,
@@ -302,6 +331,13 @@ pub fn validate(
                         "hydrate.material",
                         "present",
                         "absent for patchy hydrate (the clusters are mineral grains)",
+                    ));
+                }
+                if h.formation != Formation::Push {
+                    return Err(invalid(
+                        "hydrate.formation",
+                        format!("{:?}", h.formation),
+                        "absent for patchy hydrate (its clusters are bonded where the grains lie)",
                     ));
                 }
             }

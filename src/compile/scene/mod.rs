@@ -6,7 +6,7 @@
 pub mod hydrate;
 pub mod presets;
 
-pub use hydrate::{BondCfg, BondLaw, Boundary, DissociationCfg, Habit, HydrateCfg, Patches, PoreVolume};
+pub use hydrate::{BondCfg, BondLaw, Boundary, DissociationCfg, Formation, Habit, HydrateCfg, Patches, PoreVolume};
 
 pub use crate::solver::contact::settings::{DampingCfg, StiffnessRule};
 pub use crate::solver::engine::short_number;

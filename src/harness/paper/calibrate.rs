@@ -19,6 +19,9 @@
 //! | `loose-gfX` | growth friction X for the loose specimens |
 //! | `dense-cfX` | consolidation friction X for the dense specimens (the presets: 0) |
 //! | `rolling-X` | the linear law with rolling resistance, mu_r = X (`linear_rolling`) |
+//! | `no-load`, `slow-push` | distributed hydrate formed without loading the skeleton, or by the slow growth (`hydrate.formation`; the literal one is `push`) |
+//! | `sh-initial` | distributed Sh counted against the pore volume before consolidation (`hydrate.pore_volume = "initial"`) |
+//! | `bond-radius-X` | hydrate bond radius multiplier X |
 //!
 //! Each reading's runs are read in *variants* of the measurement, without new runs
 //! ([`VARIANTS`]): the region of e (whole specimen, as the paper report stands, or the
@@ -33,7 +36,7 @@
 
 use super::report::{self, Flag, NumberRow, RunData};
 use super::{Case, Density, Group, PaperError, Scale};
-use crate::compile::scene::{Scene, StiffnessRule};
+use crate::compile::scene::{Habit, Scene, StiffnessRule};
 use crate::record::analysis;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -108,6 +111,12 @@ pub enum Atom {
     DenseConsolidationFriction(f64),
     /// Rolling resistance mu_r (the `linear_rolling` law).
     Rolling(f64),
+    /// How distributed hydrate forms.
+    Formation(crate::compile::scene::Formation),
+    /// Distributed Sh against the pore volume before consolidation.
+    ShInitial,
+    /// Hydrate bond radius multiplier.
+    BondRadius(f64),
 }
 
 /// A named reading: its atoms, in the order written.
@@ -159,10 +168,19 @@ impl Reading {
                     Atom::DenseConsolidationFriction(number(v, id, 0.0, 10.0)?)
                 } else if let Some(v) = a.strip_prefix("rolling-") {
                     Atom::Rolling(number(v, id, 0.0, 1.0)?)
+                } else if a == "no-load" {
+                    Atom::Formation(crate::compile::scene::Formation::NoLoad)
+                } else if a == "slow-push" {
+                    Atom::Formation(crate::compile::scene::Formation::SlowPush)
+                } else if a == "sh-initial" {
+                    Atom::ShInitial
+                } else if let Some(v) = a.strip_prefix("bond-radius-") {
+                    Atom::BondRadius(number(v, id, 0.01, 10.0)?)
                 } else {
                     return Err(PaperError::Invalid(format!(
                         "reading `{id}`: unknown atom `{a}` (allowed: literal, kn-X, kappa-X, contact-rule, fixed-rate, \
-                         viscous-B, loose-cfX, loose-gfX, dense-cfX, rolling-X, joined by +)"
+                         viscous-B, loose-cfX, loose-gfX, dense-cfX, rolling-X, no-load, slow-push, sh-initial, bond-radius-X, \
+                         joined by +)"
                     )));
                 };
                 atoms.push(atom);
@@ -190,6 +208,12 @@ impl Reading {
                 Atom::LooseGrowthFriction(m) => format!("loose specimens grown with friction {m}"),
                 Atom::DenseConsolidationFriction(m) => format!("dense specimens consolidated with friction {m}"),
                 Atom::Rolling(m) => format!("rolling resistance mu_r = {m} (linear_rolling law)"),
+                Atom::Formation(f) => format!(
+                    "distributed hydrate formed by `{}`",
+                    crate::study::protocol::hydrate::formation_name(*f)
+                ),
+                Atom::ShInitial => "distributed Sh against the pore volume before consolidation".into(),
+                Atom::BondRadius(m) => format!("hydrate bond radius multiplier {m}"),
             })
             .collect::<Vec<_>>()
             .join("; ")
@@ -273,6 +297,21 @@ impl Reading {
                 Atom::Rolling(m) => {
                     s.contact.law = crate::solver::registry::LawName::LinearRolling;
                     s.contact.rolling_friction = Some(m);
+                }
+                Atom::Formation(f) => {
+                    if let Some(h) = s.hydrate.as_mut().filter(|h| h.habit == Habit::Distributed) {
+                        h.formation = f;
+                    }
+                }
+                Atom::ShInitial => {
+                    if let Some(h) = s.hydrate.as_mut().filter(|h| h.habit == Habit::Distributed) {
+                        h.pore_volume = crate::compile::scene::PoreVolume::Initial;
+                    }
+                }
+                Atom::BondRadius(m) => {
+                    if let Some(h) = s.hydrate.as_mut() {
+                        h.bond.radius_multiplier = m;
+                    }
                 }
                 Atom::LooseConsolidationFriction(_)
                 | Atom::LooseGrowthFriction(_)

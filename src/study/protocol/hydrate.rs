@@ -22,7 +22,9 @@
 
 use super::{consolidation_control, grow, wall_stresses, Servo, BOTTOM, CYLINDER, TOP};
 use crate::compile::build::EngineError;
-use crate::compile::scene::{invalid, Boundary, DissociationCfg, Habit, HydrateCfg, PoreVolume, Scene, TriaxialCfg};
+use crate::compile::scene::{
+    invalid, Boundary, DissociationCfg, Formation, Habit, HydrateCfg, PoreVolume, Scene, TriaxialCfg,
+};
 use crate::solver::bond::{per_area, BondSpec};
 use crate::solver::engine::{Engine, NewParticle, World};
 use crate::solver::rng::Rng;
@@ -56,13 +58,13 @@ pub fn bond_spec(h: &HydrateCfg, ra: f64, rb: f64) -> BondSpec {
 }
 
 /// Uniform grid of particle indices (cell edge `cell`), for neighbour queries.
-struct Grid {
+pub struct Grid {
     cell: f64,
     map: HashMap<(i64, i64, i64), Vec<u32>>,
 }
 
 impl Grid {
-    fn new(cell: f64) -> Grid {
+    pub fn new(cell: f64) -> Grid {
         Grid {
             cell,
             map: HashMap::new(),
@@ -72,16 +74,16 @@ impl Grid {
         let c = |v: f64| (v / self.cell).floor() as i64;
         (c(x.x), c(x.y), c(x.z))
     }
-    fn insert(&mut self, x: &V3, i: u32) {
+    pub fn insert(&mut self, x: &V3, i: u32) {
         self.map.entry(self.key(x)).or_default().push(i);
     }
-    fn remove(&mut self, x: &V3, i: u32) {
+    pub fn remove(&mut self, x: &V3, i: u32) {
         if let Some(v) = self.map.get_mut(&self.key(x)) {
             v.retain(|&k| k != i);
         }
     }
     /// Indices in the cells within `reach` (m) of `x`, in a fixed order.
-    fn near(&self, x: &V3, reach: f64, out: &mut Vec<u32>) {
+    pub fn near(&self, x: &V3, reach: f64, out: &mut Vec<u32>) {
         out.clear();
         let k = self.key(x);
         let s = (reach / self.cell).ceil() as i64;
@@ -107,8 +109,9 @@ fn cylinder(w: &World) -> (f64, f64, f64) {
 }
 
 /// Place, grow and bond distributed hydrate in a consolidated specimen held at
-/// `target` (Pa) by `servo`. `initial_pore_volume` is the specimen's pore volume at its
-/// prepared porosity (m^3). `each` runs every `every` steps (series rows).
+/// `target` (Pa) by `servo`, as `h.formation` says. `initial_pore_volume` is the
+/// specimen's pore volume at its prepared porosity (m^3). `each` runs every `every`
+/// steps (series rows).
 #[allow(clippy::too_many_arguments)]
 pub fn place_distributed(
     e: &mut dyn Engine,
@@ -137,18 +140,23 @@ pub fn place_distributed(
         .into());
     }
     let dt0 = e.world().dt;
-    // Proportional servo only: the growth pushes the walls for a long time, and an
-    // error sum would wind up (the walls would then drift away from sigma'o).
-    let mut servo = Servo {
-        integral: 0.0,
-        sums: [0.0; 2],
-        ..*servo
+    let mut servo = match h.formation {
+        // Proportional servo only: the growth pushes the walls for a long time, and an
+        // error sum would wind up (the walls would then drift away from sigma'o).
+        Formation::Push => Servo {
+            integral: 0.0,
+            sums: [0.0; 2],
+            ..*servo
+        },
+        // The PI servo of consolidation, its sums carried on.
+        Formation::NoLoad | Formation::SlowPush => *servo,
     };
     let (z0, height, radius) = cylinder(e.world());
     let volume = PI * radius * radius * height;
     let vm = e.world().particles.volume();
+    let placement_pore = volume - vm;
     let pore = match h.pore_volume {
-        PoreVolume::Placement => volume - vm,
+        PoreVolume::Placement => placement_pore,
         PoreVolume::Initial => initial_pore_volume,
     };
     let rh = 0.5 * h.diameter;
@@ -162,8 +170,16 @@ pub fn place_distributed(
         density_scale: h.density_scale,
         ..Default::default()
     };
+    let mut record = crate::record::summary::FormationRecord {
+        formation: formation_name(h.formation).into(),
+        saturation_asked: h.saturation,
+        fits: true,
+        settled: true,
+        ..Default::default()
+    };
     if count == 0 {
         summary.dt = [dt0, dt0];
+        summary.formation = Some(record);
         return Ok(summary);
     }
     let r0 = rh * h.initial_scale;
@@ -178,13 +194,195 @@ pub fn place_distributed(
     for i in 0..n_grains {
         grains.insert(&w.particles.pos[i], i as u32);
     }
-    // Random sequential placement: at full size where a particle fits in a pore (clear
-    // of grains, walls and the hydrate placed so far), else, after `FIT_TRIES` misses,
-    // at the small size where that fits; the small ones grow below.
+    let mut rng = Rng::new(h.seed ^ 0x4859_4452_4154_4531);
+    let placed: Vec<(V3, f64)> = match h.formation {
+        Formation::NoLoad => {
+            let skeleton = super::formation::Skeleton {
+                pos: &w.particles.pos,
+                radius: &w.particles.radius,
+                grid: &grains,
+                rmax,
+                walls: super::formation::Walls { z0, height, radius },
+            };
+            let p = super::formation::into_fixed_skeleton(&skeleton, count, rh, r0, &mut rng);
+            record.sweeps = p.sweeps;
+            record.fits = p.pos.len() == count;
+            p.pos.into_iter().map(|x| (x, rh)).collect()
+        }
+        Formation::Push | Formation::SlowPush => {
+            random_sequential(w, &grains, rmax, (z0, height, radius), count, rh, r0, h, &mut rng)?
+        }
+    };
+    let growing = placed.iter().filter(|p| p.1 < rh).count();
+    summary.grown = growing;
+    let new: Vec<NewParticle> = placed
+        .iter()
+        .map(|&(x, r)| NewParticle {
+            pos: x,
+            radius: r,
+            mass_radius: rh,
+            density,
+            material: mat,
+        })
+        .collect();
+    e.add_particles(&new);
+    e.world_mut().hydrate_material = Some(mat);
+    e.retime()?;
+    summary.particles = placed.len();
+    // The small ones grow to full size while the walls hold sigma'o; the growth pauses
+    // while a wall stress is 10% above it (the specimen makes room).
+    let mut grown = 0;
+    if growing > 0 {
+        let mut full = e.world().particles.radius.clone();
+        for r in &mut full[n_grains..] {
+            *r = rh;
+        }
+        let steps = match h.formation {
+            Formation::SlowPush => slow_growth_steps(e.world(), scene, t, n_grains, rh - r0).max(h.growth_steps),
+            _ => h.growth_steps,
+        };
+        summary.growth_steps = steps;
+        let every = (steps / 20).max(1);
+        let mut control = |w: &mut World| consolidation_control(w, &mut servo, target);
+        let peak = std::cell::Cell::new(0.0f64);
+        let hold = |w: &World| {
+            let (_, _, sa, sr) = wall_stresses(w);
+            peak.set(peak.get().max(sa.max(sr)));
+            sa.max(sr) > 1.1 * target
+        };
+        summary.growth_held = grow(e, &full, steps, &mut control, hold, |e, k| {
+            if k % every == 0 {
+                each(e);
+            }
+        });
+        summary.growth_peak_stress = peak.get();
+        grown = steps + summary.growth_held;
+    }
+    // Relaxation at sigma'o (no-load: after the bonds, below).
+    let within = match h.formation {
+        Formation::Push => None,
+        Formation::NoLoad | Formation::SlowPush => Some(WALLS_WITHIN),
+    };
+    let mut relax = 0;
+    if h.formation != Formation::NoLoad {
+        let (steps, settled) = settle(e, &mut servo, t, target, h.relax_steps, within, &mut each);
+        relax = steps;
+        // Push ends its relaxation at the step limit by design.
+        record.settled = settled || h.formation == Formation::Push;
+        each(e);
+    }
+    // Move the particles that touch nothing, then bond.
+    let (moved, free) = move_to_contact(e, n_grains, &mut rng);
+    summary.moved = moved;
+    summary.free = free;
+    // Bonds start from rest: velocities are zeroed (the rattling of free hydrate
+    // particles, which local damping does not touch, would load them at once).
+    {
+        let p = &mut e.world_mut().particles;
+        p.vel.iter_mut().for_each(|v| *v = V3::zeros());
+        p.omega.iter_mut().for_each(|v| *v = V3::zeros());
+    }
+    summary.bonds = bond_touching(e.world_mut(), h, n_grains, rmax.max(rh));
+    e.invalidate_neighbours();
+    let dt1 = e.retime()?;
+    if h.formation == Formation::NoLoad {
+        let (steps, settled) = settle(e, &mut servo, t, target, h.relax_steps, within, &mut each);
+        relax = steps;
+        record.settled = settled;
+        each(e);
+    }
+    summary.steps = grown + relax;
+    let w = e.world();
+    let vh = w.particles.volume_where(|m| m == mat);
+    let (_, hh, rr) = cylinder(w);
+    summary.saturation_reached = vh / (PI * rr * rr * hh - w.particles.volume_where(|m| m != mat));
+    record.saturation_placement = vh / placement_pore;
+    record.saturation_initial = vh / initial_pore_volume;
+    summary.formation = Some(record);
+    summary.dt = [dt0, dt1];
+    Ok(summary)
+}
+
+/// Both wall stresses within this fraction of sigma'o before the bonds are made
+/// (slow push) or for the no-load settling to end.
+pub const WALLS_WITHIN: f64 = 0.01;
+
+/// The scene's name of a formation.
+pub fn formation_name(f: Formation) -> &'static str {
+    match f {
+        Formation::Push => "push",
+        Formation::NoLoad => "no_load",
+        Formation::SlowPush => "slow_push",
+    }
+}
+
+/// Growth steps at which the growing surfaces (radii gaining `dr`, m) move no faster
+/// than the shear's local rate, `rate x d_mean` (so that their inertial number
+/// `v sqrt(rho / p)` is at most the shear's `rate d_mean sqrt(rho / p)`).
+fn slow_growth_steps(w: &World, scene: &Scene, t: &TriaxialCfg, grains: usize, dr: f64) -> u64 {
+    let radii = &w.particles.radius[..grains];
+    let (rate, _) = super::shear_rate(scene, t, radii);
+    let d_mean = 2.0 * radii.iter().sum::<f64>() / grains.max(1) as f64;
+    let steps = dr / (rate * d_mean * w.dt);
+    if steps.is_finite() {
+        steps.ceil().clamp(1.0, 1e9) as u64
+    } else {
+        1
+    }
+}
+
+/// Steps at sigma'o under `servo` until the unbalanced force ratio is below
+/// `t.unbalanced` (and, with `within`, both wall stresses within that fraction of
+/// `target`), at most `max` steps. Returns the steps and whether it ended settled.
+fn settle(
+    e: &mut dyn Engine,
+    servo: &mut Servo,
+    t: &TriaxialCfg,
+    target: f64,
+    max: u64,
+    within: Option<f64>,
+    each: &mut impl FnMut(&mut dyn Engine),
+) -> (u64, bool) {
+    let mut relax = 0u64;
+    while relax < max {
+        let block = 200.min(max - relax);
+        for _ in 0..block {
+            e.step_with(&mut |w| consolidation_control(w, servo, target));
+        }
+        relax += block;
+        e.compute_forces();
+        let (_, _, sa, sr) = wall_stresses(e.world());
+        let walls = within.is_none_or(|f| (sa / target - 1.0).abs() <= f && (sr / target - 1.0).abs() <= f);
+        let ok = walls && e.unbalanced_force_ratio() < t.unbalanced;
+        e.advance();
+        if relax.is_multiple_of(2000) {
+            each(e);
+        }
+        if ok {
+            return (relax, true);
+        }
+    }
+    (relax, max == 0 && within.is_none())
+}
+
+/// Random sequential placement of `count` particles of radius `rh` (m): at full size
+/// where a particle fits in a pore (clear of grains, walls and the hydrate placed so
+/// far), else, after `FIT_TRIES` misses, at the small size `r0` where that fits.
+#[allow(clippy::too_many_arguments)]
+fn random_sequential(
+    w: &World,
+    grains: &Grid,
+    rmax: f64,
+    (z0, height, radius): (f64, f64, f64),
+    count: usize,
+    rh: f64,
+    r0: f64,
+    h: &HydrateCfg,
+    rng: &mut Rng,
+) -> Result<Vec<(V3, f64)>, EngineError> {
     const FIT_TRIES: u32 = 1000;
     let mut placed: Vec<(V3, f64)> = Vec::with_capacity(count);
     let mut hyd = Grid::new(2.0 * rh);
-    let mut rng = Rng::new(h.seed ^ 0x4859_4452_4154_4531);
     let mut near = Vec::new();
     let max_attempts = 1000 * count as u64 + 100_000;
     let (mut attempts, mut misses) = (0u64, 0u32);
@@ -230,93 +428,28 @@ pub fn place_distributed(
         hyd.insert(&x, placed.len() as u32);
         placed.push((x, size));
     }
-    let growing = placed.iter().filter(|p| p.1 < rh).count();
-    summary.grown = growing;
-    let new: Vec<NewParticle> = placed
-        .iter()
-        .map(|&(x, r)| NewParticle {
-            pos: x,
-            radius: r,
-            mass_radius: rh,
-            density,
-            material: mat,
-        })
-        .collect();
-    e.add_particles(&new);
-    e.world_mut().hydrate_material = Some(mat);
-    e.retime()?;
-    summary.particles = count;
-    // The small ones grow to full size while the walls hold sigma'o; the growth pauses
-    // while a wall stress is 10% above it (the specimen makes room).
-    let mut grown = 0;
-    if growing > 0 {
-        let mut full = e.world().particles.radius.clone();
-        for r in &mut full[n_grains..] {
-            *r = rh;
-        }
-        let every = (h.growth_steps / 20).max(1);
-        let mut control = |w: &mut World| consolidation_control(w, &mut servo, target);
-        let peak = std::cell::Cell::new(0.0f64);
-        let hold = |w: &World| {
-            let (_, _, sa, sr) = wall_stresses(w);
-            peak.set(peak.get().max(sa.max(sr)));
-            sa.max(sr) > 1.1 * target
-        };
-        summary.growth_held = grow(e, &full, h.growth_steps, &mut control, hold, |e, k| {
-            if k % every == 0 {
-                each(e);
-            }
-        });
-        summary.growth_peak_stress = peak.get();
-        grown = h.growth_steps + summary.growth_held;
-    }
-    // Relaxation at sigma'o.
-    let mut relax = 0u64;
-    while relax < h.relax_steps {
-        let block = 200.min(h.relax_steps - relax);
-        for _ in 0..block {
-            e.step_with(&mut |w| consolidation_control(w, &mut servo, target));
-        }
-        relax += block;
-        e.compute_forces();
-        let ok = e.unbalanced_force_ratio() < t.unbalanced;
-        e.advance();
-        if relax.is_multiple_of(2000) {
-            each(e);
-        }
-        if ok {
-            break;
-        }
-    }
-    each(e);
-    summary.steps = grown + relax;
-    // Move the particles that touch nothing, then bond.
-    let (moved, free) = move_to_contact(e, n_grains, &mut rng);
-    summary.moved = moved;
-    summary.free = free;
-    // Bonds start from rest: velocities are zeroed (the rattling of free hydrate
-    // particles, which local damping does not touch, would load them at once).
-    {
-        let p = &mut e.world_mut().particles;
-        p.vel.iter_mut().for_each(|v| *v = V3::zeros());
-        p.omega.iter_mut().for_each(|v| *v = V3::zeros());
-    }
-    let w = e.world_mut();
+    Ok(placed)
+}
+
+/// Bond every touching pair with a hydrate particle (index >= `grains`) in it, each
+/// hydrate-hydrate pair once; `reach` is the largest radius (m). Returns the bonds made
+/// (hydrate-mineral, hydrate-hydrate, 0).
+fn bond_touching(w: &mut World, h: &HydrateCfg, grains: usize, reach: f64) -> [usize; 3] {
     let p = &w.particles;
-    let all_rmax = rmax.max(rh);
-    let mut grid = Grid::new(2.0 * all_rmax);
+    let mut grid = Grid::new(2.0 * reach);
     for i in 0..p.len() {
         grid.insert(&p.pos[i], i as u32);
     }
     let gap = h.gap();
+    let mut near = Vec::new();
     let mut new_bonds = Vec::new();
-    for i in n_grains..p.len() {
-        grid.near(&p.pos[i], 2.0 * all_rmax, &mut near);
+    for i in grains..p.len() {
+        grid.near(&p.pos[i], 2.0 * reach, &mut near);
         near.sort_unstable();
         for &j in &near {
             let j = j as usize;
             // Each hydrate-hydrate pair once (from its smaller index).
-            if j == i || (j >= n_grains && j < i) {
+            if j == i || (j >= grains && j < i) {
                 continue;
             }
             let tol = gap * p.radius[i].min(p.radius[j]) + 1e-9 * p.radius[i];
@@ -325,18 +458,13 @@ pub fn place_distributed(
             }
         }
     }
+    let mut made = [0; 3];
     for (i, j) in new_bonds {
         let spec = bond_spec(h, w.particles.radius[i], w.particles.radius[j]);
         w.bonds.push(i as u32, j as u32, spec);
-        summary.bonds[if j < n_grains { 0 } else { 1 }] += 1;
+        made[if j < grains { 0 } else { 1 }] += 1;
     }
-    let vh = w.particles.volume_where(|m| m == mat);
-    let (_, hh, rr) = cylinder(w);
-    summary.saturation_reached = vh / (PI * rr * rr * hh - w.particles.volume_where(|m| m != mat));
-    e.invalidate_neighbours();
-    let dt1 = e.retime()?;
-    summary.dt = [dt0, dt1];
-    Ok(summary)
+    made
 }
 
 /// Move every hydrate particle (index >= `first`) that touches nothing along a random

@@ -12,6 +12,7 @@
 //! alpha the gain; |u| is capped.
 //! Positive u moves the top platen up and the cylinder outwards.
 
+pub mod formation;
 pub mod hydrate;
 
 use crate::compile::build::build_engine;

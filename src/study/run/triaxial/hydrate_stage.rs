@@ -16,7 +16,10 @@ pub(super) fn hydrate(
         ctx.prog.porosity_prepared * std::f64::consts::PI * prepared_radius * prepared_radius * prepared_height;
     let target = t.confining;
     let mut clusters = Vec::new();
-    let summary = match h.habit {
+    // The consolidated specimen, from the forces its last step computed.
+    let grains = ctx.e.world().particles.len();
+    let before = pr::formation::snapshot(ctx.e.world(), &ctx.e.contacts(), grains);
+    let mut summary = match h.habit {
         Habit::Distributed => {
             let Ctx {
                 e,
@@ -54,6 +57,24 @@ pub(super) fn hydrate(
             s
         }
     };
+    // The specimen the shear starts from (forces of the stage's last step).
+    let after = pr::formation::snapshot(ctx.e.world(), &ctx.e.contacts(), grains);
+    let mut record = summary.formation.take().unwrap_or_else(|| crate::record::summary::FormationRecord {
+        formation: "in_place".into(),
+        saturation_asked: h.saturation,
+        saturation_placement: summary.cluster_fraction,
+        saturation_initial: summary.cluster_fraction,
+        fits: true,
+        settled: true,
+        ..Default::default()
+    });
+    record.axial_strain = 1.0 - after.height / before.height;
+    record.volumetric_strain =
+        1.0 - after.height * after.radius * after.radius / (before.height * before.radius * before.radius);
+    record.q0_over_confining = (after.sigma_a - after.sigma_r) / target;
+    record.before = before;
+    record.after = after;
+    summary.formation = Some(record);
     if ctx.stop_after_hydrate {
         // The start point: bonds just made (unloaded), before any step with them.
         let w = ctx.e.world();
@@ -127,7 +148,34 @@ pub(super) fn hydrate_warnings(
             }
         }
         Habit::Distributed => {
-            if s.particles > 0 && s.growth_held >= h.growth_steps {
+            if let Some(f) = s.formation.as_ref() {
+                if !f.fits {
+                    super::super::warn(
+                        list,
+                        format!(
+                            "distributed hydrate: Sh = {asked} ({}) did not fit: {} hydrate particles of d = {} m \
+                             found room in the skeleton left as it was, Sh reached {:.3} of the pore volume at \
+                             placement and {:.3} of the initial one",
+                            s.pore_volume_reading, s.particles, h.diameter, f.saturation_placement, f.saturation_initial
+                        ),
+                    );
+                }
+                if !f.settled {
+                    super::super::warn(
+                        list,
+                        format!(
+                            "distributed hydrate ({}): the wall stresses were not within {}% of sigma'o with the \
+                             specimen at rest after hydrate.relax_steps = {}; a larger hydrate.relax_steps settles \
+                             it longer",
+                            f.formation,
+                            100.0 * pr::hydrate::WALLS_WITHIN,
+                            h.relax_steps
+                        ),
+                    );
+                }
+            }
+            let limit = if s.growth_steps > 0 { s.growth_steps } else { h.growth_steps };
+            if s.particles > 0 && s.growth_held >= limit {
                 super::super::warn(
                     list,
                     format!(
