@@ -15,9 +15,10 @@
 //!   (test time; the dissociation presets not run here are the high-q twins of the
 //!   ones run above);
 //!
-//! Open (issue 6), in the ignored test at the end: E50 rises with Sh on the small
-//! distributed specimens (measured 42.5 / 44.1 / 38.9 MPa at Sh = 5 / 20 / 50%,
-//! docs/hydrate.md).
+//! Open (issue 6), in the ignored test: E50 rises with Sh on the small distributed
+//! specimens (measured 42.5 / 44.1 / 38.9 MPa at Sh = 5 / 20 / 50%, docs/hydrate.md);
+//! the formation study of issue 36 shows why E50 is the wrong reading of stiffening.
+//! - the no-load formation (issue 36) leaves the consolidated skeleton as it was;
 //! - a scene without hydrate pays nothing for it; hydrate runs are deterministic across
 //!   thread counts; a bond in the engine breaks at its strength and is logged.
 
@@ -165,7 +166,7 @@ fn distributed_hydrate_raises_peak_strength() {
 }
 
 #[test]
-#[ignore = "open point of issue 6: E50 does not rise with Sh on the small specimens"]
+#[ignore = "E50 reads where q first crosses q_max / 2 on the plateau that the first rows (0.04% strain) already reach, so it follows the peak, not the stiffness; the formation study (docs/hydrate.md, issue 36) measures stiffening with the secant moduli at 0.1% and 0.5%, which rise with Sh under the no-load formation where E50 does not"]
 fn open_points_of_issue_6() {
     let e50: Vec<f64> = [5, 20, 50]
         .into_iter()
@@ -547,4 +548,87 @@ fn a_run_stops_after_the_hydrate_stage_and_shears_from_its_start_point() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--stop-after") && err.contains("hydrate"), "{err}");
     assert!(!tmp.path().join("none").join("series.csv").exists());
+}
+
+/// Issue 36: the no-load formation leaves the skeleton as it was. One consolidated
+/// loose specimen (1 MPa), then the hydrate stage at Sh = 5% (fits), 20% (about what
+/// fits) and 50% (does not fit): over the stage |eps_a| and |eps_v| <= 1e-4, |q0| <=
+/// 0.01 sigma'o, the hydrate carries at most 1% of the mean stress, and no jam warning;
+/// Sh = 5% is reached, and where Sh did not fit the run says so with the Sh reached.
+#[test]
+fn the_no_load_formation_leaves_the_skeleton_as_it_was() {
+    let tmp = common::tempdir().unwrap();
+    let prep = tmp.path().join("prep");
+    hydem(600)
+        .args([
+            "run",
+            "hydrate-dist-sh20-small",
+            "--stop-after",
+            "prepare",
+            "-q",
+            "-j",
+            "1",
+            "-o",
+        ])
+        .arg(&prep)
+        .assert()
+        .success();
+    let base = std::fs::read_to_string(common::root().join("scenes/hydrate-dist-sh20-small.toml")).unwrap();
+    assert!(base.contains("\nsaturation = 0.2\n") && base.contains("\npore_volume = \"placement\"\n"));
+    for sh in [0.05, 0.2, 0.5] {
+        let scene = base
+            .replace("\nsaturation = 0.2\n", &format!("\nsaturation = {sh}\n"))
+            .replace(
+                "\npore_volume = \"placement\"\n",
+                "\npore_volume = \"placement\"\nformation = \"no_load\"\n",
+            );
+        let file = tmp.path().join(format!("no-load-{sh}.toml"));
+        std::fs::write(&file, scene).unwrap();
+        let dir = tmp.path().join(format!("sh{sh}"));
+        let out = hydem(600)
+            .arg("run")
+            .arg(&file)
+            .args(["--stop-after", "hydrate", "-q", "-j", "1", "--prepared"])
+            .arg(&prep)
+            .arg("-o")
+            .arg(&dir)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "Sh = {sh}: {err}");
+        let h: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("hydrated.json")).unwrap()).unwrap();
+        let f = &h["hydrate"]["formation"];
+        let num = |k: &str| {
+            f[k].as_f64()
+                .unwrap_or_else(|| panic!("Sh = {sh}: formation.{k} missing: {f}"))
+        };
+        assert_eq!(f["formation"], "no_load");
+        assert!(h["hydrate"]["particles"].as_u64().unwrap() > 0, "Sh = {sh}: no hydrate");
+        assert!(num("axial_strain").abs() <= 1e-4, "Sh = {sh}: {f}");
+        assert!(num("volumetric_strain").abs() <= 1e-4, "Sh = {sh}: {f}");
+        assert!(num("q0_over_confining").abs() <= 0.01, "Sh = {sh}: {f}");
+        assert!(f["after"]["hydrate_share"].as_f64().unwrap() <= 0.01, "Sh = {sh}: {f}");
+        assert!(
+            f["after"]["hydrate_share"].as_f64().unwrap() > 0.0,
+            "Sh = {sh}: the hydrate carries nothing: {f}"
+        );
+        assert!(!err.contains("jammed"), "Sh = {sh}: {err}");
+        assert_eq!(f["settled"], true, "Sh = {sh}: {f}");
+        let reached = num("saturation_placement");
+        if f["fits"] == true {
+            assert!((reached / sh - 1.0).abs() < 0.01, "Sh = {sh}: reached {reached}");
+        } else {
+            assert!(reached < sh && err.contains("did not fit"), "Sh = {sh}: {err}");
+        }
+        if sh == 0.05 {
+            assert_eq!(f["fits"], true, "Sh = 5% fits the pores: {f}");
+        }
+        if sh == 0.5 {
+            assert_eq!(
+                f["fits"], false,
+                "Sh = 50% cannot fit without opening the skeleton: {f}"
+            );
+        }
+    }
 }

@@ -330,72 +330,72 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "paper-dense-100kpa",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `dense-100kpa`: triaxial test, dense (n = 0.402 before consolidation), D 10 x H 20 mm (full size), 100 kPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `dense-100kpa`: triaxial test, dense (n = 0.402 before consolidation), D 10 x H 20 mm (full size), 100 kPa",
         toml: include_str!("../../../scenes/paper-dense-100kpa.toml"),
     },
     Preset {
         name: "paper-dense-100kpa-small",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `dense-100kpa-small`: triaxial test, dense (n = 0.402 before consolidation), D 6 x H 12 mm (about 1,020 grains), 100 kPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `dense-100kpa-small`: triaxial test, dense (n = 0.402 before consolidation), D 6 x H 12 mm (about 1,020 grains), 100 kPa",
         toml: include_str!("../../../scenes/paper-dense-100kpa-small.toml"),
     },
     Preset {
         name: "paper-dense-500kpa",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `dense-500kpa`: triaxial test, dense (n = 0.402 before consolidation), D 10 x H 20 mm (full size), 500 kPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `dense-500kpa`: triaxial test, dense (n = 0.402 before consolidation), D 10 x H 20 mm (full size), 500 kPa",
         toml: include_str!("../../../scenes/paper-dense-500kpa.toml"),
     },
     Preset {
         name: "paper-dense-500kpa-small",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `dense-500kpa-small`: triaxial test, dense (n = 0.402 before consolidation), D 6 x H 12 mm (about 1,020 grains), 500 kPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `dense-500kpa-small`: triaxial test, dense (n = 0.402 before consolidation), D 6 x H 12 mm (about 1,020 grains), 500 kPa",
         toml: include_str!("../../../scenes/paper-dense-500kpa-small.toml"),
     },
     Preset {
         name: "paper-dense-1mpa",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `dense-1mpa`: triaxial test, dense (n = 0.402 before consolidation), D 10 x H 20 mm (full size), 1 MPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `dense-1mpa`: triaxial test, dense (n = 0.402 before consolidation), D 10 x H 20 mm (full size), 1 MPa",
         toml: include_str!("../../../scenes/paper-dense-1mpa.toml"),
     },
     Preset {
         name: "paper-dense-1mpa-small",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `dense-1mpa-small`: triaxial test, dense (n = 0.402 before consolidation), D 6 x H 12 mm (about 1,020 grains), 1 MPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `dense-1mpa-small`: triaxial test, dense (n = 0.402 before consolidation), D 6 x H 12 mm (about 1,020 grains), 1 MPa",
         toml: include_str!("../../../scenes/paper-dense-1mpa-small.toml"),
     },
     Preset {
         name: "paper-loose-100kpa",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `loose-100kpa`: triaxial test, loose (n = 0.532 before consolidation), D 10 x H 20 mm (full size), 100 kPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `loose-100kpa`: triaxial test, loose (n = 0.532 before consolidation), D 10 x H 20 mm (full size), 100 kPa",
         toml: include_str!("../../../scenes/paper-loose-100kpa.toml"),
     },
     Preset {
         name: "paper-loose-100kpa-small",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `loose-100kpa-small`: triaxial test, loose (n = 0.532 before consolidation), D 6 x H 12 mm (about 800 grains), 100 kPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `loose-100kpa-small`: triaxial test, loose (n = 0.532 before consolidation), D 6 x H 12 mm (about 800 grains), 100 kPa",
         toml: include_str!("../../../scenes/paper-loose-100kpa-small.toml"),
     },
     Preset {
         name: "paper-loose-500kpa",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `loose-500kpa`: triaxial test, loose (n = 0.532 before consolidation), D 10 x H 20 mm (full size), 500 kPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `loose-500kpa`: triaxial test, loose (n = 0.532 before consolidation), D 10 x H 20 mm (full size), 500 kPa",
         toml: include_str!("../../../scenes/paper-loose-500kpa.toml"),
     },
     Preset {
         name: "paper-loose-500kpa-small",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `loose-500kpa-small`: triaxial test, loose (n = 0.532 before consolidation), D 6 x H 12 mm (about 800 grains), 500 kPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `loose-500kpa-small`: triaxial test, loose (n = 0.532 before consolidation), D 6 x H 12 mm (about 800 grains), 500 kPa",
         toml: include_str!("../../../scenes/paper-loose-500kpa-small.toml"),
     },
     Preset {
         name: "paper-loose-1mpa",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `loose-1mpa`: triaxial test, loose (n = 0.532 before consolidation), D 10 x H 20 mm (full size), 1 MPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `loose-1mpa`: triaxial test, loose (n = 0.532 before consolidation), D 10 x H 20 mm (full size), 1 MPa",
         toml: include_str!("../../../scenes/paper-loose-1mpa.toml"),
     },
     Preset {
         name: "paper-loose-1mpa-small",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `loose-1mpa-small`: triaxial test, loose (n = 0.532 before consolidation), D 6 x H 12 mm (about 800 grains), 1 MPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `loose-1mpa-small`: triaxial test, loose (n = 0.532 before consolidation), D 6 x H 12 mm (about 800 grains), 1 MPa",
         toml: include_str!("../../../scenes/paper-loose-1mpa-small.toml"),
     },
     Preset {
         name: "paper-hydrate-dist-sh20",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `hydrate-dist-sh20`: distributed hydrate Sh = 20% in the loose specimen, D 10 x H 20 mm (full size), 1 MPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `hydrate-dist-sh20`: distributed hydrate Sh = 20% in the loose specimen, D 10 x H 20 mm (full size), 1 MPa",
         toml: include_str!("../../../scenes/paper-hydrate-dist-sh20.toml"),
     },
     Preset {
         name: "paper-hydrate-dist-sh20-small",
-        about: "the chosen reading (kn-3e6, docs/fidelity.md) of `hydrate-dist-sh20-small`: distributed hydrate Sh = 20% in the loose specimen, D 4 x H 8 mm, 1 MPa",
+        about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `hydrate-dist-sh20-small`: distributed hydrate Sh = 20% in the loose specimen, D 4 x H 8 mm, 1 MPa",
         toml: include_str!("../../../scenes/paper-hydrate-dist-sh20-small.toml"),
     },
 ];
@@ -403,7 +403,7 @@ pub const PRESETS: &[Preset] = &[
 /// The reading of the paper the `paper-` presets are (docs/fidelity.md): each is its
 /// literal preset (the name without `paper-`) under this reading, as
 /// `hydem paper --reading` runs it.
-pub const PAPER_READING: &str = "kn-3e6";
+pub const PAPER_READING: &str = "kn-3e6+no-load";
 
 /// The scene `hydem run` uses without an argument.
 pub const DEFAULT: &str = "dense-1mpa-small";

@@ -76,7 +76,7 @@ pub fn write(dir: &Path, meta: &[String]) -> Result<PaperReport, PaperError> {
             None => [k.clone(), "-".into(), "-".into(), "-".into(), "-".into(), "-".into()],
         })
         .collect();
-    let run_rows: Vec<[String; 8]> = rep
+    let run_rows: Vec<[String; 11]> = rep
         .runs
         .iter()
         .map(|x| {
@@ -90,6 +90,9 @@ pub fn write(dir: &Path, meta: &[String]) -> Result<PaperReport, PaperError> {
                 o(x.inertial_number, &|v| format!("{v:.1e}")),
                 o(x.peak_q, &|v| format!("{:.3}", v / 1e6)),
                 o(x.e50, &|v| format!("{:.1}", v / 1e6)),
+                o(x.secant[0], &|v| format!("{:.1}", v / 1e6)),
+                o(x.secant[1], &|v| format!("{:.1}", v / 1e6)),
+                o(x.cs_dilatancy, &|v| format!("{v:.3}")),
             ]
         })
         .collect();
@@ -110,7 +113,49 @@ pub fn write(dir: &Path, meta: &[String]) -> Result<PaperReport, PaperError> {
     const CLAIM_HEADER: [&str; 4] = ["claim (paper)", "criterion", "ours", "holds"];
     const E50_HEADER: [&str; 7] = ["density", "a (MPa)", "b", "c", "d", "rms rel. residual", "points"];
     const CSL_HEADER: [&str; 6] = ["set", "points", "M (phi_cs)", "c (kPa)", "lambda", "Gamma"];
-    const RUN_HEADER: [&str; 8] = [
+    const FORMATION_HEADER: [&str; 9] = [
+        "run",
+        "formation",
+        "eps_a over the stage",
+        "eps_v over the stage",
+        "q0 / sigma'o",
+        "hydrate share of p'",
+        "Sh asked",
+        "Sh reached (placement / initial pores)",
+        "grain Z, mean grain force N (before -> after)",
+    ];
+    let formation_rows: Vec<[String; 9]> = rep
+        .runs
+        .iter()
+        .filter_map(|x| Some((x, x.formation.as_ref()?)))
+        .map(|(x, f)| {
+            [
+                x.id.clone(),
+                f.formation.clone(),
+                format!("{:.2e}", f.axial_strain),
+                format!("{:.2e}", f.volumetric_strain),
+                format!("{:.4}", f.q0_over_confining),
+                format!("{:.4}", f.after.hydrate_share),
+                format!("{:.3}", f.saturation_asked),
+                format!(
+                    "{:.3} / {:.3}{}",
+                    f.saturation_placement,
+                    f.saturation_initial,
+                    if f.fits { "" } else { " (did not fit)" }
+                ),
+                format!(
+                    "{:.2}, {:.3} -> {:.2}, {:.3}",
+                    f.before.grain_coordination,
+                    f.before.grain_contact_force,
+                    f.after.grain_coordination,
+                    f.after.grain_contact_force
+                ),
+            ]
+        })
+        .collect();
+    const FORMATION_NOTE: &str = "Strains compression positive; the hydrate's share is of the Love-Weber mean stress \
+                                  (bonds and contacts with a hydrate particle); grain Z counts grain-grain contacts.";
+    const RUN_HEADER: [&str; 11] = [
         "run",
         "status",
         "particles",
@@ -119,6 +164,9 @@ pub fn write(dir: &Path, meta: &[String]) -> Result<PaperReport, PaperError> {
         "I",
         "peak q (MPa)",
         "E50 (MPa)",
+        "secant 0.1% (MPa)",
+        "secant 0.5% (MPa)",
+        "dilatancy at eps_a >= 15%",
     ];
     let title = format!(
         "hydem: Jung, Santamarina & Soga (2012) reproduced ({} scale{})",
@@ -151,6 +199,13 @@ pub fn write(dir: &Path, meta: &[String]) -> Result<PaperReport, PaperError> {
     }
     for p in &fig_problems {
         let _ = writeln!(md, "- not drawn: {p}");
+    }
+    if !formation_rows.is_empty() {
+        let _ = write!(
+            md,
+            "\n## Hydrate formation\n\n{FORMATION_NOTE}\n\n{}\n",
+            md_table(FORMATION_HEADER, &formation_rows)
+        );
     }
     let _ = write!(md, "\n## Runs\n\n{}\n", md_table(RUN_HEADER, &run_rows));
     md.push_str("## Metadata\n\n");
@@ -203,6 +258,14 @@ pub fn write(dir: &Path, meta: &[String]) -> Result<PaperReport, PaperError> {
             let _ = writeln!(h, "<li>not drawn: {}</li>", html_escape(p));
         }
         h.push_str("</ul>\n");
+    }
+    if !formation_rows.is_empty() {
+        let _ = write!(
+            h,
+            "<h2>Hydrate formation</h2>\n<p>{}</p>\n{}",
+            html_escape(FORMATION_NOTE),
+            html_table(FORMATION_HEADER, &formation_rows)
+        );
     }
     let _ = write!(h, "<h2>Runs</h2>\n{}", html_table(RUN_HEADER, &run_rows));
     h.push_str("<h2>Metadata</h2>\n<ul>\n");

@@ -419,6 +419,12 @@ pub struct RunRow {
     pub peak_q: Option<f64>,
     /// E50, Pa.
     pub e50: Option<f64>,
+    /// Secant moduli from the origin at 0.1% and 0.5% axial strain, Pa.
+    pub secant: [Option<f64>; 2],
+    /// Dilatancy over the critical-state window (-d eps_v / d eps_a).
+    pub cs_dilatancy: Option<f64>,
+    /// What the hydrate formation did (hydrate runs).
+    pub formation: Option<crate::record::summary::FormationRecord>,
 }
 
 fn mpa(v: Option<f64>) -> Option<f64> {

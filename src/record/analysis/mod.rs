@@ -267,6 +267,18 @@ pub struct TestMetrics {
     /// interpolation between samples (fraction).
     #[serde(deserialize_with = "crate::record::json::num")]
     pub eps_a_50: f64,
+    /// Secant modulus from the origin at eps_a = 0.1%: q(0.001) / 0.001, with q
+    /// interpolated linearly between the raw samples (NaN when the curve stops short of
+    /// it), Pa. With rows 0.4% apart (the small presets) it is the first row's secant.
+    #[serde(deserialize_with = "crate::record::json::num")]
+    pub secant_01: f64,
+    /// The same at eps_a = 0.5%, Pa.
+    #[serde(deserialize_with = "crate::record::json::num")]
+    pub secant_05: f64,
+    /// Dilatancy over the critical-state window: minus the least-squares slope of
+    /// eps_v against eps_a there (positive while still dilating).
+    #[serde(deserialize_with = "crate::record::json::num")]
+    pub cs_dilatancy: f64,
     /// Largest dilatancy d = -d eps_v / d eps_a (positive when dilating), by central
     /// differences of the smoothed eps_v at the interior samples.
     #[serde(deserialize_with = "crate::record::json::num")]
@@ -324,6 +336,9 @@ impl Default for TestMetrics {
             cs_samples: 0,
             e50: f64::NAN,
             eps_a_50: f64::NAN,
+            secant_01: f64::NAN,
+            secant_05: f64::NAN,
+            cs_dilatancy: f64::NAN,
             max_dilatancy: f64::NAN,
             eps_a_at_max_dilatancy: f64::NAN,
             dilation_angle_deg: f64::NAN,
@@ -537,6 +552,16 @@ pub fn metrics(c: &Curve, o: &Options) -> Result<TestMetrics, AnalysisError> {
         eps_a_end: x[n - 1],
         samples,
     })?;
+    let cs_dilatancy = Ols::fit(xw, &c.eps_v[i_cs..]).map_or(f64::NAN, |l| -l.slope);
+    let secant = |at: f64| {
+        let k = x.partition_point(|&v| v < at);
+        if k == 0 || k >= n {
+            return f64::NAN;
+        }
+        let qa = q[k - 1] + (at - x[k - 1]) / (x[k] - x[k - 1]) * (q[k] - q[k - 1]);
+        qa / at
+    };
+    let (secant_01, secant_05) = (secant(0.001), secant(0.005));
     let cs_q_change = (q_line.slope * length).abs() / q_cs;
     let cs_e_change = (e_line.slope * length).abs();
     let cs_steady = cs_q_change <= o.cs_max_q_change && cs_e_change <= o.cs_max_e_change;
@@ -572,6 +597,9 @@ pub fn metrics(c: &Curve, o: &Options) -> Result<TestMetrics, AnalysisError> {
         cs_samples: samples,
         e50,
         eps_a_50,
+        secant_01,
+        secant_05,
+        cs_dilatancy,
         max_dilatancy,
         eps_a_at_max_dilatancy,
         dilation_angle_deg,

@@ -627,3 +627,29 @@ fn dissociation_metrics_read_the_gains_the_end_and_the_bonds_halfway() {
         assert!(m.diss_eps_a.is_nan() && m.diss_bonds_half.is_nan());
     }
 }
+
+/// The secant moduli at 0.1% and 0.5% of a hyperbolic curve sampled at both strains,
+/// and the dilatancy over the critical-state window of a specimen still dilating at a
+/// steady rate there.
+#[test]
+fn secant_moduli_and_the_critical_state_dilatancy() {
+    let (a, b) = (4.0e6, 0.01);
+    let mut x = grid(401, 0.2);
+    x.extend([0.001, 0.005]);
+    x.sort_by(f64::total_cmp);
+    x.dedup();
+    // eps_v = 0.01 eps - 0.3 (eps - 0.1)^+ : dilatancy 0.29 past 10%.
+    let c = curve(x, |v| a * v / (b + v), |v| 0.01 * v - 0.3 * (v - 0.1).max(0.0));
+    let m = metrics(&c, &no_smoothing()).unwrap();
+    assert!(rel(m.secant_01, a / (b + 0.001)) < 1e-12, "{}", m.secant_01);
+    assert!(rel(m.secant_05, a / (b + 0.005)) < 1e-12, "{}", m.secant_05);
+    assert!(rel(m.cs_dilatancy, 0.29) < 1e-9, "{}", m.cs_dilatancy);
+    // A curve that stops short of 0.5% has no secant there.
+    let c = curve(grid(3, 0.004), |v| a * v / (b + v), |_| 0.0);
+    let short = Options {
+        cs_from: 0.002,
+        ..no_smoothing()
+    };
+    let m = metrics(&c, &short).unwrap();
+    assert!(m.secant_05.is_nan() && m.secant_01.is_finite());
+}

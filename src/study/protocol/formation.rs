@@ -20,8 +20,8 @@
 use super::hydrate::Grid;
 use crate::record::summary::FormationState;
 use crate::solver::engine::ContactRecord;
-use crate::solver::rng::Rng;
 use crate::solver::engine::World;
+use crate::solver::rng::Rng;
 use crate::V3;
 
 /// Misses in a row after which random placement at full size gives way to growth.
@@ -240,7 +240,10 @@ mod tests {
         let p = into_fixed_skeleton(&s, 5000, full, 0.1 * full, &mut Rng::new(7));
         assert!(!p.pos.is_empty() && p.pos.len() < 5000, "{}", p.pos.len());
         for (k, x) in p.pos.iter().enumerate() {
-            assert!(walls.clearance(x) >= full * (1.0 - 1e-12), "particle {k} crosses a wall");
+            assert!(
+                walls.clearance(x) >= full * (1.0 - 1e-12),
+                "particle {k} crosses a wall"
+            );
             for (y, r) in pos.iter().zip(&radius) {
                 assert!((x - y).norm() >= r + full - 1e-15, "particle {k} overlaps a grain");
             }

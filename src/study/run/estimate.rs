@@ -283,7 +283,21 @@ pub fn steps(est: &mut Estimate, scene: &Scene, e: &dyn Engine) {
             est.dt_hydrate = Some(dth);
             dt_shear = dth;
             n_shear = n + est.hydrate_particles;
-            stages.push(stage("hydrate: growth", h.growth_steps, false, n_shear));
+            let growth = match h.formation {
+                // No growth: placement among fixed grains, then the settling.
+                crate::compile::scene::Formation::NoLoad => 0,
+                crate::compile::scene::Formation::Push => h.growth_steps,
+                // At most the shear's local rate (hydrate::slow_growth_steps).
+                crate::compile::scene::Formation::SlowPush => {
+                    let d_mean = 0.5 * (t.diameter_min + t.diameter_max);
+                    let (rate, _) = crate::study::protocol::shear_rate(scene, t, &[0.5 * d_mean]);
+                    let dr = 0.5 * h.diameter * (1.0 - h.initial_scale);
+                    ((dr / (rate * d_mean * dth)).ceil().min(1e9) as u64).max(h.growth_steps)
+                }
+            };
+            if growth > 0 {
+                stages.push(stage("hydrate: growth", growth, false, n_shear));
+            }
             stages.push(stage("hydrate: relaxation", h.relax_steps, true, n_shear));
         } else if h.habit == Habit::Patchy && h.saturation > 0.0 && h.patches == crate::compile::scene::Patches::Bonded
         {

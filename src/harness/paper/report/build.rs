@@ -298,6 +298,15 @@ pub fn build(scale: super::super::Scale, runs: &[RunData]) -> PaperReport {
         });
     }
 
+    // Distributed runs whose hydrate did not fit (the Sh asked was not formed).
+    let unfit: Vec<String> = runs
+        .iter()
+        .filter(|x| x.case.group == Group::Distributed)
+        .filter_map(|x| {
+            let f = x.s()?.hydrate.as_ref()?.formation.as_ref()?;
+            (!f.fits).then(|| format!("{} reached {:.3}", x.case.id, f.saturation_placement))
+        })
+        .collect();
     // Trends with Sh (distributed, every density and stress).
     let series = |metric: &dyn Fn(&TestMetrics) -> f64| -> Vec<(String, Vec<Option<f64>>)> {
         let mut out = Vec::new();
@@ -334,14 +343,22 @@ pub fn build(scale: super::super::Scale, runs: &[RunData]) -> PaperReport {
             .map(|(_, v)| v.windows(2).all(|w| w[1] > w[0]))
             .collect();
         let ok = (!judged.is_empty()).then(|| judged.iter().all(|&b| b));
+        // A rise over an Sh that was not formed is not the paper's rise.
+        let ok = ok.map(|b| b && unfit.is_empty());
+        let mut evidence = s
+            .iter()
+            .map(|(k, v)| format!("{k}: {} {unit}", list(v, scale_to)))
+            .collect::<Vec<_>>()
+            .join("; ");
+        if !unfit.is_empty() {
+            evidence += &format!("; Sh not formed (so not judged true): {}", unfit.join(", "));
+        }
         claims.push(Claim {
             claim: format!("{what} rises with Sh (distributed)"),
-            criterion: "rises strictly over Sh = 0, 5, 20, 50% in every density and stress with all four runs".into(),
-            evidence: s
-                .iter()
-                .map(|(k, v)| format!("{k}: {} {unit}", list(v, scale_to)))
-                .collect::<Vec<_>>()
-                .join("; "),
+            criterion: "rises strictly over Sh = 0, 5, 20, 50% in every density and stress with all four runs, every \
+                        Sh formed"
+                .into(),
+            evidence,
             flag: Flag::of(ok),
         });
     }
@@ -544,6 +561,12 @@ pub fn build(scale: super::super::Scale, runs: &[RunData]) -> PaperReport {
             inertial_number: x.s().and_then(|s| s.inertial_number),
             peak_q: x.m().map(|m| m.peak_q),
             e50: x.m().map(|m| m.e50),
+            secant: [
+                x.m().and_then(|m| finite(m.secant_01)),
+                x.m().and_then(|m| finite(m.secant_05)),
+            ],
+            cs_dilatancy: x.m().and_then(|m| finite(m.cs_dilatancy)),
+            formation: x.s().and_then(|s| s.hydrate.as_ref()?.formation.clone()),
         })
         .collect();
     PaperReport {

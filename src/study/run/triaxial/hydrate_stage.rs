@@ -59,15 +59,18 @@ pub(super) fn hydrate(
     };
     // The specimen the shear starts from (forces of the stage's last step).
     let after = pr::formation::snapshot(ctx.e.world(), &ctx.e.contacts(), grains);
-    let mut record = summary.formation.take().unwrap_or_else(|| crate::record::summary::FormationRecord {
-        formation: "in_place".into(),
-        saturation_asked: h.saturation,
-        saturation_placement: summary.cluster_fraction,
-        saturation_initial: summary.cluster_fraction,
-        fits: true,
-        settled: true,
-        ..Default::default()
-    });
+    let mut record = summary
+        .formation
+        .take()
+        .unwrap_or_else(|| crate::record::summary::FormationRecord {
+            formation: "in_place".into(),
+            saturation_asked: h.saturation,
+            saturation_placement: summary.cluster_fraction,
+            saturation_initial: summary.cluster_fraction,
+            fits: true,
+            settled: true,
+            ..Default::default()
+        });
     record.axial_strain = 1.0 - after.height / before.height;
     record.volumetric_strain =
         1.0 - after.height * after.radius * after.radius / (before.height * before.radius * before.radius);
@@ -156,7 +159,11 @@ pub(super) fn hydrate_warnings(
                             "distributed hydrate: Sh = {asked} ({}) did not fit: {} hydrate particles of d = {} m \
                              found room in the skeleton left as it was, Sh reached {:.3} of the pore volume at \
                              placement and {:.3} of the initial one",
-                            s.pore_volume_reading, s.particles, h.diameter, f.saturation_placement, f.saturation_initial
+                            s.pore_volume_reading,
+                            s.particles,
+                            h.diameter,
+                            f.saturation_placement,
+                            f.saturation_initial
                         ),
                     );
                 }
@@ -174,7 +181,11 @@ pub(super) fn hydrate_warnings(
                     );
                 }
             }
-            let limit = if s.growth_steps > 0 { s.growth_steps } else { h.growth_steps };
+            let limit = if s.growth_steps > 0 {
+                s.growth_steps
+            } else {
+                h.growth_steps
+            };
             if s.particles > 0 && s.growth_held >= limit {
                 super::super::warn(
                     list,
