@@ -175,7 +175,8 @@ pub(super) enum Command {
         #[arg(long, default_value = "small")]
         scale: String,
         /// Readings, comma-separated, each atoms joined by + (kn-X, kappa-X, contact-rule,
-        /// fixed-rate, viscous-B, loose-cfX, loose-gfX, dense-cfX, rolling-X; literal for none). Default: the
+        /// fixed-rate, viscous-B, loose-cfX, loose-gfX, dense-cfX, rolling-X, hertz-E, nu-X; literal for
+        /// none). Default: the
         /// study's list.
         #[arg(long, value_delimiter = ',')]
         readings: Vec<String>,

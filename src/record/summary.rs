@@ -65,6 +65,8 @@ pub struct RunSummary {
     pub porosity_interior_consolidated: Option<f64>,
     /// Critical-state void ratio inside the interior region.
     pub e_cs_interior: Option<f64>,
+    /// Largest overlap over the smaller radius at any guard check (triaxial runs).
+    pub max_overlap: Option<f64>,
     /// Metrics of the shear curve: `None` when the key is absent (not a triaxial
     /// run), `Some(None)` when it is null (see `metrics_error`).
     #[serde(default, deserialize_with = "present")]
@@ -183,6 +185,10 @@ pub struct TriaxialSummary {
     /// stage the run did not do; the hydrate stage between consolidation and shear is
     /// in none of them). Over resumes, the time of the runs that did the stage.
     pub stage_wall_s: [f64; 3],
+    /// Largest overlap over the smaller radius at any guard check of the run (every
+    /// row, and every 200 steps of consolidation): the overlap guard's quantity, whose
+    /// limit is `guards.overlap`.
+    pub max_overlap: f64,
     /// Axial strain rate of the shear, 1/s.
     pub strain_rate: f64,
     /// Inertial number of the shear, rate d_mean sqrt(rho / sigma'o).

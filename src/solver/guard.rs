@@ -67,8 +67,9 @@ impl std::fmt::Display for Trip {
     }
 }
 
-/// Check every guard on the engine's current state (call after `compute_forces`).
-pub fn check(e: &dyn Engine, cfg: &GuardCfg) -> Result<(), Trip> {
+/// Check every guard on the engine's current state (call after `compute_forces`);
+/// gives the largest overlap over the smaller radius (0 without contacts).
+pub fn check(e: &dyn Engine, cfg: &GuardCfg) -> Result<f64, Trip> {
     let w = e.world();
     let p = &w.particles;
     let trip = |i: Option<usize>, quantity: String, value: f64, limit: String| Trip {
@@ -176,7 +177,8 @@ pub fn check(e: &dyn Engine, cfg: &GuardCfg) -> Result<(), Trip> {
             }
         }
     }
-    if let Some(o) = e.worst_overlap() {
+    let worst = e.worst_overlap();
+    if let Some(o) = worst {
         if o.fraction > cfg.overlap {
             let with = match (o.b, o.wall) {
                 (Some(b), _) => format!("particle {}", p.id[b as usize]),
@@ -191,5 +193,5 @@ pub fn check(e: &dyn Engine, cfg: &GuardCfg) -> Result<(), Trip> {
             ));
         }
     }
-    Ok(())
+    Ok(worst.map_or(0.0, |o| o.fraction))
 }

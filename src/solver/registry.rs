@@ -1,5 +1,7 @@
 //! The registry of contact laws: one line per law, naming the settings the law
-//! declares (`ContactLaw::SETTINGS`) in braces.
+//! declares (`ContactLaw::SETTINGS`) in braces. `settings { .. }` lists every such
+//! setting once: the `[contact]` keys, shared by the laws that read them (the two
+//! rolling laws read `rolling_friction`).
 //!
 //! `register_laws!` generates [`LawName`] (the values of `contact.law` in a scene),
 //! [`ContactCfg`] (the scene's `[contact]` table, with every law's settings, unknown
@@ -12,7 +14,7 @@ use crate::solver::contact::{Body, ContactLaw, LawConfig, Material, Setting, She
 use crate::solver::engine::{invalid, Engine, Invalid, Simulation, StepRule, World};
 
 macro_rules! register_laws {
-    ($( $variant:ident => $ty:ty $({ $($setting:ident),* })? ),+ $(,)?) => {
+    (settings { $($key:ident),* $(,)? }, $( $variant:ident => $ty:ty $({ $($setting:ident),* })? ),+ $(,)?) => {
         /// Contact laws selectable with `contact.law` in a scene file.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
         #[serde(rename_all = "snake_case")]
@@ -48,28 +50,30 @@ macro_rules! register_laws {
             /// `rotate` (PFC, YADE) or `project` (LIGGGHTS).
             #[serde(default)]
             pub shear_rotation: ShearRotation,
-            $($($(
+            $(
                 /// A setting declared by a law (its `SETTINGS`: range, meaning).
                 #[serde(default, skip_serializing_if = "Option::is_none")]
-                pub $setting: Option<f64>,
-            )*)?)+
+                pub $key: Option<f64>,
+            )*
         }
 
         impl ContactCfg {
             /// Every law setting given, as (name, value), in the registry's order.
             pub fn settings_given(&self) -> Vec<(&'static str, f64)> {
                 let mut out = Vec::new();
-                $($($(
-                    if let Some(v) = self.$setting {
-                        out.push((stringify!($setting), v));
+                $(
+                    if let Some(v) = self.$key {
+                        out.push((stringify!($key), v));
                     }
-                )*)?)+
+                )*
                 out
             }
 
             /// The names the registry lines give, per law.
             #[cfg(test)]
             fn registered(law: LawName) -> &'static [&'static str] {
+                // A name on a law's line that `settings { .. }` lacks does not compile.
+                let _names_are_keys = |c: &ContactCfg| { $($($(let _ = c.$setting;)*)?)+ };
                 match law { $(LawName::$variant => &[$($(stringify!($setting)),*)?]),+ }
             }
         }
@@ -183,9 +187,11 @@ pub fn check_settings(c: &ContactCfg) -> Result<(), Invalid> {
 }
 
 register_laws! {
+    settings { rolling_friction },
     Linear => crate::solver::contact::linear::Linear,
     HertzMindlin => crate::solver::contact::hertz::HertzMindlin,
     LinearRolling => crate::solver::contact::rolling::LinearRolling { rolling_friction },
+    HertzRolling => crate::solver::contact::hertz_rolling::HertzRolling { rolling_friction },
 }
 
 #[cfg(test)]

@@ -635,11 +635,15 @@ fn meaningless(s: &Scene) -> Result<(), SceneError> {
         uniform_std("triaxial", t.distribution, t.diameter_std)?;
     }
     crate::solver::registry::check_settings(&s.contact)?;
-    if s.contact.law == LawName::HertzMindlin && s.contact.stiffness_rule != StiffnessRule::default() {
+    let hertz = matches!(s.contact.law, LawName::HertzMindlin | LawName::HertzRolling);
+    if hertz && s.contact.stiffness_rule != StiffnessRule::default() {
         return Err(invalid(
             "contact.stiffness_rule",
             format!("{:?}", s.contact.stiffness_rule).to_lowercase(),
-            "absent with law = \"hertz_mindlin\" (its stiffness follows from young and poisson)",
+            format!(
+                "absent with law = \"{}\" (its stiffness follows from young and poisson)",
+                s.contact.law.as_str()
+            ),
         ));
     }
     Ok(())

@@ -18,7 +18,9 @@
 //! | `loose-cfX` | consolidation friction X for the loose specimens |
 //! | `loose-gfX` | growth friction X for the loose specimens |
 //! | `dense-cfX` | consolidation friction X for the dense specimens (the presets: 0) |
-//! | `rolling-X` | the linear law with rolling resistance, mu_r = X (`linear_rolling`) |
+//! | `rolling-X` | rolling resistance mu_r = X (`linear_rolling`, or `hertz_rolling` with `hertz-E`) |
+//! | `hertz-E` | the Hertz-Mindlin law (`hertz_mindlin`) with Young's modulus E (Pa) for every material but the hydrate |
+//! | `nu-X` | Poisson's ratio X with `hertz-E` (default [`HERTZ_POISSON`]) |
 //! | `no-load`, `slow-push` | distributed hydrate formed without loading the skeleton, or by the slow growth (`hydrate.formation`; the literal one is `push`) |
 //! | `sh-initial` | distributed Sh counted against the pore volume before consolidation (`hydrate.pore_volume = "initial"`) |
 //! | `bond-radius-X` | hydrate bond radius multiplier X |
@@ -67,6 +69,17 @@ pub const DEFAULT_READINGS: &[&str] = &[
     "kn-1.5e5+dense-cf0.3+loose-cf0.3+rolling-0.1",
     "kn-1.5e5+dense-cf0.3+loose-cf0.3+rolling-0.25",
     "kn-2e5+rolling-0.1",
+    // Fidelity II (issue 37; docs/fidelity.md, written before the runs).
+    "kn-1.4e5+dense-cf0.3+loose-cf0.3",
+    "kn-1.4e5+rolling-0.1+dense-cf0.3+loose-cf0.2",
+    "kn-1.2e5+rolling-0.1+dense-cf0.5+loose-cf0.15",
+    "kn-1.4e5+rolling-0.05+dense-cf0.3+loose-cf0.2",
+    "kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2",
+    "kn-1.6e5+rolling-0.08+dense-cf0.3+loose-cf0.15",
+    "hertz-1e9+dense-cf0.3+loose-cf0.2",
+    "hertz-1.4e9+dense-cf0.3+loose-cf0.2",
+    "hertz-1.2e9+rolling-0.05+dense-cf0.3+loose-cf0.2",
+    "hertz-1.2e9+rolling-0.1+dense-cf0.3+loose-cf0.2",
 ];
 
 /// The measurement variants every reading is read in: the region of e (`whole`,
@@ -109,8 +122,12 @@ pub enum Atom {
     LooseGrowthFriction(f64),
     /// Consolidation friction of the dense specimens.
     DenseConsolidationFriction(f64),
-    /// Rolling resistance mu_r (the `linear_rolling` law).
+    /// Rolling resistance mu_r (the `linear_rolling` law, `hertz_rolling` with Hertz).
     Rolling(f64),
+    /// The Hertz-Mindlin law with this Young's modulus, Pa.
+    Hertz(f64),
+    /// Poisson's ratio of the Hertz-Mindlin law.
+    Poisson(f64),
     /// How distributed hydrate forms.
     Formation(crate::compile::scene::Formation),
     /// Distributed Sh against the pore volume before consolidation.
@@ -168,6 +185,10 @@ impl Reading {
                     Atom::DenseConsolidationFriction(number(v, id, 0.0, 10.0)?)
                 } else if let Some(v) = a.strip_prefix("rolling-") {
                     Atom::Rolling(number(v, id, 0.0, 1.0)?)
+                } else if let Some(v) = a.strip_prefix("hertz-") {
+                    Atom::Hertz(number(v, id, 1e5, 1e12)?)
+                } else if let Some(v) = a.strip_prefix("nu-") {
+                    Atom::Poisson(number(v, id, 0.0, 0.49)?)
                 } else if a == "no-load" {
                     Atom::Formation(crate::compile::scene::Formation::NoLoad)
                 } else if a == "slow-push" {
@@ -179,12 +200,24 @@ impl Reading {
                 } else {
                     return Err(PaperError::Invalid(format!(
                         "reading `{id}`: unknown atom `{a}` (allowed: literal, kn-X, kappa-X, contact-rule, fixed-rate, \
-                         viscous-B, loose-cfX, loose-gfX, dense-cfX, rolling-X, no-load, slow-push, sh-initial, bond-radius-X, \
+                         viscous-B, loose-cfX, loose-gfX, dense-cfX, rolling-X, hertz-E, nu-X, no-load, slow-push, sh-initial, bond-radius-X, \
                          joined by +)"
                     )));
                 };
                 atoms.push(atom);
             }
+        }
+        let has = |f: fn(&Atom) -> bool| atoms.iter().any(f);
+        if has(|a| matches!(a, Atom::Poisson(_))) && !has(|a| matches!(a, Atom::Hertz(_))) {
+            return Err(PaperError::Invalid(format!("reading `{id}`: nu-X needs hertz-E")));
+        }
+        if has(|a| matches!(a, Atom::Hertz(_)))
+            && has(|a| matches!(a, Atom::Stiffness(_) | Atom::Kappa(_) | Atom::ContactRule))
+        {
+            return Err(PaperError::Invalid(format!(
+                "reading `{id}`: hertz-E sets the stiffness from E and nu; kn-X, kappa-X and contact-rule are \
+                 for the linear law"
+            )));
         }
         Ok(Reading { id: id.into(), atoms })
     }
@@ -207,7 +240,9 @@ impl Reading {
                 Atom::LooseConsolidationFriction(m) => format!("loose specimens consolidated with friction {m}"),
                 Atom::LooseGrowthFriction(m) => format!("loose specimens grown with friction {m}"),
                 Atom::DenseConsolidationFriction(m) => format!("dense specimens consolidated with friction {m}"),
-                Atom::Rolling(m) => format!("rolling resistance mu_r = {m} (linear_rolling law)"),
+                Atom::Rolling(m) => format!("rolling resistance mu_r = {m}"),
+                Atom::Hertz(e) => format!("Hertz-Mindlin contacts, E = {e:e} Pa"),
+                Atom::Poisson(nu) => format!("Poisson's ratio {nu}"),
                 Atom::Formation(f) => format!(
                     "distributed hydrate formed by `{}`",
                     crate::study::protocol::hydrate::formation_name(*f)
@@ -235,6 +270,9 @@ impl Reading {
     /// values (the paper gives them apart from the sand's).
     pub fn apply(&self, s: &mut Scene, density: Density, sigma: f64) -> Result<(), PaperError> {
         let bad = || PaperError::Invalid(format!("reading `{}`: a scene without [triaxial]", self.id));
+        if s.guards.overlap == crate::solver::guard::GuardCfg::default().overlap {
+            s.guards.overlap = READING_OVERLAP_GUARD;
+        }
         if self.atoms.contains(&Atom::ContactRule) {
             s.contact.stiffness_rule = StiffnessRule::Contact;
         }
@@ -298,6 +336,7 @@ impl Reading {
                     s.contact.law = crate::solver::registry::LawName::LinearRolling;
                     s.contact.rolling_friction = Some(m);
                 }
+                Atom::Hertz(_) | Atom::Poisson(_) => {}
                 Atom::Formation(f) => {
                     if let Some(h) = s.hydrate.as_mut().filter(|h| h.habit == Habit::Distributed) {
                         h.formation = f;
@@ -317,6 +356,28 @@ impl Reading {
                 | Atom::LooseGrowthFriction(_)
                 | Atom::DenseConsolidationFriction(_) => {}
             }
+        }
+        if let Some(young) = self.atoms.iter().find_map(|a| match a {
+            Atom::Hertz(e) => Some(*e),
+            _ => None,
+        }) {
+            use crate::solver::registry::LawName;
+            let poisson = self
+                .atoms
+                .iter()
+                .find_map(|a| match a {
+                    Atom::Poisson(nu) => Some(*nu),
+                    _ => None,
+                })
+                .unwrap_or(HERTZ_POISSON);
+            for m in s.materials.iter_mut().filter(|m| Some(&m.name) != hydrate.as_ref()) {
+                m.young = Some(young);
+                m.poisson = Some(poisson);
+            }
+            s.contact.law = match s.contact.law {
+                LawName::LinearRolling => LawName::HertzRolling,
+                _ => LawName::HertzMindlin,
+            };
         }
         Ok(())
     }
@@ -338,6 +399,15 @@ impl Reading {
         Ok(Case { id, scene, ..c.clone() })
     }
 }
+
+/// The overlap guard (`guards.overlap`) of every reading, where the scene keeps the
+/// default: docs/fidelity.md, "the overlap guard of the study" (issue 37), argued there
+/// before the runs it judges.
+pub const READING_OVERLAP_GUARD: f64 = 0.5;
+
+/// Poisson's ratio of `hertz-E` without `nu-X`: a common DEM value for quartz sand
+/// (the paper's linear model has none).
+pub const HERTZ_POISSON: f64 = 0.25;
 
 /// One run of the study.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -519,6 +589,9 @@ pub struct Row {
     pub runs: [usize; 2],
     /// Wall time of its runs, s, and steps.
     pub cost: [f64; 2],
+    /// Largest overlap over the smaller radius in any finished run of the reading
+    /// (`max_overlap` of their summaries; the overlap guard's quantity).
+    pub max_overlap: Option<f64>,
 }
 
 /// A published number as the paper report judges it.

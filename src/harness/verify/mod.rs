@@ -258,7 +258,7 @@ pub fn normal_impact_spheres_case(law: LawName) -> (Scene, &'static str, f64) {
     let (name, t_expected) = match law {
         LawName::Linear => ("normal impact, two spheres", PI * (m_star / 5e6).sqrt()),
         LawName::LinearRolling => ("normal impact, linear with rolling", PI * (m_star / 5e6).sqrt()),
-        LawName::HertzMindlin => {
+        LawName::HertzMindlin | LawName::HertzRolling => {
             let (e, nu) = (7e10, 0.25);
             let e_star = e / (2.0 * (1.0 - nu * nu));
             let r_star = r / 2.0;

@@ -10,6 +10,7 @@
 
 pub mod geom;
 pub mod hertz;
+pub mod hertz_rolling;
 pub mod linear;
 pub mod rolling;
 pub mod settings;

@@ -48,6 +48,39 @@ pub struct RollingHistory {
     pub mr: V3,
 }
 
+/// Advance the rolling moment `mr` on A (N m) by one step: carried with the contact
+/// plane, incremented by `-kr * omega_r * dt` (`omega_r` the part of `omega_a - omega_b`
+/// normal to the contact normal, `kr` in N m / rad) and limited to `limit` (N m, the
+/// arm times the elastic normal force). Gives the energy the limit dissipated, J. With
+/// `kr = 0` the moment stays zero.
+#[inline(always)]
+pub(super) fn rolling_spring(
+    mr: &mut V3,
+    kr: f64,
+    limit: f64,
+    g: &ContactGeom,
+    rotation: ShearRotation,
+    dt: f64,
+) -> f64 {
+    if kr <= 0.0 {
+        return 0.0;
+    }
+    let n = g.normal;
+    let w = g.omega_a - g.omega_b;
+    let w_roll = w - n * w.dot(&n);
+    let mut m = rotate_tangential(*mr, g, rotation, dt) - w_roll * (kr * dt);
+    let limit = limit.max(0.0);
+    let m2 = m.norm_squared();
+    let mut dissipated = 0.0;
+    if m2 > limit * limit {
+        let mag = m2.sqrt();
+        m *= limit / mag;
+        dissipated = limit * (mag - limit) / kr;
+    }
+    *mr = m;
+    dissipated
+}
+
 impl ContactLaw for LinearRolling {
     type Props = LinearProps;
     type Params = RollingParams;
@@ -88,21 +121,9 @@ impl ContactLaw for LinearRolling {
     #[inline(always)]
     fn force(&self, p: &RollingParams, g: &ContactGeom, h: &mut RollingHistory, dt: f64) -> ContactForce {
         let mut out = self.linear.force(&p.linear, g, &mut h.linear, dt);
-        if p.kr > 0.0 {
-            let n = g.normal;
-            let w = g.omega_a - g.omega_b;
-            let w_roll = w - n * w.dot(&n);
-            let mut m = rotate_tangential(h.mr, g, self.rotation, dt) - w_roll * (p.kr * dt);
-            let limit = p.arm * (p.linear.kn * g.overlap).max(0.0);
-            let m2 = m.norm_squared();
-            if m2 > limit * limit {
-                let mag = m2.sqrt();
-                m *= limit / mag;
-                out.dissipated += limit * (mag - limit) / p.kr;
-            }
-            h.mr = m;
-            out.moment += m;
-        }
+        let fn_elastic = p.linear.kn * g.overlap;
+        out.dissipated += rolling_spring(&mut h.mr, p.kr, p.arm * fn_elastic, g, self.rotation, dt);
+        out.moment += h.mr;
         out
     }
 

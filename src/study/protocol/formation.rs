@@ -101,8 +101,16 @@ pub struct Placement {
 }
 
 /// Place up to `count` hydrate particles of radius `full` (m) into the fixed skeleton
-/// `s`, the growing ones starting at `small` (m); see the module doc.
-pub fn into_fixed_skeleton(s: &Skeleton, count: usize, full: f64, small: f64, rng: &mut Rng) -> Placement {
+/// `s`, the growing ones starting at `small` (m); see the module doc. `report` hears,
+/// after each phase and each sweep, the share of `count` at full size and a detail.
+pub fn into_fixed_skeleton(
+    s: &Skeleton,
+    count: usize,
+    full: f64,
+    small: f64,
+    rng: &mut Rng,
+    report: &mut dyn FnMut(f64, &str),
+) -> Placement {
     let mut h = Hydrate {
         pos: Vec::with_capacity(count),
         radius: Vec::with_capacity(count),
@@ -126,6 +134,11 @@ pub fn into_fixed_skeleton(s: &Skeleton, count: usize, full: f64, small: f64, rn
             misses += 1;
         }
     }
+    let at_full = h.pos.len();
+    report(
+        at_full as f64 / count.max(1) as f64,
+        &format!("{at_full} of {count} placed at full size"),
+    );
     // 2. The rest start small and grow by hard-sphere moves.
     misses = 0;
     while h.pos.len() < count && misses < FIT_TRIES {
@@ -161,6 +174,11 @@ pub fn into_fixed_skeleton(s: &Skeleton, count: usize, full: f64, small: f64, rn
             }
         }
         idle = if grew { 0 } else { idle + 1 };
+        let at_full = h.radius.iter().filter(|&&r| r >= full).count();
+        report(
+            at_full as f64 / count.max(1) as f64,
+            &format!("sweep {sweeps}: {at_full} of {count} at full size"),
+        );
     }
     // 3. Only full-size particles stay.
     let pos = h
@@ -237,7 +255,7 @@ mod tests {
             walls,
         };
         let full = 0.15e-3;
-        let p = into_fixed_skeleton(&s, 5000, full, 0.1 * full, &mut Rng::new(7));
+        let p = into_fixed_skeleton(&s, 5000, full, 0.1 * full, &mut Rng::new(7), &mut |_, _| {});
         assert!(!p.pos.is_empty() && p.pos.len() < 5000, "{}", p.pos.len());
         for (k, x) in p.pos.iter().enumerate() {
             assert!(

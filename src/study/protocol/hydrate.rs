@@ -111,7 +111,7 @@ fn cylinder(w: &World) -> (f64, f64, f64) {
 /// Place, grow and bond distributed hydrate in a consolidated specimen held at
 /// `target` (Pa) by `servo`, as `h.formation` says. `initial_pore_volume` is the
 /// specimen's pore volume at its prepared porosity (m^3). `each` runs every `every`
-/// steps (series rows).
+/// steps (series rows); `report` hears the no-load placement's progress (share, detail).
 #[allow(clippy::too_many_arguments)]
 pub fn place_distributed(
     e: &mut dyn Engine,
@@ -122,6 +122,7 @@ pub fn place_distributed(
     target: f64,
     initial_pore_volume: f64,
     mut each: impl FnMut(&mut dyn Engine),
+    report: &mut dyn FnMut(f64, &str),
 ) -> Result<HydrateSummary, EngineError> {
     let mat_name = h.material.clone().unwrap_or_default();
     let mat = e
@@ -204,7 +205,7 @@ pub fn place_distributed(
                 rmax,
                 walls: super::formation::Walls { z0, height, radius },
             };
-            let p = super::formation::into_fixed_skeleton(&skeleton, count, rh, r0, &mut rng);
+            let p = super::formation::into_fixed_skeleton(&skeleton, count, rh, r0, &mut rng, report);
             record.sweeps = p.sweeps;
             record.fits = p.pos.len() == count;
             p.pos.into_iter().map(|x| (x, rh)).collect()

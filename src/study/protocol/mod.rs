@@ -284,14 +284,21 @@ pub fn count_for_porosity(g: &crate::compile::scene::GenerateCfg, n: f64, v: f64
     count.max(1)
 }
 
-/// Overlap, as a fraction of the grain radius, at which the servo takes the stiffness
-/// of a law whose stiffness grows with overlap (Hertz-Mindlin): about the overlap of a
-/// 0.2 mm quartz grain pressed on a wall at 1 MPa. Linear laws do not depend on it.
+/// Overlap, as a fraction of the grain radius, from which the servo's overlap is
+/// solved for a law whose stiffness grows with overlap (Hertz-Mindlin): about the
+/// overlap of a 0.2 mm quartz grain pressed on a wall at 1 MPa. Linear laws do not
+/// depend on it.
 pub const SERVO_OVERLAP: f64 = 1e-3;
 
 /// Stiffness of one particle-wall contact for the servo gain, N/m: the law's normal
 /// stiffness ([`registry::contact_stiffness`]) between a grain of the mean radius
-/// and the wall, at [`SERVO_OVERLAP`].
+/// and the wall, at the overlap `d` where `k(d) d` is the mean wall-contact force at
+/// sigma'o, `sigma'o d_mean^2` (one grain per d_mean^2 of wall), solved by fixed-point
+/// iteration from [`SERVO_OVERLAP`] of the radius. A linear law's stiffness does not
+/// depend on `d`; for Hertz, `k = Sn` and the tangent stiffness found is 0.87 of the one
+/// at the overlap of that force (`F = 2/3 Sn d`), where a fixed `SERVO_OVERLAP` would
+/// be 10 times too soft at E = 1 GPa and 1 MPa and the servo, its gain inverse to `k`,
+/// would overshoot.
 pub fn wall_contact_stiffness(scene: &Scene, t: &TriaxialCfg) -> Result<f64, SceneError> {
     let (grain, wall) = (t.material.as_str(), t.wall_material.as_str());
     let cfg = crate::compile::build::law_config(scene);
@@ -333,7 +340,16 @@ pub fn wall_contact_stiffness(scene: &Scene, t: &TriaxialCfg) -> Result<f64, Sce
         radius: f64::INFINITY,
         mass: f64::INFINITY,
     };
-    Ok(registry::contact_stiffness(law, &cfg, &a, &b, SERVO_OVERLAP * r).normal)
+    let force = t.confining * 4.0 * r * r;
+    let mut d = SERVO_OVERLAP * r;
+    for _ in 0..60 {
+        let k = registry::contact_stiffness(law, &cfg, &a, &b, d).normal;
+        if !(k > 0.0 && k.is_finite() && force > 0.0) {
+            break;
+        }
+        d = (force / k).clamp(1e-9 * r, 0.5 * r);
+    }
+    Ok(registry::contact_stiffness(law, &cfg, &a, &b, d).normal)
 }
 
 /// The servo of the top platen and the cylinder: PFC's proportional law with an
@@ -592,14 +608,22 @@ mod tests {
         let s = triaxial_scene("linear", "kn = 3e6\nks = 1e6\nfriction = 0.5");
         let t = s.triaxial.clone().unwrap();
         assert_eq!(wall_contact_stiffness(&s, &t).unwrap(), 3e6 * 3e6 / (3e6 + 3e6));
-        // Hertz-Mindlin: no kn needed; 2 E* sqrt(R d) at d = SERVO_OVERLAP r, wall rigid
-        // only through its own modulus (E* of the pair).
-        let h = triaxial_scene("hertz_mindlin", "young = 7e10\npoisson = 0.25\nfriction = 0.5");
-        let k = wall_contact_stiffness(&h, &t).unwrap();
+        // Hertz-Mindlin: no kn needed; Sn = 2 E* sqrt(R d) at the d where Sn d is the
+        // wall-contact force sigma'o d^2 (E* of the pair: the wall rigid only through its
+        // own modulus), for a stiff and a soft modulus.
         let r = 0.25 * (t.diameter_min + t.diameter_max);
-        let e_star = 1.0 / (2.0 * (1.0 - 0.25f64 * 0.25) / 7e10);
-        let expected = 2.0 * e_star * (r * SERVO_OVERLAP * r).sqrt();
-        assert!((k / expected - 1.0).abs() < 0.01, "{k} vs {expected}");
+        for young in [7e10, 1e9] {
+            let h = triaxial_scene(
+                "hertz_mindlin",
+                &format!("young = {young}\npoisson = 0.25\nfriction = 0.5"),
+            );
+            let k = wall_contact_stiffness(&h, &t).unwrap();
+            let e_star = 1.0 / (2.0 * (1.0 - 0.25f64 * 0.25) / young);
+            let force = t.confining * 4.0 * r * r;
+            let d = (force / (2.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+            let expected = 2.0 * e_star * (r * d).sqrt();
+            assert!((k / expected - 1.0).abs() < 1e-6, "E = {young}: {k} vs {expected}");
+        }
         // A missing property is named with the material.
         let bad = triaxial_scene("linear", "friction = 0.5");
         let err = wall_contact_stiffness(&bad, &t).unwrap_err().to_string();

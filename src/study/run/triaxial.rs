@@ -78,6 +78,9 @@ pub struct TriaxialProgress {
     /// The run started from a hydrated start point: no consolidation, no hydrate stage.
     #[serde(default)]
     from_hydrated: bool,
+    /// Largest overlap over the smaller radius at any guard check so far.
+    #[serde(default)]
+    max_overlap: f64,
 }
 
 impl TriaxialProgress {
@@ -105,6 +108,7 @@ impl TriaxialProgress {
             breaks_bytes: 0,
             warnings: Vec::new(),
             from_hydrated: false,
+            max_overlap: 0.0,
         }
     }
 
@@ -197,8 +201,10 @@ fn guarded_row(
     stage: Stage,
     e: &dyn Engine,
     reference: &Reference,
+    max_overlap: &mut f64,
 ) -> Result<Vec<f64>, RunError> {
-    crate::solver::guard::check(e, guards).map_err(RunError::Guard)?;
+    let overlap = crate::solver::guard::check(e, guards).map_err(RunError::Guard)?;
+    *max_overlap = max_overlap.max(overlap);
     let row = triaxial_row(stage, e, reference);
     series.row(&row).map_err(io_err(series_path))?;
     Ok(row)
@@ -218,6 +224,7 @@ impl Ctx {
             stage,
             self.e.as_ref(),
             &self.prog.reference,
+            &mut self.prog.max_overlap,
         )
     }
 
@@ -524,6 +531,7 @@ fn stages(
         consolidated_stresses: p.consolidated,
         stage_steps: p.stage_steps,
         stage_wall_s: p.stage_wall_s,
+        max_overlap: p.max_overlap,
         strain_rate: sh.rate,
         inertial_number: sh.inertial_number,
         e_cs_interior: mean_from(
@@ -703,7 +711,8 @@ fn consolidate_cycle(ctx: &mut Ctx, t: &crate::compile::scene::TriaxialCfg) -> R
         if ok || step % 10_000 < 200 || step >= limit {
             ctx.row(Stage::Consolidate)?;
         } else {
-            crate::solver::guard::check(ctx.e.as_ref(), &ctx.guards).map_err(RunError::Guard)?;
+            let overlap = crate::solver::guard::check(ctx.e.as_ref(), &ctx.guards).map_err(RunError::Guard)?;
+            ctx.prog.max_overlap = ctx.prog.max_overlap.max(overlap);
         }
         let e = ctx.e.as_mut();
         pr::consolidation_control(e.world_mut(), &mut ctx.prog.servo, target);

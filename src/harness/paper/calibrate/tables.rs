@@ -20,6 +20,7 @@ pub fn table(out: &Path) -> Result<Calibration, PaperError> {
                 a[1] + data[k].s().and_then(|s| s.steps).map_or(0.0, |v| v as f64),
             ]
         });
+        let max_overlap = idx.iter().filter_map(|&k| data[k].s()?.max_overlap).reduce(f64::max);
         for variant in VARIANTS {
             // Per seed, the paper report's numbers over that seed's runs.
             let mut per_seed: Vec<Vec<NumberRow>> = Vec::new();
@@ -80,6 +81,7 @@ pub fn table(out: &Path) -> Result<Calibration, PaperError> {
                 rms,
                 runs: [idx.len(), finished],
                 cost,
+                max_overlap,
             });
         }
     }
@@ -156,11 +158,11 @@ pub fn markdown(c: &Calibration) -> String {
     for k in 0..c.numbers.len() {
         s += &format!(" {} |", k + 1);
     }
-    s += " runs | wall (s) |\n|---|---|---|---|";
+    s += " runs | wall (s) | largest overlap |\n|---|---|---|---|";
     for _ in &c.numbers {
         s += "---|";
     }
-    s += "---|---|\n";
+    s += "---|---|---|\n";
     let ranked_rows = ranked(c);
     let shown: Vec<&&Row> = ranked_rows
         .iter()
@@ -184,7 +186,11 @@ pub fn markdown(c: &Calibration) -> String {
             s += &format!(" {} |", cell_text(cell));
         }
         let incomplete = if r.complete() { "" } else { " incomplete" };
-        s += &format!(" {}/{}{incomplete} | {:.0} |\n", r.runs[1], r.runs[0], r.cost[0]);
+        let overlap = r.max_overlap.map_or("-".into(), |o| format!("{o:.3}"));
+        s += &format!(
+            " {}/{}{incomplete} | {:.0} | {overlap} |\n",
+            r.runs[1], r.runs[0], r.cost[0]
+        );
     }
     s += "\nReadings:\n\n";
     let mut seen = Vec::new();

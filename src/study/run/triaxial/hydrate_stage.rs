@@ -27,17 +27,30 @@ pub(super) fn hydrate(
                 series_path,
                 guards,
                 prog,
+                progress,
                 ..
             } = &mut *ctx;
             let mut row_error = None;
             let reference = prog.reference;
-            let s = pr::hydrate::place_distributed(e.as_mut(), scene, t, h, &prog.servo, target, initial_pore, |e| {
-                e.compute_forces();
-                if row_error.is_none() {
-                    row_error = guarded_row(series, series_path, guards, Stage::Hydrate, e, &reference).err();
-                }
-                e.advance();
-            })?;
+            let max_overlap = &mut prog.max_overlap;
+            let s = pr::hydrate::place_distributed(
+                e.as_mut(),
+                scene,
+                t,
+                h,
+                &prog.servo,
+                target,
+                initial_pore,
+                |e| {
+                    e.compute_forces();
+                    if row_error.is_none() {
+                        row_error =
+                            guarded_row(series, series_path, guards, Stage::Hydrate, e, &reference, max_overlap).err();
+                    }
+                    e.advance();
+                },
+                &mut |f, detail| progress.update("hydrate", f, detail),
+            )?;
             if let Some(err) = row_error {
                 return Err(err);
             }

@@ -105,6 +105,7 @@ pub(super) fn prepare(
     } = ctx;
     let servo = prog.servo;
     let reference = prog.reference;
+    let max_overlap = &mut prog.max_overlap;
     pr::set_friction(e.as_mut(), &t.material, t.growth_friction);
     let every = (t.growth_steps / 20).max(1);
     let cap = t.growth_stress;
@@ -123,7 +124,7 @@ pub(super) fn prepare(
         }
         if k % every == 0 && row_error.is_none() {
             e.compute_forces();
-            row_error = guarded_row(series, series_path, guards, Stage::Prepare, e, &reference).err();
+            row_error = guarded_row(series, series_path, guards, Stage::Prepare, e, &reference, max_overlap).err();
             e.advance();
         }
     });
@@ -141,7 +142,15 @@ pub(super) fn prepare(
         let stress_free = sa.max(sr) < 0.01 * t.confining;
         let done = e.unbalanced_force_ratio() < t.unbalanced || stress_free || e.world().step >= relax_limit;
         if done || block % 25 == 0 {
-            guarded_row(series, series_path, guards, Stage::Prepare, e.as_ref(), &reference)?;
+            guarded_row(
+                series,
+                series_path,
+                guards,
+                Stage::Prepare,
+                e.as_ref(),
+                &reference,
+                max_overlap,
+            )?;
         }
         e.advance();
         if done {
