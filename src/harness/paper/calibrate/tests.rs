@@ -55,6 +55,28 @@ fn a_reading_changes_what_it_says_and_nothing_else() {
 }
 
 #[test]
+fn hertz_readings_set_the_law_the_modulus_and_the_guard() {
+    use crate::solver::registry::LawName;
+    for (id, law, nu) in [
+        ("hertz-1.2e9", LawName::HertzMindlin, HERTZ_POISSON),
+        ("hertz-1.2e9+nu-0.3+rolling-0.05", LawName::HertzRolling, 0.3),
+        ("rolling-0.05+hertz-1.2e9", LawName::HertzRolling, HERTZ_POISSON),
+    ] {
+        let cases = matrix(Scale::Small, &[Reading::parse(id).unwrap()], &[1], "dense-1mpa").unwrap();
+        assert_eq!(cases.len(), 1, "{id}");
+        let s = crate::compile::scene::parse(&cases[0].case.scene, "x").unwrap();
+        assert_eq!(s.contact.law, law, "{id}");
+        assert!(s.materials.iter().all(|m| m.young == Some(1.2e9) && m.poisson == Some(nu)), "{id}");
+        assert_eq!(s.guards.overlap, READING_OVERLAP_GUARD, "{id}");
+    }
+    let e = Reading::parse("nu-0.3").unwrap_err().to_string();
+    assert!(e.contains("nu-X needs hertz-E"), "{e}");
+    let e = Reading::parse("hertz-1e9+kn-1e5").unwrap_err().to_string();
+    assert!(e.contains("for the linear law"), "{e}");
+    assert!(Reading::parse("hertz-1e9+nu-0.5").is_err());
+}
+
+#[test]
 fn kappa_scales_the_stiffness_with_the_stress_and_fixed_rate_holds_one_rate() {
     let cases = matrix(
         Scale::Small,
