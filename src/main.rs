@@ -181,8 +181,10 @@ fn real_main() -> Result<ExitCode> {
                 SceneAction::List => {
                     let head = format!(
                         "# Plain names: the paper read literally (Table 1 as written). `paper-` names: the reading \
-                         {} that the fidelity study's criterion chose (docs/fidelity.md), beside them.",
-                        presets::PAPER_READING
+                         {} that the fidelity study's criterion chose (docs/fidelity.md), beside them. `ext-` names: the \
+                         extended model {} (rolling resistance, beyond the paper's model; docs/fidelity.md, Fidelity II).",
+                        presets::PAPER_READING,
+                        presets::EXT_READING
                     );
                     print_lines(
                         std::iter::once(head)

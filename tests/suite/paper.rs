@@ -252,39 +252,42 @@ fn a_reading_sets_the_sand_stiffness_and_leaves_the_hydrate_alone() {
     }
 }
 
-/// The `paper-` presets are their literal presets under the chosen reading, exactly:
-/// the same scene as `hydem paper --reading` builds from the literal one, so the
-/// two cannot drift apart; `hydem scene list` says which is which.
+/// The `paper-` presets are their literal presets under the chosen reading, and the
+/// `ext-` presets under the extended model's, exactly: the same scene as `hydem paper
+/// --reading` builds from the literal one, so the two cannot drift apart; `hydem scene
+/// list` says which is which.
 #[test]
 fn the_paper_presets_are_the_literal_presets_under_the_chosen_reading() {
-    use hydem::compile::scene::presets::{find, PAPER_READING, PRESETS};
-    let reading = paper::calibrate::Reading::parse(PAPER_READING).unwrap();
-    let mut n = 0;
-    for p in PRESETS.iter().filter(|p| p.name.starts_with("paper-")) {
-        let literal = find(&p.name["paper-".len()..]).unwrap_or_else(|| panic!("{}: no literal twin", p.name));
-        let mut want = hydem::compile::scene::parse(literal.toml, literal.name).unwrap();
-        let t = want.triaxial.as_ref().expect("a triaxial preset");
-        let density = if t.porosity.unwrap_or(0.0) > 0.45 {
-            paper::Density::Loose
-        } else {
-            paper::Density::Dense
-        };
-        let sigma = t.confining;
-        reading.apply(&mut want, density, sigma).unwrap();
-        want.name = Some(p.name.to_string());
-        let got = hydem::compile::scene::parse(p.toml, p.name).unwrap();
-        assert_eq!(got, want, "{} is not {} under {PAPER_READING}", p.name, literal.name);
-        assert!(p.about.contains(PAPER_READING), "{}: {}", p.name, p.about);
-        n += 1;
+    use hydem::compile::scene::presets::{find, EXT_READING, PAPER_READING, PRESETS};
+    for (prefix, id) in [("paper-", PAPER_READING), ("ext-", EXT_READING)] {
+        let reading = paper::calibrate::Reading::parse(id).unwrap();
+        let mut n = 0;
+        for p in PRESETS.iter().filter(|p| p.name.starts_with(prefix)) {
+            let literal = find(&p.name[prefix.len()..]).unwrap_or_else(|| panic!("{}: no literal twin", p.name));
+            let mut want = hydem::compile::scene::parse(literal.toml, literal.name).unwrap();
+            let t = want.triaxial.as_ref().expect("a triaxial preset");
+            let density = if t.porosity.unwrap_or(0.0) > 0.45 {
+                paper::Density::Loose
+            } else {
+                paper::Density::Dense
+            };
+            let sigma = t.confining;
+            reading.apply(&mut want, density, sigma).unwrap();
+            want.name = Some(p.name.to_string());
+            let got = hydem::compile::scene::parse(p.toml, p.name).unwrap();
+            assert_eq!(got, want, "{} is not {} under {id}", p.name, literal.name);
+            assert!(p.about.contains(id), "{}: {}", p.name, p.about);
+            n += 1;
+        }
+        assert!(
+            n >= 12,
+            "the six hydrate-free cases at both scales have {prefix} presets ({n})"
+        );
     }
-    assert!(
-        n >= 12,
-        "the six hydrate-free cases at both scales have paper- presets ({n})"
-    );
     let o = hydem(30).args(["scene", "list"]).output().unwrap();
     let list = String::from_utf8_lossy(&o.stdout);
     assert!(
-        list.contains("paper-dense-1mpa ") && list.contains(PAPER_READING),
+        list.contains("paper-dense-1mpa ") && list.contains(PAPER_READING) && list.contains("ext-dense-1mpa "),
         "{list}"
     );
 }

@@ -398,12 +398,77 @@ pub const PRESETS: &[Preset] = &[
         about: "the chosen reading (kn-3e6+no-load, docs/fidelity.md, docs/hydrate.md) of `hydrate-dist-sh20-small`: distributed hydrate Sh = 20% in the loose specimen, D 4 x H 8 mm, 1 MPa",
         toml: include_str!("../../../scenes/paper-hydrate-dist-sh20-small.toml"),
     },
+    Preset {
+        name: "ext-dense-100kpa",
+        about: "the extended model (kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2: rolling resistance, docs/fidelity.md, Fidelity II) of `dense-100kpa`: triaxial test, dense (n = 0.402 before consolidation), D 10 x H 20 mm (full size), 100 kPa",
+        toml: include_str!("../../../scenes/ext-dense-100kpa.toml"),
+    },
+    Preset {
+        name: "ext-dense-100kpa-small",
+        about: "the extended model (kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2: rolling resistance, docs/fidelity.md, Fidelity II) of `dense-100kpa-small`: triaxial test, dense (n = 0.402 before consolidation), D 6 x H 12 mm (about 1,020 grains), 100 kPa",
+        toml: include_str!("../../../scenes/ext-dense-100kpa-small.toml"),
+    },
+    Preset {
+        name: "ext-dense-500kpa",
+        about: "the extended model (kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2: rolling resistance, docs/fidelity.md, Fidelity II) of `dense-500kpa`: triaxial test, dense (n = 0.402 before consolidation), D 10 x H 20 mm (full size), 500 kPa",
+        toml: include_str!("../../../scenes/ext-dense-500kpa.toml"),
+    },
+    Preset {
+        name: "ext-dense-500kpa-small",
+        about: "the extended model (kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2: rolling resistance, docs/fidelity.md, Fidelity II) of `dense-500kpa-small`: triaxial test, dense (n = 0.402 before consolidation), D 6 x H 12 mm (about 1,020 grains), 500 kPa",
+        toml: include_str!("../../../scenes/ext-dense-500kpa-small.toml"),
+    },
+    Preset {
+        name: "ext-dense-1mpa",
+        about: "the extended model (kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2: rolling resistance, docs/fidelity.md, Fidelity II) of `dense-1mpa`: triaxial test, dense (n = 0.402 before consolidation), D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../../scenes/ext-dense-1mpa.toml"),
+    },
+    Preset {
+        name: "ext-dense-1mpa-small",
+        about: "the extended model (kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2: rolling resistance, docs/fidelity.md, Fidelity II) of `dense-1mpa-small`: triaxial test, dense (n = 0.402 before consolidation), D 6 x H 12 mm (about 1,020 grains), 1 MPa",
+        toml: include_str!("../../../scenes/ext-dense-1mpa-small.toml"),
+    },
+    Preset {
+        name: "ext-loose-100kpa",
+        about: "the extended model (kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2: rolling resistance, docs/fidelity.md, Fidelity II) of `loose-100kpa`: triaxial test, loose (n = 0.532 before consolidation), D 10 x H 20 mm (full size), 100 kPa",
+        toml: include_str!("../../../scenes/ext-loose-100kpa.toml"),
+    },
+    Preset {
+        name: "ext-loose-100kpa-small",
+        about: "the extended model (kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2: rolling resistance, docs/fidelity.md, Fidelity II) of `loose-100kpa-small`: triaxial test, loose (n = 0.532 before consolidation), D 6 x H 12 mm (about 800 grains), 100 kPa",
+        toml: include_str!("../../../scenes/ext-loose-100kpa-small.toml"),
+    },
+    Preset {
+        name: "ext-loose-500kpa",
+        about: "the extended model (kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2: rolling resistance, docs/fidelity.md, Fidelity II) of `loose-500kpa`: triaxial test, loose (n = 0.532 before consolidation), D 10 x H 20 mm (full size), 500 kPa",
+        toml: include_str!("../../../scenes/ext-loose-500kpa.toml"),
+    },
+    Preset {
+        name: "ext-loose-500kpa-small",
+        about: "the extended model (kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2: rolling resistance, docs/fidelity.md, Fidelity II) of `loose-500kpa-small`: triaxial test, loose (n = 0.532 before consolidation), D 6 x H 12 mm (about 800 grains), 500 kPa",
+        toml: include_str!("../../../scenes/ext-loose-500kpa-small.toml"),
+    },
+    Preset {
+        name: "ext-loose-1mpa",
+        about: "the extended model (kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2: rolling resistance, docs/fidelity.md, Fidelity II) of `loose-1mpa`: triaxial test, loose (n = 0.532 before consolidation), D 10 x H 20 mm (full size), 1 MPa",
+        toml: include_str!("../../../scenes/ext-loose-1mpa.toml"),
+    },
+    Preset {
+        name: "ext-loose-1mpa-small",
+        about: "the extended model (kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2: rolling resistance, docs/fidelity.md, Fidelity II) of `loose-1mpa-small`: triaxial test, loose (n = 0.532 before consolidation), D 6 x H 12 mm (about 800 grains), 1 MPa",
+        toml: include_str!("../../../scenes/ext-loose-1mpa-small.toml"),
+    },
 ];
 
 /// The reading of the paper the `paper-` presets are (docs/fidelity.md): each is its
 /// literal preset (the name without `paper-`) under this reading, as
 /// `hydem paper --reading` runs it.
 pub const PAPER_READING: &str = "kn-3e6+no-load";
+
+/// The reading the `ext-` presets are (docs/fidelity.md, Fidelity II): the extended
+/// model (linear contacts with rolling resistance) that the study found closest to the
+/// paper's hydrate-free numbers; each is its literal preset under this reading.
+pub const EXT_READING: &str = "kn-1.2e5+rolling-0.08+dense-cf0.3+loose-cf0.2";
 
 /// The scene `hydem run` uses without an argument.
 pub const DEFAULT: &str = "dense-1mpa-small";

@@ -66,7 +66,12 @@ fn hertz_readings_set_the_law_the_modulus_and_the_guard() {
         assert_eq!(cases.len(), 1, "{id}");
         let s = crate::compile::scene::parse(&cases[0].case.scene, "x").unwrap();
         assert_eq!(s.contact.law, law, "{id}");
-        assert!(s.materials.iter().all(|m| m.young == Some(1.2e9) && m.poisson == Some(nu)), "{id}");
+        assert!(
+            s.materials
+                .iter()
+                .all(|m| m.young == Some(1.2e9) && m.poisson == Some(nu)),
+            "{id}"
+        );
         assert_eq!(s.guards.overlap, READING_OVERLAP_GUARD, "{id}");
     }
     let e = Reading::parse("nu-0.3").unwrap_err().to_string();
