@@ -247,32 +247,117 @@ pub fn figures(c: &Calibration, dir: &Path) -> Result<Vec<PathBuf>, PaperError> 
         if xs.is_empty() {
             continue;
         }
-        let (lo, hi) = xs
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &x| (a.0.min(x), a.1.max(x)));
-        chart = chart
-            .with(Series::dashed("paper", vec![(lo, p.value), (hi, p.value)]).colored(3))
-            .with(
-                Series::dashed(
-                    "tolerance",
-                    vec![
-                        (lo, p.value + p.tolerance),
-                        (hi, p.value + p.tolerance),
-                        (f64::NAN, f64::NAN),
-                        (hi, p.value - p.tolerance),
-                        (lo, p.value - p.tolerance),
-                    ],
-                )
-                .colored(4),
-            );
         let stem = dir.join(format!("number-{:02}", j + 1));
-        chart.save(&stem).map_err(|e| PaperError::Io {
-            path: stem.display().to_string(),
-            msg: e.to_string(),
-        })?;
+        save_with_paper(chart, p, &xs, &stem)?;
         stems.push(stem);
     }
+    for (prefix, axis, what, file) in [
+        ("rolling-", "mu_r", "the rolling friction", "mu_r"),
+        ("hertz-", "E (GPa)", "the Hertz modulus", "young"),
+    ] {
+        let fam = families(c, prefix, FIGURE_VARIANT);
+        if fam.is_empty() {
+            continue;
+        }
+        let scale = if prefix == "hertz-" { 1e-9 } else { 1.0 };
+        for (j, p) in c.numbers.iter().enumerate() {
+            let mut chart = Chart::new(
+                format!("{} against {what} ({FIGURE_VARIANT})", p.what),
+                axis,
+                format!("{} {}", short(&p.what), p.unit).trim().to_string(),
+            );
+            let mut xs = Vec::new();
+            for (k, (key, pts)) in fam.iter().enumerate() {
+                let pts: Vec<(f64, f64)> = pts
+                    .iter()
+                    .filter_map(|&(x, row)| Some((x * scale, c.rows[row].cells[j].mean?)))
+                    .collect();
+                if pts.len() < 2 {
+                    continue;
+                }
+                xs.extend(pts.iter().map(|p| p.0));
+                chart = chart.with(Series::line(key.clone(), pts).colored(k % 3));
+            }
+            if xs.is_empty() {
+                continue;
+            }
+            let stem = dir.join(format!("number-{:02}-{file}", j + 1));
+            save_with_paper(chart, p, &xs, &stem)?;
+            stems.push(stem);
+        }
+    }
     Ok(stems)
+}
+
+/// The variant the figures against mu_r and E show: the eligible region of Fidelity II
+/// (docs/fidelity.md) with the report's M and the smoothed E50.
+const FIGURE_VARIANT: &str = "interior/origin/smoothed";
+
+/// Add the paper's value and its tolerance band over the span of `xs` to `chart`, and
+/// save it as `stem`.svg and .png.
+fn save_with_paper(
+    chart: crate::record::plot::Chart,
+    p: &Published,
+    xs: &[f64],
+    stem: &Path,
+) -> Result<(), PaperError> {
+    use crate::record::plot::Series;
+    let (lo, hi) = xs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &x| (a.0.min(x), a.1.max(x)));
+    let chart = chart
+        .with(Series::dashed("paper", vec![(lo, p.value), (hi, p.value)]).colored(3))
+        .with(
+            Series::dashed(
+                "tolerance",
+                vec![
+                    (lo, p.value + p.tolerance),
+                    (hi, p.value + p.tolerance),
+                    (f64::NAN, f64::NAN),
+                    (hi, p.value - p.tolerance),
+                    (lo, p.value - p.tolerance),
+                ],
+            )
+            .colored(4),
+        );
+    chart.save(stem).map_err(|e| PaperError::Io {
+        path: stem.display().to_string(),
+        msg: e.to_string(),
+    })?;
+    Ok(())
+}
+
+/// The readings of `c` (rows of `variant`) that differ only in the atom starting with
+/// `prefix` (`rolling-`, `hertz-`): per family (the reading's id without that atom),
+/// the points (the atom's value, row index), sorted by value. A reading without a
+/// rolling atom counts as mu_r = 0 of its family; families need two points and one
+/// with the atom.
+fn families(c: &Calibration, prefix: &str, variant: &str) -> Vec<(String, Vec<(f64, usize)>)> {
+    let mut fam: Vec<(String, Vec<(f64, usize)>)> = Vec::new();
+    for (k, r) in c.rows.iter().enumerate().filter(|(_, r)| r.variant == variant) {
+        let parts: Vec<&str> = r.reading.split('+').collect();
+        let value = parts.iter().find_map(|p| p.strip_prefix(prefix)?.parse::<f64>().ok());
+        let x = match value {
+            Some(x) => x,
+            None if prefix == "rolling-" => 0.0,
+            None => continue,
+        };
+        let rest: Vec<&str> = parts.iter().copied().filter(|p| !p.starts_with(prefix)).collect();
+        let key = if rest.is_empty() {
+            "literal".to_string()
+        } else {
+            rest.join("+")
+        };
+        match fam.iter_mut().find(|f| f.0 == key) {
+            Some(f) => f.1.push((x, k)),
+            None => fam.push((key, vec![(x, k)])),
+        }
+    }
+    fam.retain(|f| f.1.len() >= 2 && f.1.iter().any(|p| p.0 > 0.0));
+    for f in &mut fam {
+        f.1.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    fam
 }
 
 fn short(what: &str) -> String {
@@ -285,7 +370,9 @@ pub fn write(c: &Calibration, out: &Path) -> Result<Vec<PathBuf>, PaperError> {
     let mut text = markdown(c);
     let stems = figures(c, &out.join("figures"))?;
     if !stems.is_empty() {
-        text += "\nFigures (against the swept stiffness; the paper's value dashed, its tolerance band dotted): ";
+        text += "\nFigures (against the swept stiffness, and `-mu_r` / `-young` against the rolling friction and the \
+                 Hertz modulus of the readings that differ only there; the paper's value dashed, its tolerance band \
+                 dotted): ";
         text += &stems
             .iter()
             .map(|s| {
