@@ -18,7 +18,7 @@
 //! `mu_r sqrt(5.6)` times the normal one, below it for mu_r < 0.42.
 
 use super::hertz::{HertzHistory, HertzMindlin, HertzParams, HertzProps};
-use super::rolling::rolling_spring;
+use super::rolling::{rolling_spring, ROLLING_FRICTION};
 use super::{Body, ContactForce, ContactGeom, ContactLaw, LawConfig, Material, Setting, ShearRotation, Stiffness};
 use crate::V3;
 
@@ -66,13 +66,7 @@ impl ContactLaw for HertzRolling {
     const NAME: &'static str = "hertz_rolling";
     const MOMENTS: bool = true;
     const MATERIAL_FIELDS: &'static [&'static str] = HertzMindlin::MATERIAL_FIELDS;
-    const SETTINGS: &'static [Setting] = &[Setting {
-        name: "rolling_friction",
-        min: 0.0,
-        max: 1.0,
-        required: true,
-        what: "the rolling friction coefficient",
-    }];
+    const SETTINGS: &'static [Setting] = &[ROLLING_FRICTION];
 
     fn new(cfg: &LawConfig) -> Self {
         HertzRolling {

@@ -48,6 +48,15 @@ pub struct RollingHistory {
     pub mr: V3,
 }
 
+/// `contact.rolling_friction`, mu_r: the setting both rolling laws read.
+pub(super) const ROLLING_FRICTION: Setting = Setting {
+    name: "rolling_friction",
+    min: 0.0,
+    max: 1.0,
+    required: true,
+    what: "the rolling friction coefficient",
+};
+
 /// Advance the rolling moment `mr` on A (N m) by one step: carried with the contact
 /// plane, incremented by `-kr * omega_r * dt` (`omega_r` the part of `omega_a - omega_b`
 /// normal to the contact normal, `kr` in N m / rad) and limited to `limit` (N m, the
@@ -88,13 +97,7 @@ impl ContactLaw for LinearRolling {
     const NAME: &'static str = "linear_rolling";
     const MOMENTS: bool = true;
     const MATERIAL_FIELDS: &'static [&'static str] = Linear::MATERIAL_FIELDS;
-    const SETTINGS: &'static [Setting] = &[Setting {
-        name: "rolling_friction",
-        min: 0.0,
-        max: 1.0,
-        required: true,
-        what: "the rolling friction coefficient",
-    }];
+    const SETTINGS: &'static [Setting] = &[ROLLING_FRICTION];
 
     fn new(cfg: &LawConfig) -> Self {
         LinearRolling {
