@@ -101,6 +101,9 @@ pub(super) enum Command {
         /// Only the cases whose name contains this text.
         #[arg(long)]
         only: Option<String>,
+        /// Replace the results of an earlier invocation in OUT (refused otherwise).
+        #[arg(long)]
+        force: bool,
     },
     /// Run the elementary verification tests and print the table.
     Verify {
@@ -114,6 +117,9 @@ pub(super) enum Command {
         /// Folder for the reference codes' decks, outputs and logs.
         #[arg(short, long, default_value = "hydem-verify")]
         out: PathBuf,
+        /// Replace the results of an earlier invocation in OUT (refused otherwise).
+        #[arg(long)]
+        force: bool,
     },
     /// Fit the critical-state line (p'-q and e-log p') over finished triaxial runs.
     Csl {
@@ -123,6 +129,9 @@ pub(super) enum Command {
         /// Output directory for csl.json, csl.md and the plots.
         #[arg(short, long, default_value = "hydem-csl")]
         out: PathBuf,
+        /// Replace the results of an earlier invocation in OUT (refused otherwise).
+        #[arg(long)]
+        force: bool,
     },
     /// Reproduce the study: run its matrix of triaxial tests (hydrate-free, distributed,
     /// patchy, dissociation; finished runs are skipped, killed ones resumed), then write
@@ -216,6 +225,9 @@ pub(super) enum Command {
         /// Output directory.
         #[arg(short, long, default_value = "hydem-deck")]
         out: PathBuf,
+        /// Replace the results of an earlier invocation in OUT (refused otherwise).
+        #[arg(long)]
+        force: bool,
         /// Start from the specimen of this run directory (prepared.json, prepared.csv).
         #[arg(long, value_name = "RUN_DIR")]
         prepared: Option<PathBuf>,
@@ -242,6 +254,9 @@ pub(super) enum Command {
         /// Output CSV file.
         #[arg(short, long, default_value = "side-by-side.csv")]
         out: PathBuf,
+        /// Replace an existing output file (never one of the runs' own files).
+        #[arg(long)]
+        force: bool,
     },
     /// Run triaxial scenes in several codes from the same specimens (with replicas),
     /// judge every metric across codes against tolerances and the replicas' spread, and
@@ -347,6 +362,9 @@ pub(super) enum ReferenceAction {
         /// Output directory.
         #[arg(short, long, default_value = "hydem-reference")]
         out: PathBuf,
+        /// Replace the results of an earlier invocation in OUT (refused otherwise).
+        #[arg(long)]
+        force: bool,
         /// Start from the specimen of this run directory (prepared.json, prepared.csv).
         #[arg(long, value_name = "RUN_DIR")]
         prepared: Option<PathBuf>,

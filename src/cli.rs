@@ -4,8 +4,17 @@
 use super::*;
 
 /// A preset name or a path.
+/// A path that exists is a file, a name that is no path is a preset, and a name that is
+/// both is refused (say `./NAME` for the file).
 pub(super) fn resolve(arg: &str) -> Result<LoadedScene> {
+    let path = PathBuf::from(arg);
     if let Some(p) = presets::find(arg) {
+        if path.exists() {
+            bail!(
+                "`{arg}` is both a preset and a file here: write ./{arg} (or its full path) for the file, or run from \
+                 another directory for the preset"
+            );
+        }
         let scene = scene::parse(p.toml, p.name)?;
         return Ok(LoadedScene {
             scene,
@@ -14,7 +23,6 @@ pub(super) fn resolve(arg: &str) -> Result<LoadedScene> {
             source: None,
         });
     }
-    let path = PathBuf::from(arg);
     if !path.exists() {
         let names: Vec<_> = presets::PRESETS.iter().map(|p| p.name).collect();
         bail!(
@@ -53,11 +61,11 @@ pub(super) fn paper(
             ),
         ]
     };
-    let print_report = |rep: &paper::report::PaperReport, dir: &std::path::Path| {
+    let print_report = |rep: &paper::report::PaperReport, dir: &std::path::Path| -> Result<()> {
         use paper::report::Flag;
         let count = |f: Flag| rep.numbers.iter().filter(|n| n.flag == f).count();
         let claims = |f: Flag| rep.claims.iter().filter(|n| n.flag == f).count();
-        println!(
+        say!(
             "paper report: {} numbers within tolerance, {} outside, {} not judged; claims {} true, {} false, {} not judged; {} figures; {}",
             count(Flag::Pass),
             count(Flag::Fail),
@@ -68,13 +76,15 @@ pub(super) fn paper(
             rep.figures.len(),
             dir.join("paper-report.md").display()
         );
+        Ok(())
     };
     if let Some(PaperAction::Collect { dir, from }) = action {
+        let _lock = claim_for(&dir, Writer::Paper, false, &[])?;
         for (id, src) in paper::gather(&dir, &from)? {
-            eprintln!("hydem: {id}: gathered from {}", src.display());
+            hydem::note!("hydem: {id}: gathered from {}", src.display());
         }
         let rep = paper::publish::write(&dir, &meta(&dir))?;
-        print_report(&rep, &dir);
+        print_report(&rep, &dir)?;
         return Ok(ExitCode::SUCCESS);
     }
     let scale = paper::Scale::parse(scale)?;
@@ -102,7 +112,7 @@ pub(super) fn paper(
                 100.0 * c.saturation,
                 c.clusters.map_or(String::new(), |k| format!("  {k} clusters"))
             )
-        }));
+        }))?;
         return Ok(ExitCode::SUCCESS);
     }
     if let Some(dir) = emit_slurm {
@@ -111,7 +121,7 @@ pub(super) fn paper(
             None => std::env::current_exe()?.canonicalize()?.display().to_string(),
         };
         let files = paper::emit_slurm(scale, reading, &cases, &dir, &bin)?;
-        println!(
+        say!(
             "{} runs as a Slurm job array: {} (submit from {}; then hydem paper collect {})",
             cases.len(),
             files
@@ -136,16 +146,16 @@ pub(super) fn paper(
         let m = paper::estimate::matrix(&cases, rate, jobs)?;
         let md = paper::estimate::markdown(&m);
         std::fs::create_dir_all(out)?;
-        std::fs::write(out.join("estimate.md"), &md)?;
-        std::fs::write(out.join("estimate.json"), serde_json::to_string_pretty(&m)? + "\n")?;
-        print!("{md}");
-        println!("written: {}", out.join("estimate.md").display());
+        hydem::atomic::write(out.join("estimate.md"), &md)?;
+        hydem::atomic::write(out.join("estimate.json"), serde_json::to_string_pretty(&m)? + "\n")?;
+        say_part!("{md}");
+        say!("written: {}", out.join("estimate.md").display());
         return Ok(ExitCode::SUCCESS);
     }
     let t0 = std::time::Instant::now();
-    let log = |l: &str| eprintln!("hydem: {l}");
+    let log = |l: &str| hydem::note!("hydem: {l}");
     // One matrix run per directory at a time.
-    let _lock = hydem::study::run::outdir::DirLock::acquire(out, &command.join(" "))?;
+    let _lock = claim_for(out, Writer::Paper, false, &[])?;
     let outcomes = paper::run(scale, reading, &cases, out, jobs, &log)?;
     let failed: Vec<String> = cases
         .iter()
@@ -163,10 +173,10 @@ pub(super) fn paper(
         t0.elapsed().as_secs_f64()
     ));
     let rep = paper::publish::write(out, &m)?;
-    print_report(&rep, out);
+    print_report(&rep, out)?;
     if !failed.is_empty() {
         for f in &failed {
-            eprintln!("hydem: run failed: {f}");
+            hydem::note!("hydem: run failed: {f}");
         }
         return Ok(ExitCode::from(1));
     }
@@ -201,11 +211,11 @@ pub(super) fn calibrate(
         let seed_list: Vec<u64> = (1..=seeds).collect();
         let cases = cal::matrix(scale, &parsed, &seed_list, only)?;
         if list {
-            print_lines(cases.iter().map(|c| format!("{:<60} {}", c.case.id, c.reading)));
+            print_lines(cases.iter().map(|c| format!("{:<60} {}", c.case.id, c.reading)))?;
             return Ok(ExitCode::SUCCESS);
         }
         let todo: Vec<String> = cases.iter().map(|c| c.case.id.clone()).collect();
-        let _lock = hydem::study::run::outdir::DirLock::acquire(out, &std::env::args().collect::<Vec<_>>().join(" "))?;
+        let _lock = claim_for(out, Writer::Calibrate, false, &[])?;
         // Readings added to an earlier study of OUT join it (the table holds them all).
         let m = cal::CalManifest {
             version: cal::CALIBRATION_VERSION,
@@ -220,21 +230,21 @@ pub(super) fn calibrate(
         } else {
             jobs.min(256)
         };
-        let log = |l: &str| eprintln!("hydem calibrate: {l}");
+        let log = |l: &str| hydem::note!("hydem calibrate: {l}");
         let outcomes = cal::run(&m, &todo, out, jobs, &log)?;
         let failed = outcomes
             .iter()
             .filter(|o| matches!(o, paper::Outcome::Failed(_)))
             .count();
         if failed > 0 {
-            eprintln!("hydem calibrate: {failed} runs failed (named above); the table shows the others");
+            hydem::note!("hydem calibrate: {failed} runs failed (named above); the table shows the others");
         }
     }
     let table = cal::table(out)?;
     let files = cal::write(&table, out)?;
     let best = cal::ranked(&table);
     if let Some(b) = best.first() {
-        println!(
+        say!(
             "{} readings x {} variants; best by the criterion: {} ({}{}), {} of {} numbers within tolerance, rms {:.2}; {:.0} s; table in {}",
             table.rows.len() / cal::VARIANTS.len(),
             cal::VARIANTS.len(),

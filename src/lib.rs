@@ -31,6 +31,7 @@
 //! - [`harness`]: decks for YADE and LIGGGHTS, the comparator, elementary
 //!   verification, the conformance and stability suites, the paper's matrix.
 
+pub mod atomic;
 pub mod compile;
 pub mod harness;
 pub mod record;
@@ -39,6 +40,27 @@ pub mod study;
 /// Temporary directories for the unit and integration tests (not part of the API).
 #[doc(hidden)]
 pub mod testdir;
+
+/// `eprintln!` that never panics: when stderr is closed or full, the line is dropped (a
+/// diagnostic has nowhere else to go, and a run must not die of it).
+#[macro_export]
+macro_rules! note {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
+/// `eprint!` that never panics (see [`note!`]).
+#[macro_export]
+macro_rules! note_part {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let mut e = std::io::stderr();
+        let _ = write!(e, $($t)*);
+        let _ = e.flush();
+    }};
+}
 
 /// 3-vector of f64 used throughout.
 pub type V3 = nalgebra::Vector3<f64>;

@@ -5,8 +5,12 @@ use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
 use hydem::compile::scene::{self, presets, LoadedScene};
 use hydem::record::code::Code;
+use hydem::study::run::outdir::{claim_for, Writer};
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+#[macro_use]
+mod say;
 
 mod cli;
 use cli::*;
@@ -51,7 +55,7 @@ fn real_main() -> Result<ExitCode> {
             };
             if stop_after == Some(StopAfter::Prepare) {
                 let p = hydem::study::run::prepare_triaxial(&loaded, &opts)?;
-                println!(
+                say!(
                     "{}: prepared {} grains at porosity {:.4}; prepared.csv and prepared.json in {}",
                     p.scene,
                     p.count,
@@ -60,7 +64,7 @@ fn real_main() -> Result<ExitCode> {
                 );
             } else if stop_after == Some(StopAfter::Hydrate) {
                 let h = hydem::study::run::hydrate_triaxial(&loaded, &opts)?;
-                println!(
+                say!(
                     "{}: hydrated start point with {} particles and {} bonds ({} hydrate, dt {:.3e} s) in {}",
                     h.scene,
                     h.particles.len(),
@@ -70,24 +74,30 @@ fn real_main() -> Result<ExitCode> {
                     out.join(hydem::record::hydrated::FILE).display()
                 );
             } else if loaded.scene.triaxial.is_some() {
-                print_triaxial(&hydem::study::run::run_triaxial(&loaded, &opts)?, &out);
+                print_triaxial(&hydem::study::run::run_triaxial(&loaded, &opts)?, &out)?;
             } else {
-                print_plain(&hydem::study::run::run_scene(&loaded, &opts)?, &out);
+                print_plain(&hydem::study::run::run_scene(&loaded, &opts)?, &out)?;
             }
             Ok(ExitCode::SUCCESS)
         }
         Command::Resume { dir, threads, quiet } => {
             match hydem::study::run::resume(&dir, threads as usize, quiet)? {
-                hydem::study::run::Resumed::Plain(s) => print_plain(&s, &dir),
-                hydem::study::run::Resumed::Triaxial(t) => print_triaxial(&t, &dir),
+                hydem::study::run::Resumed::Plain(s) => print_plain(&s, &dir)?,
+                hydem::study::run::Resumed::Triaxial(t) => print_triaxial(&t, &dir)?,
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Stability { out, threads, only } => {
+        Command::Stability {
+            out,
+            threads,
+            only,
+            force,
+        } => {
+            let _lock = claim_for(&out, Writer::Stability, force, &[])?;
             let suite = hydem::harness::stability::run_suite(only.as_deref(), threads as usize, &out)
                 .map_err(anyhow::Error::msg)?;
-            print!("{}", suite.table);
-            println!(
+            say_part!("{}", suite.table);
+            say!(
                 "{} cases in {:.0} s; table in {}",
                 suite.rows.len(),
                 suite.wall_s,
@@ -95,7 +105,12 @@ fn real_main() -> Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Verify { threads, codes, out } => {
+        Command::Verify {
+            threads,
+            codes,
+            out,
+            force,
+        } => {
             let mut refs: Vec<Code> = Vec::new();
             for c in codes.iter().filter_map(|c| c.reference()) {
                 if !refs.contains(&c) {
@@ -103,15 +118,16 @@ fn real_main() -> Result<ExitCode> {
                 }
             }
             if !refs.is_empty() {
+                let _lock = claim_for(&out, Writer::Verify, force, &[])?;
                 let rows = hydem::harness::verify::cross::run_and_write(&refs, &out, threads as usize)
                     .map_err(anyhow::Error::msg)?;
-                print!("{}", hydem::harness::verify::cross::table(&rows));
+                say_part!("{}", hydem::harness::verify::cross::table(&rows));
                 let failed = rows.iter().filter(|r| !r.pass()).count();
                 if failed > 0 {
-                    eprintln!("{failed} of {} rows outside tolerance in some code", rows.len());
+                    hydem::note!("{failed} of {} rows outside tolerance in some code", rows.len());
                     return Ok(ExitCode::from(1));
                 }
-                println!(
+                say!(
                     "all {} rows within tolerance in every code; decks and logs in {}",
                     rows.len(),
                     out.display()
@@ -119,19 +135,20 @@ fn real_main() -> Result<ExitCode> {
                 return Ok(ExitCode::SUCCESS);
             }
             let rows = hydem::study::run::with_threads(threads as usize, hydem::harness::verify::run_all)?;
-            print!("{}", hydem::harness::verify::table(&rows));
+            say_part!("{}", hydem::harness::verify::table(&rows));
             let failed = rows.iter().filter(|r| !r.pass()).count();
             if failed > 0 {
-                eprintln!("{failed} of {} checks failed", rows.len());
+                hydem::note!("{failed} of {} checks failed", rows.len());
                 return Ok(ExitCode::from(1));
             }
-            println!("all {} checks within tolerance", rows.len());
+            say!("all {} checks within tolerance", rows.len());
             Ok(ExitCode::SUCCESS)
         }
-        Command::Csl { runs, out } => {
+        Command::Csl { runs, out, force } => {
+            let _lock = claim_for(&out, Writer::Csl, force, &[])?;
             let report = hydem::record::csl::csl(&runs, &out)?;
             let f = &report.fit;
-            println!(
+            say!(
                 "CSL over {} runs: M = {:.3} (phi_cs = {:.1} deg), lambda = {:.4}, Gamma = {:.3}; {} skipped; written to {}",
                 report.points.len(),
                 f.m,
@@ -189,10 +206,10 @@ fn real_main() -> Result<ExitCode> {
                     print_lines(
                         std::iter::once(head)
                             .chain(presets::PRESETS.iter().map(|p| format!("{:<24} {}", p.name, p.about))),
-                    );
+                    )?;
                 }
                 SceneAction::Show { name } => match presets::find(&name) {
-                    Some(p) => print!("{}", p.toml),
+                    Some(p) => say_part!("{}", p.toml),
                     None => bail!("no preset `{name}` (see `hydem scene list`)"),
                 },
             }
@@ -204,8 +221,10 @@ fn real_main() -> Result<ExitCode> {
             out,
             prepared,
             threads,
+            force,
         } => {
             let loaded = resolve(&scene)?;
+            let _lock = claim_for(&out, Writer::Deck, force, &prepared_input(prepared.as_deref()))?;
             let (deck, p, _) = hydem::harness::deck::reference::write_deck(
                 code,
                 &loaded,
@@ -218,7 +237,7 @@ fn real_main() -> Result<ExitCode> {
             } else {
                 format!("{} grains, porosity {:.4}", p.count, p.porosity)
             };
-            println!(
+            say!(
                 "{} deck of {} ({specimen}) written to {}: {}",
                 deck.code,
                 p.scene,
@@ -236,12 +255,14 @@ fn real_main() -> Result<ExitCode> {
                     prepared,
                     threads,
                     timeout,
+                    force,
                 },
         } => {
             if !(timeout.is_finite() && timeout > 0.0) {
                 bail!("--timeout = {timeout}: must be a number of seconds > 0");
             }
             let loaded = resolve(&scene)?;
+            let _lock = claim_for(&out, Writer::Reference, force, &prepared_input(prepared.as_deref()))?;
             let s = hydem::harness::deck::reference::run(
                 code,
                 &loaded,
@@ -251,7 +272,7 @@ fn real_main() -> Result<ExitCode> {
                 timeout,
             )?;
             let m = s.metrics.as_ref();
-            println!(
+            say!(
                 "{}: {} ({} grains), porosity {:.4} consolidated; peak q {:.3} MPa at eps_a {:.3}; {} steps in {:.1} s wall; output in {}",
                 s.code,
                 s.scene,
@@ -265,7 +286,7 @@ fn real_main() -> Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::SideBySide { runs, step, out } => {
+        Command::SideBySide { runs, step, out, force } => {
             if !(step.is_finite() && step > 0.0 && step <= 1.0) {
                 bail!("--step = {step}: must be in (0, 1]");
             }
@@ -280,8 +301,17 @@ fn real_main() -> Result<ExitCode> {
                     }
                 })
                 .collect();
+            let inputs: Vec<(PathBuf, String)> = runs
+                .iter()
+                .flat_map(|(l, d)| {
+                    hydem::study::run::outdir::OUTPUTS
+                        .iter()
+                        .map(move |f| (d.join(f), format!("a file of the run {l}")))
+                })
+                .collect();
+            hydem::study::run::outdir::claim_file(&out, force, &inputs)?;
             let n = hydem::harness::deck::convert::side_by_side(&runs, step, &out)?;
-            println!("{n} rows of {} runs written to {}", runs.len(), out.display());
+            say!("{n} rows of {} runs written to {}", runs.len(), out.display());
             Ok(ExitCode::SUCCESS)
         }
         Command::Compare {
@@ -301,7 +331,7 @@ fn real_main() -> Result<ExitCode> {
         } => {
             use hydem::harness::compare;
             if print_tolerances {
-                print!("{}", compare::tolerances::DEFAULT_TEXT);
+                say_part!("{}", compare::tolerances::DEFAULT_TEXT);
                 return Ok(ExitCode::SUCCESS);
             }
             if scenes.is_empty() && runs.is_empty() {
@@ -350,9 +380,8 @@ fn real_main() -> Result<ExitCode> {
                     ),
                 }
             }
-            let log = |m: &str| eprintln!("hydem compare: {m}");
-            let _lock =
-                hydem::study::run::outdir::DirLock::acquire(&out, &std::env::args().collect::<Vec<_>>().join(" "))?;
+            let log = |m: &str| hydem::note!("hydem compare: {m}");
+            let _lock = claim_for(&out, Writer::Compare, false, &[])?;
             let plan = compare::Plan {
                 scenes: loaded,
                 solvers,
@@ -396,12 +425,12 @@ fn real_main() -> Result<ExitCode> {
             };
             let files = compare::report::write(&cmp, &meta, &out)?;
             for f in compare::report::failures(&cmp) {
-                eprintln!("hydem compare: FAIL {f}");
+                hydem::note!("hydem compare: FAIL {f}");
             }
             for p in &cmp.problems {
-                eprintln!("hydem compare: could not run or compute {}: {}", p.what, p.why);
+                hydem::note!("hydem compare: could not run or compute {}: {}", p.what, p.why);
             }
-            println!(
+            say!(
                 "{} checks, {} failed, {} underpowered, {} problems; report: {}",
                 cmp.checks.len(),
                 cmp.checks.iter().filter(|c| !c.pass()).count(),
@@ -435,9 +464,8 @@ fn real_main() -> Result<ExitCode> {
             if loaded.scene.triaxial.is_none() {
                 bail!("{scene}: not a triaxial scene (no [triaxial] section)");
             }
-            let log = |m: &str| eprintln!("hydem sweep: {m}");
-            let _lock =
-                hydem::study::run::outdir::DirLock::acquire(&out, &std::env::args().collect::<Vec<_>>().join(" "))?;
+            let log = |m: &str| hydem::note!("hydem sweep: {m}");
+            let _lock = claim_for(&out, Writer::Sweep, false, &[])?;
             let settings = compare::sweep::default_settings();
             let smooth = compare::Tolerances::default().smooth_window;
             let how = compare::sweep::How {
@@ -447,39 +475,56 @@ fn real_main() -> Result<ExitCode> {
             };
             let sw = compare::sweep::run(&loaded, &settings, &solvers, &out, &how, &log);
             compare::sweep::write(&sw, &out)?;
-            print!("{}", compare::sweep::markdown(&sw));
+            say_part!("{}", compare::sweep::markdown(&sw));
             Ok(ExitCode::from(if sw.problems.is_empty() { 0 } else { 2 }))
         }
         Command::Check { scene, threads } => {
             let loaded = resolve(&scene)?;
             let c = hydem::study::run::check(&loaded, threads as usize)?;
             if c.walls > 0 || c.refusal.is_none() {
-                println!(
+                say!(
                     "ok: {} particles, {} walls, law {}, dt {:.3e} s (critical {:.3e} s)",
-                    c.particles, c.walls, c.law, c.dt[0], c.dt[1]
+                    c.particles,
+                    c.walls,
+                    c.law,
+                    c.dt[0],
+                    c.dt[1]
                 );
             }
-            println!("estimate: {}", c.estimate.line());
+            say!("estimate: {}", c.estimate.line());
             for w in &c.warnings {
-                println!("warning: {w}");
+                say!("warning: {w}");
             }
             if let Some(why) = &c.refusal {
-                println!("a run would be refused: it {why}; `hydem run --force` runs it anyway");
+                say!("a run would be refused: it {why}; `hydem run --force` runs it anyway");
             }
             Ok(ExitCode::SUCCESS)
         }
     }
 }
 
-/// Print `lines` to stdout, stopping quietly when the reader has gone (`| head`).
-fn print_lines(lines: impl Iterator<Item = String>) {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
+/// The `--prepared` run directory as an input that is never an output.
+fn prepared_input(prepared: Option<&std::path::Path>) -> Vec<(PathBuf, String)> {
+    prepared
+        .map(|d| {
+            ["prepared.csv", "prepared.json", hydem::record::hydrated::FILE]
+                .iter()
+                .map(|f| (d.join(f), "the prepared specimen (--prepared)".to_string()))
+                .chain(std::iter::once((
+                    d.to_path_buf(),
+                    "the --prepared run directory".to_string(),
+                )))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// Print `lines` to stdout (a reader that has gone ends it quietly, [`say`]).
+fn print_lines(lines: impl Iterator<Item = String>) -> Result<()> {
     for l in lines {
-        if writeln!(out, "{l}").is_err() {
-            return;
-        }
+        say!("{l}");
     }
+    Ok(())
 }
 
 fn main() -> ExitCode {
@@ -488,16 +533,16 @@ fn main() -> ExitCode {
         Err(e) => {
             // One line, no backtrace.
             let msg = format!("{e:#}").replace('\n', " ");
-            eprintln!("hydem: error: {msg}");
+            hydem::note!("hydem: error: {msg}");
             ExitCode::from(2)
         }
     }
 }
 
 /// The one-line result of a triaxial run.
-fn print_triaxial(t: &hydem::study::run::TriaxialSummary, out: &std::path::Path) {
+fn print_triaxial(t: &hydem::study::run::TriaxialSummary, out: &std::path::Path) -> Result<()> {
     let m = t.metrics.as_ref();
-    println!(
+    say!(
         "{}: {} grains, porosity {:.4} prepared, {:.4} consolidated; shear at I = {:.1e}; peak q {:.3} MPa at eps_a {:.3}, E50 {:.1} MPa; {} steps in {:.1} s wall; output in {}",
         t.run.scene,
         t.run.particles,
@@ -511,11 +556,12 @@ fn print_triaxial(t: &hydem::study::run::TriaxialSummary, out: &std::path::Path)
         t.run.wall_time_s,
         out.display()
     );
+    Ok(())
 }
 
 /// The one-line result of a plain run.
-fn print_plain(s: &hydem::study::run::Summary, out: &std::path::Path) {
-    println!(
+fn print_plain(s: &hydem::study::run::Summary, out: &std::path::Path) -> Result<()> {
+    say!(
         "{}: {} particles, {} steps of {:.3e} s (critical {:.3e} s) in {:.2} s wall, {:.3e} particle-steps/s on {} threads; output in {}",
         s.scene,
         s.particles,
@@ -527,4 +573,5 @@ fn print_plain(s: &hydem::study::run::Summary, out: &std::path::Path) {
         s.threads,
         out.display()
     );
+    Ok(())
 }

@@ -67,12 +67,26 @@ pub fn step_rule(scene: &Scene) -> StepRule {
 /// Compile a scene into an engine monomorphised for its contact law.
 pub fn build_engine(scene: &Scene, base_dir: &Path) -> Result<Box<dyn Engine>, EngineError> {
     let world = world_of(scene, base_dir)?;
-    Ok(registry::build_engine(
-        scene.contact.law,
-        &law_config(scene),
-        world,
-        step_rule(scene),
-    )?)
+    let e = registry::build_engine(scene.contact.law, &law_config(scene), world, step_rule(scene))?;
+    // A plain run lasts `simulation.duration`: a step longer than that is no run.
+    let (dt, duration) = (e.world().dt, scene.simulation.duration);
+    if scene.triaxial.is_none() && dt > duration {
+        let cause = if scene.simulation.dt.is_some() {
+            "simulation.dt".to_string()
+        } else {
+            format!(
+                "simulation.dt_factor = {} of the critical step of the contact stiffness (kn, or the Hertz modulus)",
+                scene.simulation.dt_factor
+            )
+        };
+        return Err(crate::compile::scene::invalid(
+            "simulation.duration",
+            duration,
+            format!("at least one time step: {dt:.3e} s here, set by {cause}"),
+        )
+        .into());
+    }
+    Ok(e)
 }
 
 /// An engine of the scene's law holding a saved state (`Engine::save_state`).

@@ -16,12 +16,16 @@ pub fn draw_diameter(cfg: &GenerateCfg, rng: &mut Rng) -> f64 {
         SizeDistribution::Gaussian => {
             let mean = 0.5 * (lo + hi);
             let std = cfg.diameter_std.unwrap_or((hi - lo) / 4.0);
-            loop {
+            // Bounded: the scene's check keeps the spread within ten times the range,
+            // where one draw in 25 falls inside, so 10,000 draws all outside do not
+            // happen (the clamp below is never reached by a checked scene).
+            for _ in 0..10_000 {
                 let d = mean + std * rng.normal();
                 if d >= lo && d <= hi {
                     return d;
                 }
             }
+            mean
         }
     }
 }

@@ -121,7 +121,7 @@ impl<'a> LineCounter<'a> {
 /// Write a packing file (17 significant digits).
 pub fn write(path: &Path, rows: &[PackingRow]) -> std::io::Result<()> {
     let with_mat = rows.iter().any(|r| r.material.is_some());
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut f = crate::atomic::AtomicFile::create(path)?;
     writeln!(f, "x,y,z,r{}", if with_mat { ",material" } else { "" })?;
     for r in rows {
         write!(f, "{:.16e},{:.16e},{:.16e},{:.16e}", r.pos.x, r.pos.y, r.pos.z, r.r)?;
@@ -130,7 +130,7 @@ pub fn write(path: &Path, rows: &[PackingRow]) -> std::io::Result<()> {
         }
         writeln!(f)?;
     }
-    f.flush()
+    f.commit()
 }
 
 /// The particles as packing rows, in id order (the order they were created in), so the

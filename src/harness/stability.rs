@@ -606,8 +606,8 @@ pub fn run_suite(only: Option<&str>, threads: usize, out: &std::path::Path) -> R
         env!("CARGO_PKG_VERSION"),
         rows.len(),
     );
-    std::fs::write(out.join("stability.md"), md).map_err(io)?;
+    crate::atomic::write(out.join("stability.md"), md).map_err(io)?;
     let json = serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())? + "\n";
-    std::fs::write(out.join("stability.json"), json).map_err(io)?;
+    crate::atomic::write(out.join("stability.json"), json).map_err(io)?;
     Ok(Suite { rows, table, wall_s })
 }

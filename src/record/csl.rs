@@ -209,7 +209,7 @@ pub fn csl(run_dirs: &[PathBuf], out: &Path) -> Result<CslReport, CslError> {
     };
     let write = |name: &str, text: String| -> Result<PathBuf, CslError> {
         let path = out.join(name);
-        std::fs::write(&path, text).map_err(|err| CslError::Write {
+        crate::atomic::write(&path, text).map_err(|err| CslError::Write {
             path: path.display().to_string(),
             err,
         })?;

@@ -164,7 +164,7 @@ impl HydratedStart {
     /// Write it into `dir` as [`FILE`].
     pub fn write(&self, dir: &Path) -> std::io::Result<()> {
         let text = serde_json::to_string(self).map_err(std::io::Error::other)?;
-        std::fs::write(dir.join(FILE), text + "\n")
+        crate::atomic::write(dir.join(FILE), text + "\n")
     }
 
     /// Whether `dir` holds a start point.

@@ -5,8 +5,9 @@
 //! fraction of the steps between two rows):
 //! - a non-finite position, velocity, angular velocity, force or radius, or a
 //!   non-finite wall;
+//! - a non-finite kinetic energy (translation and rotation);
 //! - runaway kinetic energy: a particle moving more than `guards.motion` of its radius
-//!   in one step (|v| dt / r, r at least the radius of its inertia; a stable
+//!   in one step ((|v| + |w| r) dt / r, r at least the radius of its inertia; a stable
 //!   quasi-static run moves far below 1e-3);
 //! - an overlap beyond `guards.overlap` of the smaller radius (linear contacts at
 //!   their design stiffness overlap by well under 1%);
@@ -96,6 +97,15 @@ pub fn check(e: &dyn Engine, cfg: &GuardCfg) -> Result<f64, Trip> {
                 ));
             }
         }
+        let kinetic = 0.5 * p.mass[i] * p.vel[i].norm_squared() + 0.5 * p.inertia[i] * p.omega[i].norm_squared();
+        if !kinetic.is_finite() {
+            return Err(trip(
+                Some(i),
+                "kinetic energy, translation and rotation (J)".into(),
+                kinetic,
+                "must be finite (a velocity or spin too large for a number)".into(),
+            ));
+        }
         if !(p.radius[i].is_finite() && p.radius[i] >= 0.0) {
             return Err(trip(
                 Some(i),
@@ -137,7 +147,8 @@ pub fn check(e: &dyn Engine, cfg: &GuardCfg) -> Result<f64, Trip> {
         };
         let size = p.radius[i].max(dynamic);
         if size > 0.0 {
-            let m = p.vel[i].norm() * dt / size;
+            // The fastest point of the particle: its centre, or its surface spinning.
+            let m = (p.vel[i].norm() + p.omega[i].norm() * p.radius[i]) * dt / size;
             if m > worst.0 {
                 worst = (m, i);
             }

@@ -1,6 +1,7 @@
 //! Validation: every field against its allowed range, named in the message.
 
 use super::*;
+use crate::V3;
 
 pub(super) fn finite3(field: &str, v: &[f64; 3]) -> Result<(), SceneError> {
     for (k, x) in v.iter().enumerate() {
@@ -46,6 +47,31 @@ pub(super) fn range(
         format!("in {l}{}, {}{h}{unit}", bound(lo), bound(hi)),
     ))
 }
+
+/// The spread of a truncated Gaussian, bounded so that its sampling ends: diameters are
+/// drawn until one falls in [min, max], and a spread of more than
+/// [`MAX_STD_PER_RANGE`] times the range would make that a long search (at that bound
+/// one draw in 25 falls inside; wider is a uniform distribution in all but name).
+fn diameter_std(section: &str, std: Option<f64>, lo: f64, hi: f64) -> Result<(), SceneError> {
+    let Some(sd) = std else { return Ok(()) };
+    let field = format!("{section}.diameter_std");
+    range(&field, sd, 0.0, 1.0, true, false, "m")?;
+    let most = MAX_STD_PER_RANGE * (hi - lo);
+    if sd > most {
+        return Err(invalid(
+            field,
+            sd,
+            format!(
+                "at most {MAX_STD_PER_RANGE} x (diameter_max - diameter_min) = {most:.3e} m (a wider spread is \
+                 distribution = \"uniform\")"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The widest Gaussian spread, in units of the diameter range.
+pub const MAX_STD_PER_RANGE: f64 = 10.0;
 
 /// Check every field of a scene that does not depend on the particles' data.
 pub fn validate(s: &Scene) -> Result<(), SceneError> {
@@ -134,6 +160,28 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
         finite3(&format!("particles[{i}].velocity"), &p.velocity)?;
         finite3(&format!("particles[{i}].angular_velocity"), &p.angular_velocity)?;
         range(&format!("particles[{i}].radius"), p.radius, 0.0, 1.0, true, false, "m")?;
+        // Speeds of a granular test, with room: 1 km/s (as generate.speed), and a spin
+        // whose surface speed is at most that.
+        let speed = V3::from(p.velocity).norm();
+        range(
+            &format!("particles[{i}].velocity (its magnitude)"),
+            speed,
+            0.0,
+            1e3,
+            false,
+            false,
+            "m/s",
+        )?;
+        let spin = V3::from(p.angular_velocity).norm();
+        range(
+            &format!("particles[{i}].angular_velocity (its magnitude)"),
+            spin,
+            0.0,
+            1e3 / p.radius,
+            false,
+            false,
+            "rad/s (1 km/s at the surface)",
+        )?;
         if !has_material(&p.material) {
             return Err(invalid(
                 format!("particles[{i}].material"),
@@ -168,9 +216,7 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
             false,
             "m",
         )?;
-        if let Some(sd) = g.diameter_std {
-            range("generate.diameter_std", sd, 0.0, 1.0, true, false, "m")?;
-        }
+        diameter_std("generate", g.diameter_std, g.diameter_min, g.diameter_max)?;
         range("generate.speed", g.speed, 0.0, 1e3, false, false, "m/s")?;
         if g.max_attempts == 0 {
             return Err(invalid("generate.max_attempts", 0, "at least 1"));
@@ -257,6 +303,7 @@ pub fn validate(s: &Scene) -> Result<(), SceneError> {
             false,
             "m",
         )?;
+        diameter_std("triaxial", t.diameter_std, t.diameter_min, t.diameter_max)?;
         range("triaxial.initial_scale", t.initial_scale, 0.0, 1.0, true, false, "")?;
         range(
             "triaxial.growth_friction",

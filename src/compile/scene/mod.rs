@@ -326,13 +326,16 @@ pub enum RegionCfg {
     /// Axis-aligned box.
     Box {
         /// Lower corner, m.
+        #[serde(deserialize_with = "exactly3")]
         lo: [f64; 3],
         /// Upper corner, m.
+        #[serde(deserialize_with = "exactly3")]
         hi: [f64; 3],
     },
     /// Cylinder along z.
     Cylinder {
         /// Axis point (x, y used), m.
+        #[serde(deserialize_with = "exactly3")]
         center: [f64; 3],
         /// Radius, m.
         radius: f64,
@@ -364,6 +367,7 @@ pub struct SimulationCfg {
     pub output_interval: u64,
     /// Gravity, m/s^2.
     #[serde(default)]
+    #[serde(deserialize_with = "exactly3")]
     pub gravity: [f64; 3],
     /// Verlet skin, m. Default: 0.025 of the mean particle radius.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -412,6 +416,7 @@ fn default_density() -> f64 {
 #[serde(deny_unknown_fields)]
 pub struct ParticleCfg {
     /// Centre, m.
+    #[serde(deserialize_with = "exactly3")]
     pub position: [f64; 3],
     /// Radius, m.
     pub radius: f64,
@@ -419,9 +424,11 @@ pub struct ParticleCfg {
     pub material: String,
     /// Velocity, m/s.
     #[serde(default)]
+    #[serde(deserialize_with = "exactly3")]
     pub velocity: [f64; 3],
     /// Angular velocity, rad/s.
     #[serde(default)]
+    #[serde(deserialize_with = "exactly3")]
     pub angular_velocity: [f64; 3],
     /// Fixed: moves at its given velocity whatever the forces.
     #[serde(default)]
@@ -456,11 +463,14 @@ pub struct PlaneCfg {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     /// A point on the plane, m.
+    #[serde(deserialize_with = "exactly3")]
     pub point: [f64; 3],
     /// Normal pointing towards the particles (normalised on load).
+    #[serde(deserialize_with = "exactly3")]
     pub normal: [f64; 3],
     /// Velocity, m/s.
     #[serde(default)]
+    #[serde(deserialize_with = "exactly3")]
     pub velocity: [f64; 3],
     /// Material name.
     pub material: String,
@@ -474,9 +484,11 @@ pub struct CylinderCfg {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     /// A point on the axis, m.
+    #[serde(deserialize_with = "exactly3")]
     pub center: [f64; 3],
     /// Axis direction (normalised on load).
     #[serde(default = "z_axis")]
+    #[serde(deserialize_with = "exactly3")]
     pub axis: [f64; 3],
     /// Radius, m.
     pub radius: f64,
@@ -485,6 +497,18 @@ pub struct CylinderCfg {
     pub radial_velocity: f64,
     /// Material name.
     pub material: String,
+}
+
+/// A vector of exactly three numbers: a TOML array of another length is an error (serde
+/// alone would cut `[0, 0, 0, -9.81]` to its first three).
+fn exactly3<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v: Vec<f64> = serde::Deserialize::deserialize(d)?;
+    <[f64; 3]>::try_from(v.as_slice()).map_err(|_| {
+        serde::de::Error::custom(format!(
+            "a vector is exactly three numbers [x, y, z]; this one has {}",
+            v.len()
+        ))
+    })
 }
 
 fn z_axis() -> [f64; 3] {

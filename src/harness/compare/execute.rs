@@ -120,7 +120,7 @@ pub fn write_replica(prepared_dir: &Path, dir: &Path, k: usize, delta: f64) -> R
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     crate::compile::packing::write(&dir.join("prepared.csv"), &rows).map_err(|e| format!("{}: {e}", dir.display()))?;
     let json = serde_json::to_string_pretty(&p).expect("plain data serialises");
-    std::fs::write(dir.join("prepared.json"), json + "\n").map_err(|e| format!("{}: {e}", dir.display()))
+    crate::atomic::write(dir.join("prepared.json"), json + "\n").map_err(|e| format!("{}: {e}", dir.display()))
 }
 
 /// Write replica `k` of a hydrated start point (`hydrated.json` of `start_dir`) into
@@ -178,8 +178,9 @@ fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Code, k: usize) -> Result<
     let hash = crate::study::run::scene_hash(loaded);
     let dir = run_dir(&plan.out, &name, solver, k);
     let label = |dir: &Path| -> Result<(), String> {
-        std::fs::write(dir.join("replica"), format!("{k}\n")).map_err(|e| e.to_string())?;
-        std::fs::write(dir.join("specimen"), format!("{}\n", specimen_id(plan, loaded, k))).map_err(|e| e.to_string())
+        crate::atomic::write(dir.join("replica"), format!("{k}\n")).map_err(|e| e.to_string())?;
+        crate::atomic::write(dir.join("specimen"), format!("{}\n", specimen_id(plan, loaded, k)))
+            .map_err(|e| e.to_string())
     };
     if finished(&dir, &hash) {
         // A run of an earlier compare: its labels follow this plan (replica 0 is the
@@ -187,7 +188,8 @@ fn run_one(plan: &Plan, loaded: &LoadedScene, solver: Code, k: usize) -> Result<
         label(&dir)?;
         return Ok(dir);
     }
-    let _ = std::fs::remove_dir_all(&dir);
+    // Only what a run wrote goes; a file of the user's stays.
+    crate::study::run::outdir::clear_outputs(&dir).map_err(|e| e.to_string())?;
     match solver.reference() {
         None => {
             let specimen = plan.out.join("runs").join(&name).join(format!("specimen-r{k}"));

@@ -482,13 +482,24 @@ pub fn judge_runs(
             }
         }
     }
-    if checks.is_empty() && !skipped.is_empty() {
-        // Every reference code refused what it was given: nothing was compared.
+    if checks.is_empty() {
+        // A comparison with nothing to compare is a failure, never "all checks hold".
+        let why = if !skipped.is_empty() {
+            "no pair of codes is left to judge: every scene a reference code was asked for is one it cannot \
+             express (listed as not run)"
+                .to_string()
+        } else {
+            format!(
+                "nothing to compare: {} runs of {} code(s) ({}) loaded; a check needs runs of the same scene in at \
+                 least two codes",
+                runs.len(),
+                solvers.len(),
+                solvers.iter().map(|s| s.name()).collect::<Vec<_>>().join(", ")
+            )
+        };
         problems.push(Problem {
             what: "comparison".into(),
-            why: "no pair of codes is left to judge: every scene a reference code was asked for is one it cannot \
-                  express (listed as not run)"
-                .into(),
+            why,
         });
     }
     let hydrate_stages = figures::load_hydrate_stages(&runs);

@@ -291,7 +291,7 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
     for f in &figs {
         match f.chart.save(&dir.join(&f.stem)) {
             Ok(p) => written.extend(p),
-            Err(e) => eprintln!("hydem: warning: plot {} not written: {e}", f.stem),
+            Err(e) => crate::note!("hydem: warning: plot {} not written: {e}", f.stem),
         }
     }
     // JSON.
@@ -303,7 +303,7 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
         "rule": rule(c),
         "comparison": c,
     });
-    std::fs::write(
+    crate::atomic::write(
         &json_path,
         serde_json::to_string_pretty(&json).unwrap_or_default() + "\n",
     )
@@ -400,7 +400,7 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
         let _ = writeln!(md, "- {l}");
     }
     let md_path = dir.join("report.md");
-    std::fs::write(&md_path, md).map_err(|e| werr(&md_path, e.to_string()))?;
+    crate::atomic::write(&md_path, md).map_err(|e| werr(&md_path, e.to_string()))?;
     written.push(md_path);
 
     // HTML, self-contained.
@@ -485,7 +485,7 @@ pub fn write(c: &Comparison, meta: &Meta, dir: &Path) -> Result<Vec<PathBuf>, Co
     }
     h.push_str("</ul>\n</body></html>\n");
     let html_path = dir.join("report.html");
-    std::fs::write(&html_path, h).map_err(|e| werr(&html_path, e.to_string()))?;
+    crate::atomic::write(&html_path, h).map_err(|e| werr(&html_path, e.to_string()))?;
     written.push(html_path);
     Ok(written)
 }

@@ -186,7 +186,8 @@ pub fn run(
         if finished(&d, &crate::study::run::scene_hash(&v)) {
             return Ok(d);
         }
-        let _ = std::fs::remove_dir_all(&d);
+        // Only what a run wrote goes; a file of the user's stays.
+        crate::study::run::outdir::clear_outputs(&d).map_err(|e| e.to_string())?;
         let t0 = std::time::Instant::now();
         let r = match solver.reference() {
             None => {
@@ -435,15 +436,15 @@ pub fn write(s: &Sweep, out: &Path) -> Result<Vec<PathBuf>, super::CompareError>
     std::fs::create_dir_all(out).map_err(|e| werr(out, e.to_string()))?;
     let mut files = Vec::new();
     let md = out.join("sweep.md");
-    std::fs::write(&md, format!("# hydem sweep\n\n{}", markdown(s))).map_err(|e| werr(&md, e.to_string()))?;
+    crate::atomic::write(&md, format!("# hydem sweep\n\n{}", markdown(s))).map_err(|e| werr(&md, e.to_string()))?;
     files.push(md);
     let json = out.join("sweep.json");
-    std::fs::write(&json, serde_json::to_string_pretty(s).unwrap_or_default() + "\n")
+    crate::atomic::write(&json, serde_json::to_string_pretty(s).unwrap_or_default() + "\n")
         .map_err(|e| werr(&json, e.to_string()))?;
     files.push(json);
     match chart(s).save(&out.join("sweep-error-time")) {
         Ok(p) => files.extend(p),
-        Err(e) => eprintln!("hydem: warning: sweep plot not written: {e}"),
+        Err(e) => crate::note!("hydem: warning: sweep plot not written: {e}"),
     }
     Ok(files)
 }

@@ -116,7 +116,13 @@ fn a_comparison_left_with_nothing_to_judge_is_a_problem() {
     let cmp = judge_runs(runs.clone(), Tolerances::default(), Vec::new(), skipped);
     assert!(cmp.checks.is_empty());
     assert_eq!(cmp.exit_code(), 2, "{:?}", cmp.problems);
-    // Rust alone, nothing skipped: nothing to judge and nothing wrong.
+    // Rust alone, nothing skipped: nothing to judge is a failure too (issue 38), never
+    // the exit code of "all checks hold".
     let cmp = judge_runs(runs, Tolerances::default(), Vec::new(), Vec::new());
-    assert_eq!(cmp.exit_code(), 0);
+    assert_eq!(cmp.exit_code(), 2);
+    assert!(
+        cmp.problems.iter().any(|p| p.why.contains("nothing to compare")),
+        "{:?}",
+        cmp.problems
+    );
 }

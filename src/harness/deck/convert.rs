@@ -56,6 +56,20 @@ pub enum ConvertError {
         /// Cause.
         msg: String,
     },
+    /// The table asked for is too large.
+    #[error("--step = {step}: {rows} rows over eps_a 0 to {end:.4} is more than the {max} allowed; use --step {smallest:.1e} or more")]
+    TooManyRows {
+        /// The strain step asked.
+        step: f64,
+        /// Rows it would write.
+        rows: f64,
+        /// The common end strain.
+        end: f64,
+        /// The most rows written.
+        max: usize,
+        /// The smallest step allowed here.
+        smallest: f64,
+    },
     /// Writing the converted files failed.
     #[error("cannot write {path}: {msg}")]
     Write {
@@ -322,7 +336,7 @@ pub fn triaxial(
     };
     let path = dir.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).expect("plain data serialises");
-    std::fs::write(&path, json + "\n").map_err(|e| ConvertError::Write {
+    crate::atomic::write(&path, json + "\n").map_err(|e| ConvertError::Write {
         path: path.display().to_string(),
         msg: e.to_string(),
     })?;
@@ -370,11 +384,13 @@ pub fn side_by_side(runs: &[(String, std::path::PathBuf)], step: f64, out: &Path
                 continue;
             }
             let r = [get(cols[1]), get(cols[2]), get(cols[3]), get(cols[4]), get(cols[5])];
-            if r[0].is_nan() {
+            // A table of numbers only: a value that is not one is named, never copied.
+            let names = ["eps_a", "q", "eps_v", "void_ratio", "sigma_r"];
+            if let Some(c) = r.iter().position(|v| !v.is_finite()) {
                 return Err(ConvertError::Parse {
                     path: p.clone(),
                     line: k + 2,
-                    msg: "eps_a is not a number".into(),
+                    msg: format!("{} is not a finite number", names[c]),
                 });
             }
             if rows.last().is_none_or(|last| r[0] > last[0]) {
@@ -404,8 +420,23 @@ pub fn side_by_side(runs: &[(String, std::path::PathBuf)], step: f64, out: &Path
         path: out.display().to_string(),
         msg: e.to_string(),
     };
-    let mut w = SeriesWriter::create(out, &header).map_err(werr)?;
-    let n = (end / step).floor() as usize;
+    let rows = (end / step).floor() + 1.0;
+    if rows.is_nan() || rows > SIDE_BY_SIDE_MAX_ROWS as f64 {
+        return Err(ConvertError::TooManyRows {
+            step,
+            rows,
+            end,
+            max: SIDE_BY_SIDE_MAX_ROWS,
+            smallest: end / (SIDE_BY_SIDE_MAX_ROWS - 1) as f64,
+        });
+    }
+    let n = rows as usize - 1;
+    let tmp = out.with_file_name(format!(
+        ".{}.tmp-{}",
+        out.file_name().map_or("side-by-side".into(), |f| f.to_string_lossy()),
+        std::process::id()
+    ));
+    let mut w = SeriesWriter::create(&tmp, &header).map_err(werr)?;
     for i in 0..=n {
         let x = i as f64 * step;
         let mut row = vec![x];
@@ -421,7 +452,15 @@ pub fn side_by_side(runs: &[(String, std::path::PathBuf)], step: f64, out: &Path
                 row.push(a[c] + f * (b[c] - a[c]));
             }
         }
-        w.row(&row).map_err(werr)?;
+        if let Err(e) = w.row(&row) {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(werr(e));
+        }
     }
+    drop(w);
+    std::fs::rename(&tmp, out).map_err(werr)?;
     Ok(n + 1)
 }
+
+/// The most rows `side_by_side` writes (a million rows of a few runs is some 100 MB).
+pub const SIDE_BY_SIDE_MAX_ROWS: usize = 1_000_000;

@@ -89,7 +89,7 @@ impl Deck {
         std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
         for (name, text) in &self.files {
             let p = dir.join(name);
-            std::fs::write(&p, text).map_err(|e| io(&p, e))?;
+            crate::atomic::write(&p, text).map_err(|e| io(&p, e))?;
         }
         Ok(())
     }
@@ -171,6 +171,20 @@ fn check_common(code: Code, scene: &Scene) -> Result<(), DeckError> {
         return Err(unsupported(
             code,
             "contact.stiffness_rule = \"contact\": ViscElMat always applies the series (ball) rule",
+        ));
+    }
+    if code == Code::Yade && !d.no_tension {
+        return Err(unsupported(
+            code,
+            "damping.no_tension = false (tensile viscous normal forces): YADE's ViscElPhys law always clips the \
+             normal force at zero",
+        ));
+    }
+    if code == Code::Yade && scene.contact.shear_rotation == crate::solver::contact::ShearRotation::Project {
+        return Err(unsupported(
+            code,
+            "contact.shear_rotation = \"project\": YADE's ScGeom always rotates the tangential spring with the \
+             contact plane (\"rotate\")",
         ));
     }
     if scene.simulation.gravity.iter().any(|g| *g != 0.0) {

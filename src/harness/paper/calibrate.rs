@@ -530,11 +530,11 @@ pub fn run(
     std::fs::create_dir_all(&scenes).map_err(super::io_err(&scenes))?;
     for c in &m.cases {
         let p = scenes.join(format!("{}.toml", c.case.id));
-        std::fs::write(&p, &c.case.scene).map_err(super::io_err(&p))?;
+        crate::atomic::write(&p, &c.case.scene).map_err(super::io_err(&p))?;
     }
     let path = out.join("calibrate.json");
     let text = serde_json::to_string_pretty(m).unwrap_or_default() + "\n";
-    std::fs::write(&path, text).map_err(super::io_err(&path))?;
+    crate::atomic::write(&path, text).map_err(super::io_err(&path))?;
     let runs = out.join("runs");
     std::fs::create_dir_all(&runs).map_err(super::io_err(&runs))?;
     let cases: Vec<&CalCase> = m.cases.iter().filter(|c| todo.contains(&c.case.id)).collect();

@@ -593,7 +593,7 @@ fn fig9(r: &Runs, dir: &Path) -> Result<Vec<Figure>, String> {
     for (stem, title, from, ch) in panels {
         let svg = chains_svg(&ch, &title, f_ref);
         let svg_path = dir.join(format!("{stem}.svg"));
-        std::fs::write(&svg_path, &svg).map_err(|e| format!("{}: {e}", svg_path.display()))?;
+        crate::atomic::write(&svg_path, &svg).map_err(|e| format!("{}: {e}", svg_path.display()))?;
         crate::record::plot::to_png(&svg, &dir.join(format!("{stem}.png"))).map_err(|e| e.to_string())?;
         out.push(Figure {
             stem,

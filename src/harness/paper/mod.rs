@@ -240,11 +240,11 @@ impl Manifest {
         std::fs::create_dir_all(&scenes).map_err(io_err(&scenes))?;
         for c in &self.cases {
             let p = scenes.join(format!("{}.toml", c.id));
-            std::fs::write(&p, &c.scene).map_err(io_err(&p))?;
+            crate::atomic::write(&p, &c.scene).map_err(io_err(&p))?;
         }
         let path = dir.join("manifest.json");
         let text = serde_json::to_string_pretty(self).unwrap_or_default() + "\n";
-        std::fs::write(&path, text).map_err(io_err(&path))
+        crate::atomic::write(&path, text).map_err(io_err(&path))
     }
 }
 
@@ -534,7 +534,8 @@ pub fn run_case(case: &Case, runs_dir: &Path) -> Outcome {
         if resumable {
             crate::study::run::resume(&dir, 1, true).map_err(|e| e.to_string())?;
         } else {
-            let _ = std::fs::remove_dir_all(&dir);
+            // Only what a run wrote goes; a file of the user's stays.
+            crate::study::run::outdir::clear_outputs(&dir).map_err(|e| e.to_string())?;
             let opts = RunOptions {
                 out_dir: dir.clone(),
                 threads: 1,
@@ -637,7 +638,7 @@ pub fn emit_slurm(
     for c in &m.cases {
         text.push_str(&format!("{} {}\n", c.id, if c.chains { "chains" } else { "-" }));
     }
-    std::fs::write(&list, text).map_err(io_err(&list))?;
+    crate::atomic::write(&list, text).map_err(io_err(&list))?;
     let n = m.cases.len();
     let script = format!(
         "#!/bin/bash\n\
@@ -672,7 +673,7 @@ pub fn emit_slurm(
         vtk = CHAINS_VTK_EVERY,
     );
     let sb = dir.join("paper.sbatch");
-    std::fs::write(&sb, script).map_err(io_err(&sb))?;
+    crate::atomic::write(&sb, script).map_err(io_err(&sb))?;
     Ok(vec![dir.join("manifest.json"), list, sb])
 }
 
@@ -696,7 +697,12 @@ pub fn gather(dir: &Path, from: &[PathBuf]) -> Result<Vec<(String, PathBuf)>, Pa
             .find(|d| finished(d, &hash));
         if let Some(src) = found {
             let dst = runs.join(&c.id);
-            let _ = std::fs::remove_dir_all(&dst);
+            // An unfinished run here: its outputs go, a file of the user's stays (and
+            // is never overwritten by the copy).
+            crate::study::run::outdir::clear_outputs(&dst).map_err(|e| PaperError::Io {
+                path: dst.display().to_string(),
+                msg: e.to_string(),
+            })?;
             copy_dir(&src, &dst)?;
             copied.push((c.id.clone(), src));
         }
@@ -711,6 +717,14 @@ fn copy_dir(src: &Path, dst: &Path) -> Result<(), PaperError> {
         let to = dst.join(entry.file_name());
         if entry.file_type().map_err(io_err(src))?.is_dir() {
             copy_dir(&entry.path(), &to)?;
+        } else if to.exists() {
+            return Err(PaperError::Io {
+                path: to.display().to_string(),
+                msg: format!(
+                    "exists and hydem did not write it; move it away to gather {}",
+                    entry.path().display()
+                ),
+            });
         } else {
             std::fs::copy(entry.path(), &to).map_err(io_err(&to))?;
         }

@@ -213,7 +213,7 @@ pub fn write(dir: &Path, meta: &[String]) -> Result<PaperReport, PaperError> {
         let _ = writeln!(md, "- {l}");
     }
     let md_path = dir.join("paper-report.md");
-    std::fs::write(&md_path, md).map_err(super::io_err(&md_path))?;
+    crate::atomic::write(&md_path, md).map_err(super::io_err(&md_path))?;
 
     let mut h = format!(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>\n\
@@ -274,9 +274,9 @@ pub fn write(dir: &Path, meta: &[String]) -> Result<PaperReport, PaperError> {
     }
     h.push_str("</ul>\n</body></html>\n");
     let html_path = dir.join("paper-report.html");
-    std::fs::write(&html_path, h).map_err(super::io_err(&html_path))?;
+    crate::atomic::write(&html_path, h).map_err(super::io_err(&html_path))?;
     let json_path = dir.join("paper-report.json");
     let json = serde_json::to_string_pretty(&rep).unwrap_or_default() + "\n";
-    std::fs::write(&json_path, json).map_err(super::io_err(&json_path))?;
+    crate::atomic::write(&json_path, json).map_err(super::io_err(&json_path))?;
     Ok(rep)
 }

@@ -346,6 +346,6 @@ pub fn run_and_write(codes: &[Code], out: &Path, threads: usize) -> Result<Vec<C
         .map_err(|e| e.to_string())?;
     let json = out.join("verify.json");
     let text = serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())? + "\n";
-    std::fs::write(&json, text).map_err(|e| format!("{}: {e}", json.display()))?;
+    crate::atomic::write(&json, text).map_err(|e| format!("{}: {e}", json.display()))?;
     Ok(rows)
 }

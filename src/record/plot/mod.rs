@@ -471,7 +471,7 @@ impl Chart {
         let svg = self.to_svg(width, height);
         let svg_path = with_suffix(stem, ".svg");
         let png_path = with_suffix(stem, ".png");
-        std::fs::write(&svg_path, &svg).map_err(|err| PlotError::Write {
+        crate::atomic::write(&svg_path, &svg).map_err(|err| PlotError::Write {
             path: svg_path.display().to_string(),
             err,
         })?;
@@ -701,7 +701,7 @@ pub fn to_png(svg: &str, path: &Path) -> Result<(), PlotError> {
         path: shown(),
         msg: format!("PNG encoding: {e}"),
     })?;
-    std::fs::write(path, data).map_err(|err| PlotError::Write { path: shown(), err })
+    crate::atomic::write(path, data).map_err(|err| PlotError::Write { path: shown(), err })
 }
 
 // ---------------------------------------------------------------- triaxial plots

@@ -60,7 +60,7 @@ pub fn check(loaded: &LoadedScene, threads: usize) -> Result<Checked, RunError> 
 
 /// Print a warning on stderr and keep it for `summary.json`.
 pub(crate) fn warn(list: &mut Vec<String>, msg: String) {
-    eprintln!("hydem: warning: {msg}");
+    crate::note!("hydem: warning: {msg}");
     list.push(msg);
 }
 

@@ -199,6 +199,35 @@ pub fn available_memory() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// Memory of one neighbour pair beyond those [`BYTES_PER_PARTICLE`] counts, bytes: its
+/// entry in the pair list and in its sorted copy, and a contact-history slot; 110 B
+/// measured (900 grains with a 5 cm skin, 405,000 pairs: 45 MB more resident memory
+/// than with the default skin), rounded up.
+pub const BYTES_PER_PAIR: u64 = 128;
+
+/// The pairs a Verlet skin wider than the default adds, in bytes: a sphere of radius
+/// `2 r + skin` around a grain of the smallest radius `r` holds at most
+/// `0.64 ((2 r + skin) / r)^3` centres (0.64: the densest random packing), capped at
+/// every other particle; the default skin's share is already in
+/// [`BYTES_PER_PARTICLE`].
+fn skin_bytes(s: &Scene, n: usize) -> u64 {
+    let Some(skin) = s.simulation.skin else { return 0 };
+    let radii = s
+        .triaxial
+        .as_ref()
+        .map(|t| 0.5 * t.diameter_min)
+        .into_iter()
+        .chain(s.generate.as_ref().map(|g| 0.5 * g.diameter_min))
+        .chain(s.particles.iter().map(|p| p.radius));
+    let r = radii.filter(|r| *r > 0.0).fold(f64::INFINITY, f64::min);
+    if !r.is_finite() || skin.is_nan() || skin <= 0.0 {
+        return 0;
+    }
+    let within = |skin: f64| (0.64 * ((2.0 * r + skin) / r).powi(3)).min(n.saturating_sub(1) as f64);
+    let extra = (within(skin) - within(crate::solver::engine::DEFAULT_SKIN * r)).max(0.0);
+    (0.5 * n as f64 * extra * BYTES_PER_PAIR as f64).min(u64::MAX as f64 / 2.0) as u64
+}
+
 /// Phase 1, from the scene alone: particles and memory.
 pub fn particles(loaded: &LoadedScene) -> Estimate {
     let s = &loaded.scene;
@@ -222,7 +251,10 @@ pub fn particles(loaded: &LoadedScene) -> Estimate {
     Estimate {
         particles: n,
         hydrate_particles: hydrate,
-        memory_bytes: BASE_BYTES + n as u64 * BYTES_PER_PARTICLE + hydrate as u64 * BYTES_PER_HYDRATE_PARTICLE,
+        memory_bytes: BASE_BYTES
+            + n as u64 * BYTES_PER_PARTICLE
+            + hydrate as u64 * BYTES_PER_HYDRATE_PARTICLE
+            + skin_bytes(s, n + hydrate),
         available_memory_bytes: available_memory(),
         dt: None,
         dt_hydrate: None,

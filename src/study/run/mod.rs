@@ -311,7 +311,7 @@ impl Claim {
             });
         }
         if !opts.quiet {
-            eprintln!("hydem: estimate: {}", est.line());
+            crate::note!("hydem: estimate: {}", est.line());
         }
         let name = loaded.scene.name.clone().unwrap_or_else(|| "unnamed".into());
         let record = outdir::RunRecord::new(&name, &scene_hash(loaded), Some(est));
@@ -633,23 +633,14 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions, resume: Option<PlainResume
         if output || snapshot {
             e.compute_forces();
             // The guards at every row and snapshot, before anything is written.
-            if let Err(trip) = crate::solver::guard::check(e.as_ref(), &scene.guards) {
-                let run = RunState::Plain {
-                    next: s,
-                    wall_before: wall_before + t0.elapsed().as_secs_f64(),
-                };
-                let files = vec![("series.csv".to_string(), series.bytes())];
-                let msg = trip.to_string();
-                saver.save(
-                    e.as_ref(),
-                    run,
-                    files,
-                    Vec::new(),
-                    crate::study::run::checkpoint::FINAL,
-                    Some(msg),
-                )?;
-                return Err(RunError::Guard(trip));
-            }
+            guard_plain(
+                e.as_ref(),
+                scene,
+                &mut saver,
+                s,
+                wall_before + t0.elapsed().as_secs_f64(),
+                &series,
+            )?;
             if output {
                 series.row(&series_row(e.as_ref())).map_err(io_err(&series_path))?;
             }
@@ -663,18 +654,48 @@ fn run_inner(loaded: &LoadedScene, opts: &RunOptions, resume: Option<PlainResume
     }
     let wall = wall_before + t0.elapsed().as_secs_f64();
     e.compute_forces();
+    // The final state is guarded as every row is: a run never ends on a state it
+    // would have stopped at one row earlier.
+    guard_plain(e.as_ref(), scene, &mut saver, steps, wall, &series)?;
     series.row(&series_row(e.as_ref())).map_err(io_err(&series_path))?;
     let mut summary = Summary::of(e.as_ref(), loaded, steps, wall);
     summary.warnings = crate::compile::scene::lint(scene);
     for w in &summary.warnings {
-        eprintln!("hydem: warning: {w}");
+        crate::note!("hydem: warning: {w}");
     }
     let path = opts.out_dir.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
-    std::fs::write(&path, text + "\n").map_err(io_err(&path))?;
+    crate::atomic::write(&path, text + "\n").map_err(io_err(&path))?;
     // The run is complete: its checkpoint is of no further use.
     let _ = std::fs::remove_file(opts.out_dir.join(crate::study::run::checkpoint::FILE));
     Ok(summary)
+}
+
+/// The guards of a plain run at step `next`: on a trip, the state is saved to
+/// `checkpoint-final.bin` and the run stops with the trip.
+fn guard_plain(
+    e: &dyn Engine,
+    scene: &crate::compile::scene::Scene,
+    saver: &mut Saver,
+    next: u64,
+    wall_before: f64,
+    series: &SeriesWriter,
+) -> Result<(), RunError> {
+    let Err(trip) = crate::solver::guard::check(e, &scene.guards) else {
+        return Ok(());
+    };
+    let run = RunState::Plain { next, wall_before };
+    let files = vec![("series.csv".to_string(), series.bytes())];
+    let msg = trip.to_string();
+    saver.save(
+        e,
+        run,
+        files,
+        Vec::new(),
+        crate::study::run::checkpoint::FINAL,
+        Some(msg),
+    )?;
+    Err(RunError::Guard(trip))
 }
 
 /// Progress on stderr: a line rewritten in place on a terminal, plain log lines at
@@ -724,20 +745,20 @@ impl Progress {
             self.last = now;
             let width = 30;
             let filled = (f * width as f64).round() as usize;
-            eprint!(
+            crate::note_part!(
                 "\r{stage:<12} [{}{}] {:>5.1}% {detail}  elapsed {elapsed:.0} s {eta}   ",
                 "#".repeat(filled),
                 "-".repeat(width - filled),
                 100.0 * f
             );
             if f >= 1.0 {
-                eprintln!();
+                crate::note!();
             }
         } else {
             let tenth = (f * 10.0).floor() as i64;
             if tenth > self.last_tenth {
                 self.last_tenth = tenth;
-                eprintln!(
+                crate::note!(
                     "hydem: {stage} {:.0}% {detail} (elapsed {elapsed:.1} s {eta})",
                     100.0 * f
                 );

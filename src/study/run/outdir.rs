@@ -75,6 +75,28 @@ pub enum OutDirError {
         /// The input it would overwrite (and what it is).
         input: String,
     },
+    /// The output directory named is a file.
+    #[error("output directory {dir} is a file, not a directory: -o names a directory for this command")]
+    NotADir {
+        /// The path.
+        dir: String,
+    },
+    /// An output file would replace a finished result.
+    #[error("output file {file} exists; choose another name, or pass --force to replace it")]
+    FileExists {
+        /// The file.
+        file: String,
+    },
+    /// It holds the results of another command.
+    #[error("output directory {dir} holds the results of `{command}` ({files}); choose another directory")]
+    Foreign {
+        /// Directory.
+        dir: String,
+        /// The command whose results they are.
+        command: String,
+        /// The files that show it.
+        files: String,
+    },
     /// A file-system error.
     #[error("output directory {dir}: {err}")]
     Io {
@@ -114,6 +136,11 @@ impl DirLock {
     /// Take the lock without writing this process's name (so a refused resume leaves
     /// the directory as it was); [`DirLock::announce`] writes it.
     pub fn acquire_silently(dir: &Path) -> Result<DirLock, OutDirError> {
+        if dir.exists() && !dir.is_dir() {
+            return Err(OutDirError::NotADir {
+                dir: dir.display().to_string(),
+            });
+        }
         std::fs::create_dir_all(dir).map_err(io(dir))?;
         let path = dir.join(LOCK);
         let created_file = !path.exists();
@@ -200,7 +227,11 @@ pub fn existing_results(dir: &Path) -> Option<String> {
             Some(format!(" of scene {}", s.scene?))
         })
         .unwrap_or_default();
-    let state = if dir.join("summary.json").exists() {
+    let summary_ok = crate::record::summary::RunSummary::read(dir).is_ok();
+    let state = if dir.join("summary.json").exists() && !summary_ok {
+        "an unreadable summary.json (empty or cut short: a write that did not finish; `hydem resume` continues \
+         from a checkpoint if there is one)"
+    } else if dir.join("summary.json").exists() {
         "the results of a finished run"
     } else if dir.join(crate::record::hydrated::FILE).exists() {
         "a hydrated start point (--stop-after hydrate)"
@@ -224,9 +255,39 @@ pub fn claim(dir: &Path, replace: bool) -> Result<(), OutDirError> {
             what,
         });
     }
-    for name in OUTPUTS {
+    clear_outputs(dir)
+}
+
+/// What a reference run or a deck writes into its directory besides [`OUTPUTS`]: the
+/// deck's files, the reference code's raw series, the Rust preparation it started from.
+pub const DECK_OUTPUTS: &[&str] = &[
+    "deck.py",
+    "in.deck",
+    "context.json",
+    "packing.txt",
+    "particles.txt",
+    "bonds.txt",
+    "hydrate.txt",
+    "reference-series.csv",
+    "prepare",
+];
+
+/// Remove from `dir` what a run (hydem's, or a reference code's through its deck)
+/// wrote there, and nothing else: a file the tool does not write stays. The
+/// preparation folder of a reference run is cleared the same way and removed only
+/// when nothing else is left in it.
+pub fn clear_outputs(dir: &Path) -> Result<(), OutDirError> {
+    for name in OUTPUTS.iter().chain(DECK_OUTPUTS) {
         let p = dir.join(name);
-        let r = if p.is_dir() {
+        let r = if *name == "prepare" && p.is_dir() {
+            clear_outputs(&p)?;
+            let _ = std::fs::remove_file(p.join(LOCK));
+            match std::fs::remove_dir(&p) {
+                // Something not ours is in it: kept, with the folder.
+                Err(e) if e.kind() == std::io::ErrorKind::DirectoryNotEmpty => Ok(()),
+                r => r,
+            }
+        } else if p.is_dir() {
             std::fs::remove_dir_all(&p)
         } else if p.exists() {
             std::fs::remove_file(&p)
@@ -234,6 +295,178 @@ pub fn claim(dir: &Path, replace: bool) -> Result<(), OutDirError> {
             Ok(())
         };
         r.map_err(io(&p))?;
+    }
+    Ok(())
+}
+
+/// A command that writes results into a directory of its own (`-o DIR`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Writer {
+    /// `hydem deck`.
+    Deck,
+    /// `hydem reference run`.
+    Reference,
+    /// `hydem compare`.
+    Compare,
+    /// `hydem sweep`.
+    Sweep,
+    /// `hydem paper` (and `paper collect`).
+    Paper,
+    /// `hydem calibrate`.
+    Calibrate,
+    /// `hydem stability`.
+    Stability,
+    /// `hydem verify`.
+    Verify,
+    /// `hydem csl`.
+    Csl,
+}
+
+impl Writer {
+    const ALL: [Writer; 9] = [
+        Writer::Deck,
+        Writer::Reference,
+        Writer::Compare,
+        Writer::Sweep,
+        Writer::Paper,
+        Writer::Calibrate,
+        Writer::Stability,
+        Writer::Verify,
+        Writer::Csl,
+    ];
+
+    /// The command.
+    pub fn command(self) -> &'static str {
+        match self {
+            Writer::Deck => "hydem deck",
+            Writer::Reference => "hydem reference run",
+            Writer::Compare => "hydem compare",
+            Writer::Sweep => "hydem sweep",
+            Writer::Paper => "hydem paper",
+            Writer::Calibrate => "hydem calibrate",
+            Writer::Stability => "hydem stability",
+            Writer::Verify => "hydem verify",
+            Writer::Csl => "hydem csl",
+        }
+    }
+
+    /// The files that tell its results from another command's.
+    fn markers(self) -> &'static [&'static str] {
+        match self {
+            Writer::Deck | Writer::Reference => &["deck.py", "in.deck", "context.json"],
+            Writer::Compare => &["report.md", "report.json"],
+            Writer::Sweep => &["sweep.md", "sweep.json"],
+            Writer::Paper => &["manifest.json", "paper-report.md"],
+            Writer::Calibrate => &["calibrate.json", "calibrate.md"],
+            Writer::Stability => &["stability.md", "stability.json"],
+            Writer::Verify => &["verify.json"],
+            Writer::Csl => &["csl.json", "csl.md"],
+        }
+    }
+
+    /// A matrix: a second invocation into the same directory continues the same study
+    /// (its finished runs kept and reused, its report rebuilt from them), so it
+    /// replaces nothing.
+    fn continues(self) -> bool {
+        matches!(
+            self,
+            Writer::Compare | Writer::Sweep | Writer::Paper | Writer::Calibrate
+        )
+    }
+
+    /// It writes a run's files (`series.csv`, `summary.json`, ...) into the directory.
+    fn writes_a_run(self) -> bool {
+        matches!(self, Writer::Deck | Writer::Reference)
+    }
+}
+
+/// Take `dir` for `writer`: refuse a path that is a file, a directory another process
+/// writes into, one that holds another command's results, and (unless `force`) one
+/// that holds this command's finished results when a second invocation would replace
+/// them, or a run's results; with `force` the run's outputs are removed (nothing else).
+/// `inputs` (path, description) are never outputs: a directory among them, or holding
+/// one of them where this command writes, is refused, `force` or not. The lock is held
+/// until the returned guard is dropped.
+pub fn claim_for(
+    dir: &Path,
+    writer: Writer,
+    force: bool,
+    inputs: &[(PathBuf, String)],
+) -> Result<DirLock, OutDirError> {
+    for (input, what) in inputs {
+        let same = std::fs::canonicalize(input)
+            .ok()
+            .zip(std::fs::canonicalize(dir).ok())
+            .is_some_and(|(i, d)| i == d);
+        if same && writer.writes_a_run() {
+            return Err(OutDirError::Input {
+                output: dir.display().to_string(),
+                input: format!("{} ({what})", input.display()),
+            });
+        }
+    }
+    let lock = DirLock::acquire(dir, &std::env::args().collect::<Vec<_>>().join(" "))?;
+    if writer.writes_a_run() {
+        check_inputs(dir, inputs)?;
+    }
+    let present = |w: Writer| -> Vec<&str> { w.markers().iter().copied().filter(|m| dir.join(m).exists()).collect() };
+    for other in Writer::ALL {
+        let found = present(other);
+        if found.is_empty() {
+            continue;
+        }
+        let same = other == writer || (other.writes_a_run() && writer.writes_a_run());
+        if !same {
+            return Err(OutDirError::Foreign {
+                dir: dir.display().to_string(),
+                command: other.command().into(),
+                files: found.join(", "),
+            });
+        }
+        if !writer.continues() && !force {
+            return Err(OutDirError::HasResults {
+                dir: dir.display().to_string(),
+                what: format!("the results of an earlier `{}` ({})", other.command(), found.join(", ")),
+            });
+        }
+    }
+    if writer.writes_a_run() {
+        claim(dir, force)?;
+        if force {
+            clear_outputs(dir)?;
+        }
+    } else if let Some(what) = existing_results(dir) {
+        return Err(OutDirError::Foreign {
+            dir: dir.display().to_string(),
+            command: "hydem run".into(),
+            files: what,
+        });
+    }
+    Ok(lock)
+}
+
+/// Take the output file `file` (a table, a plot): refuse a directory, a file that is
+/// one of `inputs` (`force` or not), and an existing file unless `force`.
+pub fn claim_file(file: &Path, force: bool, inputs: &[(PathBuf, String)]) -> Result<(), OutDirError> {
+    if file.is_dir() {
+        return Err(OutDirError::Io {
+            dir: file.display().to_string(),
+            err: std::io::Error::other("is a directory; -o names the output file here"),
+        });
+    }
+    let canon = std::fs::canonicalize(file).ok();
+    for (input, what) in inputs {
+        if canon.is_some() && std::fs::canonicalize(input).ok() == canon {
+            return Err(OutDirError::Input {
+                output: file.display().to_string(),
+                input: format!("{} ({what})", input.display()),
+            });
+        }
+    }
+    if file.exists() && !force {
+        return Err(OutDirError::FileExists {
+            file: file.display().to_string(),
+        });
     }
     Ok(())
 }
@@ -307,7 +540,7 @@ impl RunRecord {
     pub fn write(&self, dir: &Path) -> Result<(), OutDirError> {
         let path = dir.join(RECORD);
         let text = serde_json::to_string_pretty(self).expect("plain data serialises") + "\n";
-        std::fs::write(&path, text).map_err(io(&path))
+        crate::atomic::write(&path, text).map_err(io(&path))
     }
 }
 

@@ -521,6 +521,10 @@ fn stages(
     let p = &ctx.prog;
     let mut run = super::Summary::of(e, loaded, steps, wall);
     run.warnings = p.warnings.clone();
+    if let Some(w) = undefined_interior(&ctx.series_path) {
+        crate::note!("hydem: warning: {w}");
+        run.warnings.push(w);
+    }
     let summary = TriaxialSummary {
         run,
         porosity_prepared: p.porosity_prepared,
@@ -548,13 +552,50 @@ fn stages(
     let out_dir = ctx.saver.dir.clone();
     let path = out_dir.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
-    std::fs::write(&path, text + "\n").map_err(io_err(&path))?;
+    crate::atomic::write(&path, text + "\n").map_err(io_err(&path))?;
     // Plots of the shear (q, e, eps_v against eps_a); a plotting failure does not lose
     // the run, it is reported.
     if let Err(err) = crate::record::plot::triaxial_plots(&out_dir) {
-        eprintln!("hydem: warning: plots not written: {err}");
+        crate::note!("hydem: warning: plots not written: {err}");
     }
     Ok(Some(summary))
+}
+
+/// A warning when `void_ratio_interior` is not a number in some rows of the series
+/// (a specimen too small for the interior region: a radius and a height of at least
+/// 1 + 2 x 2 mean diameters), by stage; `None` when every row has one.
+fn undefined_interior(series: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(series).ok()?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next()?.split(',').collect();
+    let col = header.iter().position(|h| *h == "void_ratio_interior")?;
+    let stage = header.iter().position(|h| *h == "stage")?;
+    let (mut rows, mut nan) = (0usize, std::collections::BTreeMap::<String, usize>::new());
+    for l in lines {
+        let v: Vec<&str> = l.split(',').collect();
+        rows += 1;
+        if v.get(col)
+            .and_then(|x| x.parse::<f64>().ok())
+            .is_none_or(|x| !x.is_finite())
+        {
+            let k = v
+                .get(stage)
+                .and_then(|x| Stage::of(x.parse::<f64>().ok()?))
+                .map_or("?".into(), |s| format!("{s:?}").to_lowercase());
+            *nan.entry(k).or_default() += 1;
+        }
+    }
+    let total: usize = nan.values().sum();
+    (total > 0).then(|| {
+        let by: Vec<String> = nan.iter().map(|(k, n)| format!("{n} {k}")).collect();
+        format!(
+            "void_ratio_interior is not defined (NaN) in {total} of {rows} rows ({}): the specimen leaves no interior \
+             region {MARGIN} mean diameters clear of the walls with a radius and height of one diameter; the \
+             whole-specimen void_ratio is defined in every row",
+            by.join(", "),
+            MARGIN = crate::study::measure::MARGIN_DIAMETERS
+        )
+    })
 }
 
 /// What a cycle of a stage says: go on, done, or done by failure (dissociation).

@@ -385,9 +385,9 @@ pub fn write(c: &Calibration, out: &Path) -> Result<Vec<PathBuf>, PaperError> {
             .join(", ");
         text += "\n";
     }
-    std::fs::write(&md, text).map_err(super::super::io_err(&md))?;
+    crate::atomic::write(&md, text).map_err(super::super::io_err(&md))?;
     let js = out.join("calibrate-table.json");
-    std::fs::write(&js, serde_json::to_string_pretty(c).unwrap_or_default() + "\n")
+    crate::atomic::write(&js, serde_json::to_string_pretty(c).unwrap_or_default() + "\n")
         .map_err(super::super::io_err(&js))?;
     Ok(vec![md, js])
 }

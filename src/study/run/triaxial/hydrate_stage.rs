@@ -66,7 +66,7 @@ pub(super) fn hydrate(
                     text += &format!("{c},{id}\n");
                 }
             }
-            std::fs::write(&path, text).map_err(io_err(&path))?;
+            crate::atomic::write(&path, text).map_err(io_err(&path))?;
             s
         }
     };

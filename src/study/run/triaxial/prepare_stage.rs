@@ -65,7 +65,7 @@ pub(super) fn prepare_stage(
     };
     let info_path = opts.out_dir.join("prepared.json");
     let json = serde_json::to_string_pretty(&prepared_info).expect("plain data serialises");
-    std::fs::write(&info_path, json + "\n").map_err(io_err(&info_path))?;
+    crate::atomic::write(&info_path, json + "\n").map_err(io_err(&info_path))?;
     if prepare_only {
         return Ok(Some(prepared_info));
     }
