@@ -120,6 +120,7 @@ pub(super) fn paper(
             Some(b) => b,
             None => std::env::current_exe()?.canonicalize()?.display().to_string(),
         };
+        let _lock = claim_for(&dir, Writer::Paper, false, &[])?;
         let files = paper::emit_slurm(scale, reading, &cases, &dir, &bin)?;
         say!(
             "{} runs as a Slurm job array: {} (submit from {}; then hydem paper collect {})",

@@ -56,6 +56,9 @@ pub struct Trip {
     pub value: f64,
     /// The bound it broke, in words.
     pub limit: String,
+    /// The setting that likely caused it, where the run can name one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cause: Option<String>,
 }
 
 impl std::fmt::Display for Trip {
@@ -64,7 +67,11 @@ impl std::fmt::Display for Trip {
         if let Some(id) = self.particle {
             write!(f, "particle {id}: ")?;
         }
-        write!(f, "{} = {:e} ({})", self.quantity, self.value, self.limit)
+        write!(f, "{} = {:e} ({})", self.quantity, self.value, self.limit)?;
+        if let Some(c) = &self.cause {
+            write!(f, "; likely cause: {c}")?;
+        }
+        Ok(())
     }
 }
 
@@ -79,6 +86,7 @@ pub fn check(e: &dyn Engine, cfg: &GuardCfg) -> Result<f64, Trip> {
         quantity,
         value,
         limit,
+        cause: None,
     };
     for i in 0..p.len() {
         let vectors = [

@@ -115,7 +115,11 @@ fn replicas_from_seeds_are_specimens_of_their_own() {
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    // One code: the runs and the report are made, but with no second code there is no
+    // check, and nothing to compare is a failure (exit 2), never "all checks hold".
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("nothing to compare"), "{err}");
     let runs = out.join("runs").join("dense-1mpa-small-xc");
     let specimen = |k: usize| std::fs::read_to_string(runs.join(format!("specimen-r{k}/prepared.csv"))).unwrap();
     assert_ne!(specimen(0), specimen(1), "the two seeds gave the same specimen");

@@ -53,7 +53,10 @@ fn io_errors_print_the_os_error_once() {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(stderr.matches("(os error").count(), 1, "{stderr}");
+    // Named for what it is (issue 38) rather than by the OS's "File exists"; an OS
+    // error, where one is shown, at most once.
+    assert!(stderr.contains("is a file, not a directory"), "{stderr}");
+    assert!(stderr.matches("(os error").count() <= 1, "{stderr}");
 
     // A scene path that is a directory: `cannot read scene file`.
     let dir = tmp.path().join("dir.toml");

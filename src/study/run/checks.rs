@@ -45,6 +45,7 @@ pub fn check(loaded: &LoadedScene, threads: usize) -> Result<Checked, RunError> 
         None => build_engine(&loaded.scene, &loaded.base_dir)?,
     };
     estimate::steps(&mut est, &loaded.scene, e.as_ref());
+    estimate::output(&mut est, &loaded.scene, None);
     engine_checks(&loaded.scene, &est)?;
     est.particle_steps_per_s = with_threads(threads, estimate::measure_rate)?;
     Ok(Checked {
@@ -123,3 +124,72 @@ pub fn scene_hash(loaded: &LoadedScene) -> String {
     }
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
+
+/// The setting of `scene` that likely caused a guard's `trip`, where one stands out:
+/// a gravity far beyond the Earth's, a hydrate grown in no step, a target porosity
+/// below the densest random packing, a time step beyond the stable range, guards set
+/// tighter than their defaults. `None` when nothing stands out (the trip names the
+/// particle or wall, and that is all there is to say).
+pub fn likely_cause(scene: &crate::compile::scene::Scene, trip: &crate::solver::guard::Trip) -> Option<String> {
+    let q = trip.quantity.as_str();
+    let motion = q.contains("runaway") || q.contains("outside wall") || q.contains("non-finite");
+    let g = crate::V3::from(scene.simulation.gravity).norm();
+    if g > 100.0 && motion {
+        return Some(format!(
+            "simulation.gravity = {:?} ({:.0} times the Earth's, 9.81 m/s^2)",
+            scene.simulation.gravity,
+            g / 9.81
+        ));
+    }
+    if let Some(h) = &scene.hydrate {
+        if h.habit == crate::compile::scene::Habit::Distributed
+            && h.formation == crate::compile::scene::Formation::Push
+            && h.growth_steps == 0
+        {
+            return Some(
+                "hydrate.growth_steps = 0: the hydrate appears at full size in one step, overlapping the grains".into(),
+            );
+        }
+    }
+    if let Some(n) = scene.triaxial.as_ref().and_then(|t| t.porosity) {
+        if n < DENSEST_RANDOM_POROSITY && (q.contains("overlap") || motion) {
+            return Some(format!(
+                "triaxial.porosity = {n} is below the densest random packing of spheres (about \
+                 {DENSEST_RANDOM_POROSITY}): the radius expansion presses the grains into each other"
+            ));
+        }
+    }
+    if let Some(dt) = scene.simulation.dt {
+        if motion || q.contains("overlap") {
+            return Some(format!(
+                "simulation.dt = {dt:e} s, given instead of the critical-step rule (dt_factor): check it against the \
+                 critical step that `hydem check` prints"
+            ));
+        }
+    }
+    let estimated = scene.simulation.critical_step == crate::solver::engine::CriticalStep::Estimate;
+    if estimated && scene.simulation.dt_factor > 0.5 && (motion || q.contains("overlap")) {
+        return Some(format!(
+            "simulation.dt_factor = {}: dense packings are stable to about 0.6 of the single-contact step (README, \
+             stability suite); the presets take 0.3",
+            scene.simulation.dt_factor
+        ));
+    }
+    let d = crate::solver::guard::GuardCfg::default();
+    if q.contains("overlap") && scene.guards.overlap < d.overlap {
+        return Some(format!(
+            "guards.overlap = {} (default {})",
+            scene.guards.overlap, d.overlap
+        ));
+    }
+    if q.contains("runaway") && scene.guards.motion < d.motion {
+        return Some(format!(
+            "guards.motion = {} (default {})",
+            scene.guards.motion, d.motion
+        ));
+    }
+    None
+}
+
+/// The porosity of the densest random packing of equal spheres (about 0.36).
+pub const DENSEST_RANDOM_POROSITY: f64 = 0.36;

@@ -29,6 +29,31 @@ pub const BASE_BYTES: u64 = 32 << 20;
 /// hydrate runs take of order 1e7).
 pub const MAX_STEPS: u64 = 1_000_000_000;
 
+/// The most output a run may write without `--force`: 20 GB, a hundred times the
+/// largest run of the study (a full-size shear with VTK snapshots every 1% strain).
+pub const MAX_OUTPUT_BYTES: u64 = 20_000_000_000;
+/// One series row, bytes (about 30 columns of full-precision numbers).
+pub const BYTES_PER_ROW: u64 = 800;
+/// One VTK snapshot per particle, bytes (the particle and its share of the contacts).
+pub const VTK_BYTES_PER_PARTICLE: u64 = 400;
+
+/// The output of the run whose steps `est` holds, with a VTK snapshot every
+/// `vtk_every` steps if given: the series at one row per `output_interval` steps (a
+/// plain run) or per 10,000 steps and per `output_strain` of the shear (a triaxial
+/// run), and the snapshots.
+pub fn output(est: &mut Estimate, scene: &Scene, vtk_every: Option<u64>) {
+    let (_, all) = est.steps();
+    let rows = match &scene.triaxial {
+        None => all / scene.simulation.output_interval.max(1) + 2,
+        Some(t) => all / 10_000 + (t.axial_strain / t.output_strain).ceil().min(1e12) as u64 + 2,
+    };
+    let n = (est.particles + est.hydrate_particles) as u64;
+    let snapshots = vtk_every.map_or(0, |k| all / k.max(1) + 1);
+    est.output_bytes = rows
+        .saturating_mul(BYTES_PER_ROW)
+        .saturating_add(snapshots.saturating_mul(n).saturating_mul(VTK_BYTES_PER_PARTICLE));
+}
+
 /// One stage's steps.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct StageSteps {
@@ -62,14 +87,23 @@ pub struct Estimate {
     pub stages: Vec<StageSteps>,
     /// Measured particle-steps per second on this machine and thread count.
     pub particle_steps_per_s: Option<f64>,
+    /// Of `memory_bytes`: the neighbour pairs of a Verlet skin wider than the default.
+    #[serde(default)]
+    pub pair_bytes: u64,
+    /// What the run writes: its series rows and its VTK snapshots (at their limits),
+    /// bytes, once the steps are known.
+    #[serde(default)]
+    pub output_bytes: u64,
 }
 
 impl Estimate {
     /// Set the particle count (a specimen read from a file) and the memory it needs.
     pub fn set_particles(&mut self, n: usize) {
         self.particles = n;
-        self.memory_bytes =
-            BASE_BYTES + n as u64 * BYTES_PER_PARTICLE + self.hydrate_particles as u64 * BYTES_PER_HYDRATE_PARTICLE;
+        self.memory_bytes = BASE_BYTES
+            + n as u64 * BYTES_PER_PARTICLE
+            + self.hydrate_particles as u64 * BYTES_PER_HYDRATE_PARTICLE
+            + self.pair_bytes;
     }
 
     /// Steps of the stages of fixed length, and of all stages at their limits.
@@ -103,6 +137,13 @@ impl Estimate {
                     bytes(avail)
                 ));
             }
+        }
+        if self.output_bytes > MAX_OUTPUT_BYTES {
+            return Some(format!(
+                "writes up to {} of output, beyond the limit of {} (check simulation.output_interval and --vtk-every)",
+                bytes(self.output_bytes),
+                bytes(MAX_OUTPUT_BYTES)
+            ));
         }
         let (_, all) = self.steps();
         if all > MAX_STEPS {
@@ -255,6 +296,8 @@ pub fn particles(loaded: &LoadedScene) -> Estimate {
             + n as u64 * BYTES_PER_PARTICLE
             + hydrate as u64 * BYTES_PER_HYDRATE_PARTICLE
             + skin_bytes(s, n + hydrate),
+        pair_bytes: skin_bytes(s, n + hydrate),
+        output_bytes: 0,
         available_memory_bytes: available_memory(),
         dt: None,
         dt_hydrate: None,

@@ -76,6 +76,20 @@ pub enum RunError {
     },
 }
 
+impl RunError {
+    /// A guard's trip with the setting that likely caused it, where one can be found
+    /// ([`checks::likely_cause`]); any other error as it is.
+    pub fn explained(self, scene: &crate::compile::scene::Scene) -> RunError {
+        match self {
+            RunError::Guard(mut trip) if trip.cause.is_none() => {
+                trip.cause = checks::likely_cause(scene, &trip);
+                RunError::Guard(trip)
+            }
+            e => e,
+        }
+    }
+}
+
 impl From<crate::solver::engine::Invalid> for RunError {
     fn from(e: crate::solver::engine::Invalid) -> Self {
         RunError::Engine(e.into())
@@ -300,6 +314,7 @@ impl Claim {
         e: &dyn Engine,
     ) -> Result<String, RunError> {
         estimate::steps(&mut est, &loaded.scene, e);
+        estimate::output(&mut est, &loaded.scene, opts.vtk_every);
         engine_checks(&loaded.scene, &est)?;
         if !opts.quiet {
             est.particle_steps_per_s = estimate::measure_rate();
@@ -572,6 +587,10 @@ pub fn run_scene(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, Run
 }
 
 fn run_inner(loaded: &LoadedScene, opts: &RunOptions, resume: Option<PlainResume>) -> Result<Summary, RunError> {
+    run_plain(loaded, opts, resume).map_err(|e| e.explained(&loaded.scene))
+}
+
+fn run_plain(loaded: &LoadedScene, opts: &RunOptions, resume: Option<PlainResume>) -> Result<Summary, RunError> {
     let scene = &loaded.scene;
     let series_path = opts.out_dir.join("series.csv");
     // A fresh run holds its directory here; a resumed one holds it in `resume`.

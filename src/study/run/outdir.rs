@@ -581,6 +581,59 @@ mod tests {
     }
 
     #[test]
+    fn clearing_a_run_directory_removes_what_a_run_wrote_and_nothing_else() {
+        let tmp = crate::testdir::tempdir().unwrap();
+        let d = tmp.path();
+        for f in [
+            "series.csv",
+            "summary.json",
+            "deck.py",
+            "reference-series.csv",
+            "notes.txt",
+        ] {
+            std::fs::write(d.join(f), "x").unwrap();
+        }
+        std::fs::create_dir_all(d.join("prepare")).unwrap();
+        std::fs::write(d.join("prepare/prepared.csv"), "x").unwrap();
+        std::fs::write(d.join("prepare/mine.txt"), "x").unwrap();
+        clear_outputs(d).unwrap();
+        let mut left: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, ["notes.txt", "prepare"]);
+        assert!(d.join("prepare/mine.txt").exists() && !d.join("prepare/prepared.csv").exists());
+        // With nothing of the user's in it, the preparation folder goes too.
+        std::fs::remove_file(d.join("prepare/mine.txt")).unwrap();
+        clear_outputs(d).unwrap();
+        assert!(!d.join("prepare").exists());
+    }
+
+    #[test]
+    fn a_writer_refuses_another_commands_results_and_a_file_for_a_directory() {
+        let tmp = crate::testdir::tempdir().unwrap();
+        let d = tmp.path().join("out");
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("manifest.json"), "{}").unwrap();
+        let e = claim_for(&d, Writer::Compare, true, &[]).unwrap_err().to_string();
+        assert!(e.contains("hydem paper") && e.contains("manifest.json"), "{e}");
+        // The same matrix command continues its own directory.
+        drop(claim_for(&d, Writer::Paper, false, &[]).unwrap());
+        // A one-shot writer needs --force over its own results.
+        let s = tmp.path().join("stab");
+        std::fs::create_dir_all(&s).unwrap();
+        std::fs::write(s.join("stability.md"), "x").unwrap();
+        let e = claim_for(&s, Writer::Stability, false, &[]).unwrap_err().to_string();
+        assert!(e.contains("--force"), "{e}");
+        drop(claim_for(&s, Writer::Stability, true, &[]).unwrap());
+        let f = tmp.path().join("file");
+        std::fs::write(&f, "x").unwrap();
+        let e = claim_for(&f, Writer::Csl, true, &[]).unwrap_err().to_string();
+        assert!(e.contains("is a file, not a directory"), "{e}");
+    }
+
+    #[test]
     fn an_input_among_the_outputs_is_refused() {
         let tmp = crate::testdir::tempdir().unwrap();
         let d = tmp.path();

@@ -266,6 +266,15 @@ pub(super) fn run(
     prepare_only: bool,
     resume: Option<Resume>,
 ) -> Result<Outcome, RunError> {
+    run_stages(loaded, opts, prepare_only, resume).map_err(|e| e.explained(&loaded.scene))
+}
+
+fn run_stages(
+    loaded: &LoadedScene,
+    opts: &RunOptions,
+    prepare_only: bool,
+    resume: Option<Resume>,
+) -> Result<Outcome, RunError> {
     let scene = &loaded.scene;
     let Some(t) = scene.triaxial.clone() else {
         return Err(RunError::Engine(

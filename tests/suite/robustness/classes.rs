@@ -4,7 +4,8 @@
 //! output sizes bounded before they start. Silent wrong results: the final state
 //! guarded, strict vectors and ranges, a step no longer than the run, a comparison
 //! with nothing to compare, a deck that refuses what its code cannot express.
-//! Unclear messages: a file given for a directory, an unreadable summary.
+//! Unclear messages: a file given for a directory, an unreadable summary, a guard
+//! that blames a particle for a setting.
 
 use super::checkpoint::derived;
 use crate::common::{hydem, one_line_error_problem};
@@ -321,5 +322,16 @@ fn a_file_for_a_directory_and_an_unreadable_summary_are_named() {
     refused(
         &["run", "settle-small", "-o", dir.to_str().unwrap()],
         &["unreadable summary.json", "--force"],
+    );
+    // A guard names the setting behind it where one stands out, not only the particle.
+    let s = derived(
+        "settle-small",
+        tmp.path(),
+        &[("duration", "0.002"), ("gravity", "[0.0, 0.0, -1.0e9]")],
+    );
+    let out = tmp.path().join("heavy");
+    refused(
+        &["run", s.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"],
+        &["guard at step", "likely cause: simulation.gravity"],
     );
 }
