@@ -37,18 +37,25 @@ pub const BYTES_PER_ROW: u64 = 800;
 /// One VTK snapshot per particle, bytes (the particle and its share of the contacts).
 pub const VTK_BYTES_PER_PARTICLE: u64 = 400;
 
-/// The output of the run whose steps `est` holds, with a VTK snapshot every
-/// `vtk_every` steps if given: the series at one row per `output_interval` steps (a
-/// plain run) or per 10,000 steps and per `output_strain` of the shear (a triaxial
-/// run), and the snapshots.
+/// The output of the run whose steps `est` holds, with VTK snapshots if `vtk_every` is
+/// given (every that many steps of a plain run, shear rows of a triaxial one): the
+/// series at one row per `output_interval` steps (a plain run) or per 10,000 steps and
+/// per `output_strain` of the shear (a triaxial run), and the snapshots.
 pub fn output(est: &mut Estimate, scene: &Scene, vtk_every: Option<u64>) {
     let (_, all) = est.steps();
-    let rows = match &scene.triaxial {
-        None => all / scene.simulation.output_interval.max(1) + 2,
-        Some(t) => all / 10_000 + (t.axial_strain / t.output_strain).ceil().min(1e12) as u64 + 2,
+    // A plain run snapshots every `vtk_every` steps, a triaxial run every `vtk_every`
+    // shear rows.
+    let (rows, snapshots) = match &scene.triaxial {
+        None => (
+            all / scene.simulation.output_interval.max(1) + 2,
+            vtk_every.map_or(0, |k| all / k.max(1) + 1),
+        ),
+        Some(t) => {
+            let shear = (t.axial_strain / t.output_strain).ceil().min(1e12) as u64 + 1;
+            (all / 10_000 + shear + 1, vtk_every.map_or(0, |k| shear / k.max(1) + 1))
+        }
     };
     let n = (est.particles + est.hydrate_particles) as u64;
-    let snapshots = vtk_every.map_or(0, |k| all / k.max(1) + 1);
     est.output_bytes = rows
         .saturating_mul(BYTES_PER_ROW)
         .saturating_add(snapshots.saturating_mul(n).saturating_mul(VTK_BYTES_PER_PARTICLE));
@@ -138,13 +145,6 @@ impl Estimate {
                 ));
             }
         }
-        if self.output_bytes > MAX_OUTPUT_BYTES {
-            return Some(format!(
-                "writes up to {} of output, beyond the limit of {} (check simulation.output_interval and --vtk-every)",
-                bytes(self.output_bytes),
-                bytes(MAX_OUTPUT_BYTES)
-            ));
-        }
         let (_, all) = self.steps();
         if all > MAX_STEPS {
             return Some(format!(
@@ -152,6 +152,13 @@ impl Estimate {
                  rates)",
                 count(all as f64),
                 count(MAX_STEPS as f64)
+            ));
+        }
+        if self.output_bytes > MAX_OUTPUT_BYTES {
+            return Some(format!(
+                "writes up to {} of output, beyond the limit of {} (check simulation.output_interval and --vtk-every)",
+                bytes(self.output_bytes),
+                bytes(MAX_OUTPUT_BYTES)
             ));
         }
         None
