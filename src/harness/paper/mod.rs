@@ -697,8 +697,7 @@ pub fn gather(dir: &Path, from: &[PathBuf]) -> Result<Vec<(String, PathBuf)>, Pa
             .find(|d| finished(d, &hash));
         if let Some(src) = found {
             let dst = runs.join(&c.id);
-            // An unfinished run here: its outputs go, a file of the user's stays (and
-            // is never overwritten by the copy).
+            // An unfinished run: its outputs go, a user's file stays (never overwritten).
             crate::study::run::outdir::clear_outputs(&dst).map_err(|e| PaperError::Io {
                 path: dst.display().to_string(),
                 msg: e.to_string(),

@@ -13,7 +13,7 @@ use std::path::Path;
 
 /// `hydem ARGS` (in `cwd` if given) must fail with exit 2 and one line containing
 /// every one of `needles`, within `timeout_s`.
-fn refused_in(cwd: Option<&Path>, timeout_s: u64, args: &[&str], needles: &[&str]) -> String {
+pub(super) fn refused_in(cwd: Option<&Path>, timeout_s: u64, args: &[&str], needles: &[&str]) -> String {
     let mut c = hydem(timeout_s);
     c.args(args);
     if let Some(d) = cwd {

@@ -5,7 +5,7 @@
 //! runs beyond the machine (memory) or beyond the step limit before anything starts.
 
 use super::checkpoint::{derived, run_and_kill, run_to_end};
-use crate::common::{hydem, one_line_error_problem, read_series};
+use crate::common::{hydem, read_series};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Stdio;
@@ -31,17 +31,7 @@ fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 
 /// `hydem ARGS` must fail with one line containing every one of `needles`.
 fn refused(args: &[&str], needles: &[&str]) -> String {
-    let o = hydem(120).args(args).output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert!(!o.status.success(), "`hydem {}` succeeded", args.join(" "));
-    assert_eq!(o.status.code(), Some(2), "`hydem {}`: {err}", args.join(" "));
-    if let Some(p) = one_line_error_problem(&err) {
-        panic!("`hydem {}`: {p}", args.join(" "));
-    }
-    for n in needles {
-        assert!(err.contains(n), "`hydem {}`: no `{n}` in: {err}", args.join(" "));
-    }
-    err
+    super::classes::refused_in(None, 120, args, needles)
 }
 
 #[test]
