@@ -364,6 +364,9 @@ fn real_main() -> Result<ExitCode> {
                 if l.scene.triaxial.is_none() {
                     bail!("{name}: not a triaxial scene (no [triaxial] section): compare needs the triaxial protocol");
                 }
+                if let Some(n) = l.scene.name.as_deref().filter(|n| n.contains('@')) {
+                    bail!("{name}: name = \"{n}\": `@` is kept for a scene in a code's terms (NAME@VALUE); rename it");
+                }
                 loaded.push(l);
             }
             let mut per_scene = Vec::new();
@@ -382,6 +385,10 @@ fn real_main() -> Result<ExitCode> {
             }
             let log = |m: &str| hydem::note!("hydem compare: {m}");
             let _lock = claim_for(&out, Writer::Compare, false, &[])?;
+            let (loaded, variants) = compare::in_codes_terms(loaded, &solvers, &mut per_scene);
+            for v in &variants {
+                log(v);
+            }
             let plan = compare::Plan {
                 scenes: loaded,
                 solvers,

@@ -71,22 +71,27 @@ pub fn build_engine(scene: &Scene, base_dir: &Path) -> Result<Box<dyn Engine>, E
     // A plain run lasts `simulation.duration`: a step longer than that is no run.
     let (dt, duration) = (e.world().dt, scene.simulation.duration);
     if scene.triaxial.is_none() && dt > duration {
-        let cause = if scene.simulation.dt.is_some() {
-            "simulation.dt".to_string()
-        } else {
-            format!(
-                "simulation.dt_factor = {} of the critical step of the contact stiffness (kn, or the Hertz modulus)",
-                scene.simulation.dt_factor
-            )
-        };
         return Err(crate::compile::scene::invalid(
             "simulation.duration",
             duration,
-            format!("at least one time step: {dt:.3e} s here, set by {cause}"),
+            format!("at least one time step: {dt:.3e} s here, set by {}", step_cause(scene)),
         )
         .into());
     }
     Ok(e)
+}
+
+/// What set a scene's time step, for a message: `simulation.dt`, or the factor of the
+/// critical step.
+pub fn step_cause(scene: &Scene) -> String {
+    if scene.simulation.dt.is_some() {
+        "simulation.dt".to_string()
+    } else {
+        format!(
+            "simulation.dt_factor = {} of the critical step of the contact stiffness (kn, or the Hertz modulus)",
+            scene.simulation.dt_factor
+        )
+    }
 }
 
 /// An engine of the scene's law holding a saved state (`Engine::save_state`).

@@ -56,7 +56,7 @@ fn check_golden(scene: &str, code: &str, files: &[&str]) {
 
 #[test]
 fn liggghts_deck_matches_its_golden_file() {
-    check_golden("tiny-gamma", "liggghts", &["in.deck", "packing.data", "context.json"]);
+    check_golden("tiny-project", "liggghts", &["in.deck", "packing.data", "context.json"]);
 }
 
 #[test]
@@ -111,11 +111,46 @@ fn a_damping_ratio_is_refused_by_both_codes() {
     }
 }
 
+/// The tiny golden scene a code expresses: LIGGGHTS projects the tangential spring.
+fn tiny(code: &str) -> &'static str {
+    if code == "liggghts" {
+        "tiny-project"
+    } else {
+        "tiny-gamma"
+    }
+}
+
+/// Each code moves the tangential spring one way only: a deck of the other way is
+/// refused by name when it is written, with the setting that it expresses.
+#[test]
+fn a_tangential_rotation_a_code_cannot_express_is_refused_by_name() {
+    let tmp = common::tempdir().unwrap();
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
+    for (code, scene, given, own) in [
+        ("liggghts", "tiny-gamma.toml", "rotate", "project"),
+        ("yade", "tiny-project.toml", "project", "rotate"),
+    ] {
+        hydem(60)
+            .args(["deck", code])
+            .arg(golden.join(scene))
+            .arg("-o")
+            .arg(tmp.path().join(code))
+            .assert()
+            .code(2)
+            .stderr_has(&format!("{code} cannot express contact.shear_rotation = \"{given}\""))
+            .stderr_has(&format!("set \"{own}\""));
+        assert!(
+            !tmp.path().join(code).join("prepare").exists(),
+            "{code}: prepared before refusing"
+        );
+    }
+}
+
 /// A reference run with the code's executable replaced by `exe`.
 fn reference_run_with(code: &str, exe: &str, timeout: &str) -> (common::TempDir, PathBuf, String) {
     let tmp = common::tempdir().unwrap();
     let out = tmp.path().join("run");
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/tiny-gamma.toml");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/golden/{}.toml", tiny(code)));
     let var = format!("HYDEM_{}", code.to_uppercase());
     let a = hydem(120)
         .env(var, exe)
@@ -178,12 +213,15 @@ fn unreadable_output_is_named() {
 #[test]
 fn a_constant_servo_gain_reaches_both_decks() {
     let tmp = common::tempdir().unwrap();
-    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/tiny-gamma.toml");
-    let text = std::fs::read_to_string(golden).unwrap();
-    // A gain whose decimal form is short (the templates print floats as Rust does).
-    let text = text.replace("[triaxial]\n", "[triaxial]\nservo_velocity_gain = 0.5\n");
-    let scene = tmp.path().join("gain.toml");
-    std::fs::write(&scene, text).unwrap();
+    let gain_scene = |code: &str| {
+        let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/golden/{}.toml", tiny(code)));
+        let text = std::fs::read_to_string(golden).unwrap();
+        // A gain whose decimal form is short (the templates print floats as Rust does).
+        let text = text.replace("[triaxial]\n", "[triaxial]\nservo_velocity_gain = 0.5\n");
+        let scene = tmp.path().join(format!("gain-{code}.toml"));
+        std::fs::write(&scene, text).unwrap();
+        scene
+    };
     for (code, file, lines) in [
         ("yade", "deck.py", &["    g = 0.5  # constant gain G"][..]),
         (
@@ -195,7 +233,7 @@ fn a_constant_servo_gain_reaches_both_decks() {
         let out = tmp.path().join(code);
         hydem(120)
             .args(["deck", code])
-            .arg(&scene)
+            .arg(gain_scene(code))
             .arg("-o")
             .arg(&out)
             .assert()

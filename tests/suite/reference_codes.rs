@@ -7,7 +7,9 @@
 //!    check's tolerance of the analytical value (0.5%).
 //! 2. `hydem compare` on `dense-1mpa-small-xc` and `loose-1mpa-small-xc` with all three
 //!    codes, and the hydrate `-xc` scenes (item 5), two independent specimens (seeds)
-//!    each (`REPLICAS`), writes the CI comparison report into `target/report/` (from
+//!    each (`REPLICAS`); YADE runs the scenes as given (the tangential spring rotated),
+//!    LIGGGHTS each in its terms (`NAME@project`: the spring projected, its only way),
+//!    each judged against a Rust run of the same scene; writes the CI comparison report into `target/report/` (from
 //!    scratch: no earlier run is reused) and exits 0; the report shows every code's mean
 //!    curve and its replicas' band; its HTML renders in headless Chromium
 //!    (`ci/screenshot-report.sh`). Most of its checks are underpowered at two replicas,
@@ -205,37 +207,61 @@ fn compare_passes_on_the_small_scenes_with_all_three_codes() {
         assert!(dir.join(f).is_file(), "{f} missing in {}", dir.display());
     }
     let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
-    for scene in ["dense-1mpa-small-xc", "loose-1mpa-small-xc"] {
-        for suffix in ["q", "e"] {
-            let svg = std::fs::read_to_string(dir.join(format!("{scene}-{suffix}.svg"))).unwrap();
-            for code in ["rust", "yade", "liggghts"] {
-                for c in [
-                    format!("{code} (mean of {REPLICAS})"),
-                    format!("{code} (range of {REPLICAS})"),
-                ] {
-                    assert!(svg.contains(&c), "{scene}-{suffix}.svg has no curve or band {c}");
+    // YADE on the scenes as given (the spring rotated), LIGGGHTS on them in its terms
+    // (`@project`: the spring projected), each beside a Rust run of the same scene.
+    for base in ["dense-1mpa-small-xc", "loose-1mpa-small-xc"] {
+        for (scene, codes) in [
+            (base.to_string(), ["rust", "yade"]),
+            (format!("{base}@project"), ["rust", "liggghts"]),
+        ] {
+            for suffix in ["q", "e"] {
+                let svg = std::fs::read_to_string(dir.join(format!("{scene}-{suffix}.svg"))).unwrap();
+                for code in codes {
+                    for c in [
+                        format!("{code} (mean of {REPLICAS})"),
+                        format!("{code} (range of {REPLICAS})"),
+                    ] {
+                        assert!(svg.contains(&c), "{scene}-{suffix}.svg has no curve or band {c}");
+                    }
                 }
             }
+            assert!(
+                html.contains(&format!("{scene}: q against axial strain")),
+                "no q plot of {scene} in the HTML"
+            );
         }
-        assert!(
-            html.contains(&format!("{scene}: q against axial strain")),
-            "no q plot of {scene} in the HTML"
-        );
     }
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
     let checks = json["comparison"]["checks"].as_array().unwrap();
-    // Sand: 8 metrics x 3 pairs x 2 scenes, and M and phi_cs over the CSL of these two
-    // scenes for 3 pairs. Hydrate: the 8 and the 3 bond metrics for rust and yade (LIGGGHTS
-    // cannot express them: listed, not run) x 2 scenes; they stay out of the CSL. Rigid
-    // patches: the 8 for rust and liggghts (no bond to count; YADE: listed, not run).
-    // Dissociation: its 4 metrics for rust and yade (the shear to q0 is too short for the
-    // shear's metrics; LIGGGHTS: listed, not run).
-    assert_eq!(
-        checks.len(),
-        8 * 3 * 2 + 2 * 3 + 11 * 2 + 8 + 4,
-        "checks: {}",
-        checks.len()
+    // Sand: 8 metrics x 1 pair x 4 scenes (rust and yade on the two scenes as given, rust
+    // and liggghts on the two in LIGGGHTS's terms), and M and phi_cs over the CSL of each
+    // family for its pair. Hydrate: the 8 and the 3 bond metrics for rust and yade
+    // (LIGGGHTS cannot express them: listed, not run) x 2 scenes; they stay out of the
+    // CSL. Rigid patches: the 8 for rust and liggghts (no bond to count; YADE: listed,
+    // not run). Dissociation: its 4 metrics for rust and yade (the shear to q0 is too
+    // short for the shear's metrics; LIGGGHTS: listed, not run).
+    assert_eq!(checks.len(), 8 * 4 + 2 * 2 + 11 * 2 + 8 + 4, "checks: {}", checks.len());
+    for (scope, b) in [("CSL", "yade"), ("CSL@project", "liggghts")] {
+        assert!(
+            checks
+                .iter()
+                .any(|c| c["scope"] == scope && c["metric"] == "csl_m" && c["a"] == "rust" && c["b"] == b),
+            "no M check of {scope} between rust and {b}"
+        );
+    }
+    assert!(
+        json["comparison"]["skipped"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|k| k["scene"] == "dense-1mpa-small-xc"
+                && k["code"] == "liggghts"
+                && k["why"]
+                    .as_str()
+                    .unwrap()
+                    .contains("judged on dense-1mpa-small-xc@project")),
+        "dense-1mpa-small-xc in LIGGGHTS is not listed with the scene it is judged on"
     );
     let diss = "dissociation-cs-low-small-xc";
     for m in ["diss_eps_a", "diss_eps_v", "diss_q", "diss_bonds_half"] {
@@ -408,7 +434,6 @@ fn a_different_friction_in_one_code_makes_compare_fail_and_name_it() {
     }
     let (_, _, dir) = report();
     let tmp = common::tempdir().unwrap();
-    let scene_dir = dir.join("runs").join("dense-1mpa-small-xc");
     let text = String::from_utf8(
         hydem(30)
             .args(["scene", "show", "dense-1mpa-small-xc"])
@@ -417,26 +442,41 @@ fn a_different_friction_in_one_code_makes_compare_fail_and_name_it() {
             .stdout,
     )
     .unwrap();
-    // The grains' friction (the first material) from 0.5 to 0.3.
+    // The grains' friction (the first material) from 0.5 to 0.3, in the scene as given
+    // (YADE's) and in LIGGGHTS's terms (the spring projected), each from its specimen.
     let perturbed = text.replacen("friction = 0.5", "friction = 0.3", 1);
     assert_ne!(perturbed, text, "no friction = 0.5 in the scene");
-    let scene = tmp.path().join("perturbed.toml");
-    std::fs::write(&scene, perturbed).unwrap();
-    let rust = tmp.path().join("rust-perturbed");
-    hydem(600)
-        .arg("run")
-        .arg(&scene)
-        .args(["-q", "-j", "1", "--prepared"])
-        .arg(scene_dir.join("specimen-r0"))
-        .arg("-o")
-        .arg(&rust)
-        .assert()
-        .success();
+    let in_terms = perturbed
+        .replacen(
+            "name = \"dense-1mpa-small-xc\"",
+            "name = \"dense-1mpa-small-xc@project\"",
+            1,
+        )
+        .replacen("[contact]\n", "[contact]\nshear_rotation = \"project\"\n", 1);
+    assert_ne!(in_terms, perturbed, "no name or [contact] in the scene");
     let mut cmd = hydem(120);
-    cmd.args(["compare", "--runs"]).arg(&rust);
-    for k in 0..REPLICAS {
-        cmd.arg(scene_dir.join(format!("yade-r{k}")))
-            .arg(scene_dir.join(format!("liggghts-r{k}")));
+    cmd.args(["compare", "--runs"]);
+    for (name, text, other) in [
+        ("dense-1mpa-small-xc", &perturbed, "yade"),
+        ("dense-1mpa-small-xc@project", &in_terms, "liggghts"),
+    ] {
+        let scene_dir = dir.join("runs").join(name);
+        let scene = tmp.path().join(format!("{name}.toml"));
+        std::fs::write(&scene, text).unwrap();
+        let rust = tmp.path().join(format!("rust-{name}"));
+        hydem(600)
+            .arg("run")
+            .arg(&scene)
+            .args(["-q", "-j", "1", "--prepared"])
+            .arg(scene_dir.join("specimen-r0"))
+            .arg("-o")
+            .arg(&rust)
+            .assert()
+            .success();
+        cmd.arg(&rust);
+        for k in 0..REPLICAS {
+            cmd.arg(scene_dir.join(format!("{other}-r{k}")));
+        }
     }
     let out = cmd.arg("-o").arg(tmp.path().join("report")).output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -463,20 +503,28 @@ fn small_dense_triaxial_agrees_across_codes() {
         return;
     }
     let (_, stderr, dir) = report();
-    let scene_dir = dir.join("runs").join("dense-1mpa-small-xc");
-    let run = |code: &str, k: usize| scene_dir.join(format!("{code}-r{k}"));
+    // YADE's runs beside the Rust runs of the scene as given, LIGGGHTS's beside those of
+    // the scene in its terms (the spring projected).
+    let scene_of = |code: &str| {
+        if code == "liggghts" {
+            "dense-1mpa-small-xc@project"
+        } else {
+            "dense-1mpa-small-xc"
+        }
+    };
+    let run_of = |scene: &str, code: &str, k: usize| dir.join("runs").join(scene).join(format!("{code}-r{k}"));
     assert!(
-        run("rust", 0).join("summary.json").is_file(),
+        run_of(scene_of("yade"), "rust", 0).join("summary.json").is_file(),
         "no Rust run in the report: {stderr}"
     );
     let summary = |d: &Path| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
     };
     // Per replica: e at eps_a = 1, 5, 10, 20%, and the mean q over 2-20%.
-    let values = |code: &str| -> Vec<[f64; 5]> {
+    let values = |scene: &str, code: &str| -> Vec<[f64; 5]> {
         (0..REPLICAS)
             .map(|k| {
-                let c = shear_rows(&run(code, k));
+                let c = shear_rows(&run_of(scene, code, k));
                 let end = c.eps_a[c.eps_a.len() - 1];
                 let e = |eps: f64| at(&c.eps_a, &c.e, eps.min(end));
                 [e(0.01), e(0.05), e(0.1), e(0.2), mean_over(&c.eps_a, &c.q, 0.02, 0.2)]
@@ -486,11 +534,11 @@ fn small_dense_triaxial_agrees_across_codes() {
     // The comparator's rule (harness::compare::power), paired by specimen: replica k of
     // every code is the same specimen.
     let rule = hydem::harness::compare::power::Rule::default();
-    let rust_values = values("rust");
     for code in ["yade", "liggghts"] {
-        let code_values = values(code);
+        let scene = scene_of(code);
+        let (rust_values, code_values) = (values(scene, "rust"), values(scene, code));
         for k in 0..REPLICAS {
-            let (rust, dir) = (run("rust", k), run(code, k));
+            let (rust, dir) = (run_of(scene, "rust", k), run_of(scene, code, k));
             let s = summary(&dir);
             for (i, name) in [(0, "sigma_a"), (1, "sigma_r")] {
                 let v = s["consolidated_stresses"][i].as_f64().unwrap();

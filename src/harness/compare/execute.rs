@@ -22,21 +22,79 @@ pub struct Skipped {
     pub why: String,
 }
 
-/// The scenes of the plan that a reference code cannot express.
+/// The scenes of the plan that a reference code cannot express (and, where the plan
+/// has it, the scene in the code's terms it is judged on instead).
 pub fn skipped(plan: &Plan) -> Vec<Skipped> {
     let mut out = Vec::new();
     for l in &plan.scenes {
         for &c in plan.solvers.iter().filter(|c| **c != Code::Rust) {
             if let Err(e) = crate::harness::deck::check_expressible(c, &l.scene) {
+                let mut why = e.to_string();
+                if let Some((v, _)) = crate::harness::deck::in_terms_of(c, &l.scene) {
+                    if plan.scenes.iter().any(|o| o.scene.name == v.name) {
+                        why += &format!("; judged on {} instead", v.name.unwrap_or_default());
+                    }
+                }
                 out.push(Skipped {
                     scene: l.scene.name.clone().unwrap_or_default(),
                     code: c,
-                    why: e.to_string(),
+                    why,
                 });
             }
         }
     }
     out
+}
+
+/// `scenes` and, after them, each scene as a reference code of `solvers` expresses it
+/// where that differs only in a setting the native solver runs either way
+/// ([`crate::harness::deck::in_terms_of`]: LIGGGHTS's projected tangential spring, YADE's
+/// rotated one). The code is judged against a Rust run of that scene, on specimens of
+/// its own, and listed as not run on the scene as given; a count of replicas given
+/// for a scene holds for its variants. Returns the scenes and, per variant, a line
+/// saying why it is there.
+pub fn in_codes_terms(
+    scenes: Vec<LoadedScene>,
+    solvers: &[Code],
+    replicas_for: &mut Vec<(String, usize)>,
+) -> (Vec<LoadedScene>, Vec<String>) {
+    let mut variants: Vec<LoadedScene> = Vec::new();
+    let mut notes = Vec::new();
+    for l in &scenes {
+        for &c in solvers.iter().filter(|c| **c != Code::Rust) {
+            let Some((v, setting)) = crate::harness::deck::in_terms_of(c, &l.scene) else {
+                continue;
+            };
+            let (name, vname) = (
+                l.scene.name.clone().unwrap_or_default(),
+                v.name.clone().unwrap_or_default(),
+            );
+            if variants
+                .iter()
+                .chain(&scenes)
+                .any(|o| o.scene.name.as_deref() == Some(&vname))
+            {
+                continue;
+            }
+            if let Some(k) = replicas_for.iter().find(|(n, _)| *n == name).map(|(_, k)| *k) {
+                replicas_for.push((vname.clone(), k));
+            }
+            notes.push(format!(
+                "{vname}: {name} with {setting}, the only way {} expresses it; {} is judged on it against rust",
+                c.name(),
+                c.name()
+            ));
+            variants.push(LoadedScene {
+                text: v.to_toml(),
+                scene: v,
+                base_dir: l.base_dir.clone(),
+                source: None,
+            });
+        }
+    }
+    let mut all = scenes;
+    all.extend(variants);
+    (all, notes)
 }
 
 /// What `hydem compare` runs.

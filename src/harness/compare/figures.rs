@@ -277,20 +277,21 @@ fn csl_figures(c: &Comparison) -> Vec<Figure> {
         let pts: Vec<(f64, f64, f64)> = c
             .runs
             .iter()
-            .filter(|r| r.solver == csl.solver && !r.hydrate)
+            .filter(|r| r.solver == csl.solver && !r.hydrate && super::family(&r.scene) == csl.family)
             .filter_map(|r| r.metrics.as_ref().ok())
             .map(|m| (m.p_cs, m.q_cs, m.e_cs))
             .collect();
         let color = csl.solver as usize;
+        let name = super::report::csl_name(csl);
         let points = pts.iter().map(|p| (p.0 / 1e6, p.1 / 1e6)).collect();
-        pq = pq.with(Series::markers(csl.solver.name(), points).colored(color));
+        pq = pq.with(Series::markers(name.clone(), points).colored(color));
         let points = pts.iter().map(|p| ((p.0 / 1e3).log10(), p.2)).collect();
-        ep = ep.with(Series::markers(csl.solver.name(), points).colored(color));
+        ep = ep.with(Series::markers(name.clone(), points).colored(color));
         if let Some(m) = super::Stat::of(&csl.fits.iter().map(|f| f.m).collect::<Vec<_>>()) {
             let top = pts.iter().map(|p| p.0).fold(0.0, f64::max) * 1.1 / 1e6;
             pq = pq.with(
                 Series::dashed(
-                    format!("{} M = {:.3}", csl.solver.name(), m.mean),
+                    format!("{name} M = {:.3}", m.mean),
                     vec![(0.0, 0.0), (top, m.mean * top)],
                 )
                 .colored(color),

@@ -194,7 +194,8 @@ impl Stat {
 /// One metric of one scene (or of the CSL) for a pair of codes.
 #[derive(Clone, Debug, Serialize)]
 pub struct Check {
-    /// Scene name, or `CSL` for the critical-state line over the scenes.
+    /// Scene name, or `CSL` for the critical-state line over the scenes (`CSL@VALUE`
+    /// over the scenes in a code's terms).
     pub scope: String,
     /// The metric.
     pub metric: Metric,
@@ -235,6 +236,9 @@ pub struct Problem {
 pub struct CodeCsl {
     /// The code.
     pub solver: Code,
+    /// The family of scenes it is fitted over: empty for the scenes as given, else the
+    /// setting value of scenes in a code's terms (`project` for `NAME@project`).
+    pub family: String,
     /// One fit per replica index present in every scene.
     pub fits: Vec<analysis::CslSlopes>,
     /// The specimens of each fit (its runs' `specimen`, joined by `+` in scene order),
@@ -321,6 +325,12 @@ fn judge(scope: &str, metric: Metric, a: Code, b: Code, va: &[Value], vb: &[Valu
     })
 }
 
+/// The family of a scene name: what follows `@` in a scene in a code's terms
+/// (`dense-1mpa-small-xc@project`: `project`), empty for a scene as given.
+pub fn family(scene: &str) -> &str {
+    scene.split_once('@').map_or("", |(_, v)| v)
+}
+
 /// Runs grouped by scene, then by code (each code's replicas in their order).
 pub(crate) fn by_scene(runs: &[RunRecord]) -> BTreeMap<&str, BTreeMap<Code, Vec<&RunRecord>>> {
     let mut out: BTreeMap<&str, BTreeMap<Code, Vec<&RunRecord>>> = BTreeMap::new();
@@ -387,8 +397,17 @@ pub fn judge_runs(
                 }
             }
         }
+        // A code missing from a scene is a problem, unless it cannot express it (skipped)
+        // or is judged on the same scene in another code's terms (`NAME` and `NAME@VALUE`).
+        let base = |n: &str| n.split_once('@').map_or(n, |(b, _)| b).to_string();
+        let judged_beside = |s: Code| {
+            by_scene
+                .iter()
+                .any(|(other, c)| other != scene && base(other) == base(scene) && c.contains_key(&s))
+        };
         for &s in &solvers {
-            if !codes.contains_key(&s) && !skipped.iter().any(|k| k.scene == *scene && k.code == s) {
+            if !codes.contains_key(&s) && !skipped.iter().any(|k| k.scene == *scene && k.code == s) && !judged_beside(s)
+            {
                 problems.push(Problem {
                     what: format!("{scene} {}", s.name()),
                     why: "no run of this scene".into(),
@@ -397,19 +416,39 @@ pub fn judge_runs(
         }
     }
     // CSL per code and replica index: one fit per index present in every scene of the
-    // sand (a hydrate-bearing specimen has a critical state of its own).
+    // sand (a hydrate-bearing specimen has a critical state of its own), per family of
+    // scenes (the scenes as given, and those in a code's terms, `NAME@VALUE`: one
+    // tangential model per line).
     let mut csl = Vec::new();
     let mut by_scene = by_scene;
     by_scene.retain(|_, codes| !codes.values().flatten().any(|r| r.hydrate));
-    if by_scene.len() >= 2 {
-        for &s in &solvers {
+    let families: std::collections::BTreeSet<&str> = by_scene.keys().map(|n| family(n)).collect();
+    for fam in families {
+        let group: Vec<&BTreeMap<Code, Vec<&RunRecord>>> = by_scene
+            .iter()
+            .filter(|(n, _)| family(n) == fam)
+            .map(|(_, codes)| codes)
+            .collect();
+        if group.len() < 2 {
+            continue;
+        }
+        let scope = if fam.is_empty() {
+            "CSL".to_string()
+        } else {
+            format!("CSL@{fam}")
+        };
+        let mut lines: Vec<CodeCsl> = Vec::new();
+        for &s in solvers
+            .iter()
+            .filter(|s| group.iter().any(|codes| codes.contains_key(s)))
+        {
             let mut fits = Vec::new();
             let mut specimens = Vec::new();
             let mut p_range = (f64::INFINITY, 0.0f64);
             for k in 0.. {
                 let mut points = Vec::new();
                 let mut ids = Vec::new();
-                for codes in by_scene.values() {
+                for codes in &group {
                     let run = codes
                         .get(&s)
                         .and_then(|rs| rs.iter().find(|r| r.replica.unwrap_or(0) == k));
@@ -418,7 +457,7 @@ pub fn judge_runs(
                         ids.push(r.specimen.clone());
                     }
                 }
-                if points.len() < by_scene.len() {
+                if points.len() < group.len() {
                     break;
                 }
                 for p in &points {
@@ -440,7 +479,7 @@ pub fn judge_runs(
                     }
                     Err(e) => {
                         problems.push(Problem {
-                            what: format!("CSL {} replica {k}", s.name()),
+                            what: format!("{scope} {} replica {k}", s.name()),
                             why: e.to_string(),
                         });
                         break;
@@ -448,15 +487,19 @@ pub fn judge_runs(
                 }
             }
             let slopes_judged = p_range.1 >= tolerances.csl_min_p_ratio * p_range.0;
-            csl.push(CodeCsl {
+            lines.push(CodeCsl {
                 solver: s,
+                family: fam.to_string(),
                 fits,
                 specimens,
                 slopes_judged,
             });
         }
         for &(a, b) in &pairs {
-            let (Some(ca), Some(cb)) = (csl.iter().find(|c| c.solver == a), csl.iter().find(|c| c.solver == b)) else {
+            let (Some(ca), Some(cb)) = (
+                lines.iter().find(|c| c.solver == a),
+                lines.iter().find(|c| c.solver == b),
+            ) else {
                 continue;
             };
             for metric in Metric::ALL.into_iter().filter(|m| m.of_csl()) {
@@ -476,11 +519,12 @@ pub fn judge_runs(
                         })
                         .collect::<Vec<_>>()
                 };
-                if let Some(c) = judge("CSL", metric, a, b, &v(ca), &v(cb), &tolerances) {
+                if let Some(c) = judge(&scope, metric, a, b, &v(ca), &v(cb), &tolerances) {
                     checks.push(c);
                 }
             }
         }
+        csl.extend(lines);
     }
     if checks.is_empty() {
         // A comparison with nothing to compare is a failure, never "all checks hold".

@@ -213,6 +213,16 @@ pub(crate) fn html_table<const N: usize>(header: [&str; N], rows: &[[String; N]]
     s
 }
 
+/// A code's CSL as the report names it: the code, and `@VALUE` for a family of scenes
+/// in a code's terms.
+pub(crate) fn csl_name(k: &super::CodeCsl) -> String {
+    if k.family.is_empty() {
+        k.solver.name().into()
+    } else {
+        format!("{}@{}", k.solver.name(), k.family)
+    }
+}
+
 fn csl_rows(c: &Comparison) -> Vec<[String; 6]> {
     c.csl
         .iter()
@@ -223,7 +233,7 @@ fn csl_rows(c: &Comparison) -> Vec<[String; 6]> {
                 })
             };
             [
-                k.solver.name().into(),
+                csl_name(k),
                 k.fits.len().to_string(),
                 stat(&|f| f.m, Metric::CslM),
                 stat(&|f| f.phi_cs_deg, Metric::PhiCsDeg),

@@ -126,3 +126,121 @@ fn a_comparison_left_with_nothing_to_judge_is_a_problem() {
         cmp.problems
     );
 }
+
+fn preset(name: &str) -> crate::compile::scene::LoadedScene {
+    let p = crate::compile::scene::presets::find(name).expect("a preset");
+    crate::compile::scene::LoadedScene {
+        scene: crate::compile::scene::parse(p.toml, p.name).expect("parses"),
+        base_dir: PathBuf::from("."),
+        text: p.toml.into(),
+        source: None,
+    }
+}
+
+/// A scene whose tangential rotation a code does not have is run for that code in its
+/// terms (`NAME@VALUE`), once, with the replica count given for the scene; the code is
+/// listed as not run on the scene as given, naming the one it is judged on.
+#[test]
+fn a_code_is_judged_on_the_scene_in_its_own_terms() {
+    let scenes = vec![
+        preset("dense-1mpa-small-xc"),
+        preset("hydrate-patchy-rigid-sh20-small-xc"),
+    ];
+    let solvers = [Code::Rust, Code::Yade, Code::Liggghts];
+    let mut per_scene = vec![("dense-1mpa-small-xc".to_string(), 3)];
+    let (all, notes) = in_codes_terms(scenes, &solvers, &mut per_scene);
+    let names: Vec<&str> = all.iter().filter_map(|l| l.scene.name.as_deref()).collect();
+    // The rigid patches are LIGGGHTS's only (they project already); YADE's refusal of
+    // them is not about rotation: no variant of it.
+    assert_eq!(
+        names,
+        [
+            "dense-1mpa-small-xc",
+            "hydrate-patchy-rigid-sh20-small-xc",
+            "dense-1mpa-small-xc@project"
+        ]
+    );
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    assert!(notes[0].contains("contact.shear_rotation = \"project\""), "{notes:?}");
+    let v = &all[2].scene;
+    assert_eq!(v.contact.shear_rotation, crate::solver::contact::ShearRotation::Project);
+    let mut same = v.clone();
+    same.contact.shear_rotation = all[0].scene.contact.shear_rotation;
+    same.name = all[0].scene.name.clone();
+    assert_eq!(
+        same.to_toml(),
+        all[0].scene.to_toml(),
+        "the variant differs in more than its rotation"
+    );
+    let plan = Plan {
+        scenes: all,
+        solvers: solvers.to_vec(),
+        replicas: 2,
+        replicas_for: per_scene,
+        perturbation: 1e-12,
+        seeds: true,
+        jobs: 1,
+        timeout_s: 1.0,
+        out: PathBuf::from("unused"),
+    };
+    assert_eq!(plan.replicas_of(&plan.scenes[2]), 3);
+    let skipped = skipped(&plan);
+    let on = |scene: &str, code: Code| skipped.iter().find(|k| k.scene == scene && k.code == code);
+    let k = on("dense-1mpa-small-xc", Code::Liggghts).expect("liggghts listed on the scene as given");
+    assert!(
+        k.why.contains("judged on dense-1mpa-small-xc@project instead"),
+        "{}",
+        k.why
+    );
+    assert!(on("dense-1mpa-small-xc@project", Code::Yade).is_some(), "{skipped:?}");
+    assert!(on("dense-1mpa-small-xc", Code::Yade).is_none(), "{skipped:?}");
+}
+
+/// The CSL is fitted per family of scenes (one tangential model per line): the scenes
+/// as given and those in a code's terms are never mixed in one fit.
+#[test]
+fn the_csl_is_fitted_per_family_of_scenes() {
+    let mut runs = Vec::new();
+    for (scene, q) in [("a", 1.0), ("b", 2.0)] {
+        for k in 0..2 {
+            runs.push(record(Code::Rust, scene, k, q));
+            runs.push(record(Code::Yade, scene, k, q));
+            runs.push(record(Code::Rust, &format!("{scene}@project"), k, q));
+            runs.push(record(Code::Liggghts, &format!("{scene}@project"), k, q));
+        }
+    }
+    let cmp = judge_runs(runs, Tolerances::default(), Vec::new(), Vec::new());
+    // YADE missing from `a@project` and LIGGGHTS from `a` is no problem: each is judged
+    // on its own one.
+    assert!(
+        !cmp.problems.iter().any(|p| p.why.contains("no run")),
+        "{:?}",
+        cmp.problems
+    );
+    let lines: Vec<(Code, &str, usize)> = cmp
+        .csl
+        .iter()
+        .map(|c| (c.solver, c.family.as_str(), c.fits.len()))
+        .collect();
+    assert_eq!(
+        lines,
+        [
+            (Code::Rust, "", 2),
+            (Code::Yade, "", 2),
+            (Code::Rust, "project", 2),
+            (Code::Liggghts, "project", 2)
+        ]
+    );
+    let csl: Vec<(&str, Code, Code)> = cmp
+        .checks
+        .iter()
+        .filter(|c| c.scope.starts_with("CSL"))
+        .map(|c| (c.scope.as_str(), c.a, c.b))
+        .collect();
+    assert!(csl.contains(&("CSL", Code::Rust, Code::Yade)), "{csl:?}");
+    assert!(csl.contains(&("CSL@project", Code::Rust, Code::Liggghts)), "{csl:?}");
+    assert!(
+        !csl.iter().any(|c| c.1 == Code::Yade && c.2 == Code::Liggghts),
+        "{csl:?}"
+    );
+}

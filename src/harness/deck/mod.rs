@@ -12,6 +12,7 @@ mod elementary;
 pub mod reference;
 pub mod runner;
 pub mod static_packing;
+mod terms;
 
 use crate::compile::packing::PackingRow;
 use crate::compile::scene::{MaterialCfg, Scene, StiffnessRule, TriaxialCfg, WallCfg};
@@ -23,6 +24,7 @@ use std::path::Path;
 
 pub use crate::record::code::Code;
 pub use elementary::{elementary, elementary_bonded};
+pub use terms::in_terms_of;
 
 /// The deck's main file name of a reference code (empty for the native solver, which
 /// runs no deck).
@@ -180,17 +182,11 @@ fn check_common(code: Code, scene: &Scene) -> Result<(), DeckError> {
              normal force at zero",
         ));
     }
-    if code == Code::Yade && scene.contact.shear_rotation == crate::solver::contact::ShearRotation::Project {
-        return Err(unsupported(
-            code,
-            "contact.shear_rotation = \"project\": YADE's ScGeom always rotates the tangential spring with the \
-             contact plane (\"rotate\")",
-        ));
-    }
     if scene.simulation.gravity.iter().any(|g| *g != 0.0) {
         return Err(unsupported(code, "simulation.gravity (the decks have no gravity)"));
     }
-    Ok(())
+    // Last: the one refusal the comparator answers with a Rust run in the code's terms.
+    terms::check(code, scene)
 }
 
 /// What a hydrate deck needs: YADE, the force-only cohesive bond, Cundall damping (or

@@ -301,9 +301,12 @@ pub fn run(codes: &[Code], out: &Path, timeout_s: f64) -> Result<Vec<CrossRow>, 
                 continue;
             }
             let dir = out.join(code.name()).join(format!("case-{}", i + 1));
+            // Each code moves its tangential spring its own way (rotated or projected):
+            // the case in the code's terms, judged against the same analytical value.
+            let scene = deck::in_terms_of(code, &case.scene).map_or_else(|| case.scene.clone(), |(s, _)| s);
             let d = match case.bond {
-                Some(b) => deck::elementary_bonded(code, &case.test, &case.scene, b, case.steps, 1)?,
-                None => deck::elementary(code, &case.test, &case.scene, case.steps, 1)?,
+                Some(b) => deck::elementary_bonded(code, &case.test, &scene, b, case.steps, 1)?,
+                None => deck::elementary(code, &case.test, &scene, case.steps, 1)?,
             };
             d.write(&dir)?;
             let finished = runner::run(code, &dir, 1, timeout_s)?;

@@ -91,7 +91,7 @@ pub fn count_checks(scene: &crate::compile::scene::Scene, est: &estimate::Estima
 }
 
 /// The checks of a scene that need its engine: a triaxial shear that its stage time
-/// limit (`simulation.duration`) would cut short.
+/// limit (`simulation.duration`) would cut short, and a stage shorter than one step.
 pub fn engine_checks(scene: &crate::compile::scene::Scene, est: &estimate::Estimate) -> Result<(), EngineError> {
     let Some(t) = &scene.triaxial else { return Ok(()) };
     let d_mean = 0.5 * (t.diameter_min + t.diameter_max);
@@ -109,7 +109,32 @@ pub fn engine_checks(scene: &crate::compile::scene::Scene, est: &estimate::Estim
         )
         .into());
     }
-    let _ = est;
+    // A step no longer than the stage it is in: the shear, and the dissociation.
+    if let Some(dt) = est.dt_hydrate.or(est.dt) {
+        let cause = crate::compile::build::step_cause(scene);
+        if dt > needed {
+            return Err(crate::compile::scene::invalid(
+                "triaxial.axial_strain",
+                t.axial_strain,
+                format!(
+                    "a shear of at least one time step: at {rate:.3e} 1/s it lasts {needed:.3e} s, shorter than the \
+                     step {dt:.3e} s (set by {cause}); raise the strain or lower the strain rate"
+                ),
+            )
+            .into());
+        }
+        if let Some(d) = scene.dissociation.as_ref().filter(|d| d.duration + d.settle < dt) {
+            return Err(crate::compile::scene::invalid(
+                "dissociation.duration",
+                d.duration,
+                format!(
+                    "with dissociation.settle ({} s), at least one time step: {dt:.3e} s here, set by {cause}",
+                    d.settle
+                ),
+            )
+            .into());
+        }
+    }
     Ok(())
 }
 

@@ -234,6 +234,20 @@ fn input_is_strict_and_no_wrong_result_passes_silently() {
     // A step longer than the whole run.
     let s = derived("settle-small", d, &[("duration", "1e-9")]);
     check(&s, &["simulation.duration", "time step"]);
+    // A step longer than a triaxial stage (a shear of 1e-9 lasts 7e-11 s here).
+    let s = derived(
+        "dense-1mpa-small",
+        d,
+        &[("axial_strain", "1e-9"), ("output_strain", "1e-9")],
+    );
+    check(
+        &s,
+        &[
+            "triaxial.axial_strain",
+            "at least one time step",
+            "simulation.dt_factor",
+        ],
+    );
     // A spin whose energy is not a number.
     let s = with_tail(
         "settle-small",
