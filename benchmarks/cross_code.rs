@@ -338,7 +338,11 @@ fn main() -> Result<()> {
                         let Some(c) = Code::parse(other) else {
                             bail!("--codes: unknown code `{other}`");
                         };
-                        let deck = static_packing(c, &loaded.scene, &rows, dt, skin, args.steps, 100)?;
+                        // The scene in the code's terms (LIGGGHTS projects the tangential
+                        // spring; hydem's run rotates it, a few more operations per contact).
+                        let scene = hydem::harness::deck::in_terms_of(c, &loaded.scene)
+                            .map_or_else(|| loaded.scene.clone(), |(s, _)| s);
+                        let deck = static_packing(c, &scene, &rows, dt, skin, args.steps, 100)?;
                         deck.write(&dir)?;
                         let mut cmd = reference_cmd(c, *procs)?;
                         cmd.current_dir(&dir);

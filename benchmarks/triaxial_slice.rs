@@ -25,7 +25,7 @@ use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 
 /// Version of the slice's scene in its cache name: bump it when the scene changes.
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 /// The slice's scene, written as TOML into `cache` (rewritten when it differs), and
 /// its prepared specimen and LIGGGHTS deck (made once with `hydem deck liggghts`, which
@@ -36,6 +36,8 @@ pub fn prepare(cache: &Path, strain: f64, hydem: &Path) -> Result<(PathBuf, Path
     let mut scene = hydem::compile::scene::parse(preset.toml, preset.name)?;
     let stem = format!("triaxial-slice-v{VERSION}-eps{strain}");
     scene.name = Some(stem.clone());
+    // LIGGGHTS's tangential model in both codes (its deck refuses the rotated spring).
+    scene.contact.shear_rotation = hydem::solver::contact::ShearRotation::Project;
     let t = scene.triaxial.as_mut().context("the preset is a triaxial scene")?;
     t.diameter = 10.0e-3;
     t.height = 20.0e-3;

@@ -245,7 +245,9 @@ mod tests {
     fn both_decks_carry_the_scene_s_contacts_walls_and_grains() {
         let dir = crate::testdir::tempdir().unwrap();
         let (s, rows) = scene(dir.path(), 0.0);
-        let lig = static_packing(Code::Liggghts, &s, &rows, 1e-7, 1e-5, 2000, 100).unwrap();
+        // LIGGGHTS's deck is of the scene in its terms (the tangential spring projected).
+        let (projected, _) = crate::harness::deck::in_terms_of(Code::Liggghts, &s).unwrap();
+        let lig = static_packing(Code::Liggghts, &projected, &rows, 1e-7, 1e-5, 2000, 100).unwrap();
         let deck = &lig.files[0].1;
         // Ball rule: 1e7 and 1e7 in series between grains, 1e7 and 2e7 with a wall.
         assert!(
