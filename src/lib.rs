@@ -9,7 +9,8 @@
 //!        |                      solver::registry (one match) --> Simulation<L>
 //!        |                                                        |
 //!  study::run: stages (prepare, consolidate, [hydrate], shear, [dissociate]),
-//!              each step: rebuild? -> pairs -> bonds -> gather -> walls -> servo -> integrate
+//!              each step (solver::engine): rebuild? -> pair and wall forces -> wall
+//!              totals -> bonds -> [servo] -> gather + integrate -> move walls
 //!        |
 //!  record: series.csv, summary.json, VTK, plots  <-- harness: decks, compare, paper
 //! ```

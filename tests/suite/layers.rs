@@ -158,3 +158,110 @@ fn the_reader_sees_imports() {
     let names: Vec<String> = refs.iter().map(|(l, m)| format!("{l}::{m}")).collect();
     assert_eq!(names, ["record::plot", "study::run"]);
 }
+
+/// The lines of docs/architecture.md's source tree (the block that starts with `src/`).
+fn architecture_tree() -> Vec<String> {
+    let doc = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/architecture.md")).unwrap();
+    let start = doc
+        .find("```\nsrc/\n")
+        .expect("docs/architecture.md has a ```src/ tree")
+        + 4;
+    let end = start + doc[start..].find("```").expect("the tree block ends");
+    doc[start..end].lines().map(str::to_string).collect()
+}
+
+/// The entry a tree line starts (`harness/`, `conformance.rs`), if any, and its indent.
+fn entry(line: &str) -> Option<(usize, &str)> {
+    let indent = line.len() - line.trim_start().len();
+    let first = line.split_whitespace().next()?.trim_end_matches(',');
+    (first.ends_with('/') || first.ends_with(".rs")).then_some((indent, first))
+}
+
+/// Where a file of `src/` is named in the tree: its folders each an entry inside the
+/// one above (or, below the last folder that has one, named in its text), and the file
+/// named in the text of its innermost folder's entry; a folder's `mod.rs` is its entry.
+/// `Err` says what is missing.
+fn named_in(tree: &[String], rel: &[String]) -> Result<(), String> {
+    // The block of lines an entry covers: up to the next entry at its indent or less.
+    let block = |lines: &[String], at: usize| -> (usize, usize) {
+        let indent = entry(&lines[at]).map_or(0, |e| e.0);
+        let end = (at + 1..lines.len())
+            .find(|&k| entry(&lines[k]).is_some_and(|e| e.0 <= indent))
+            .unwrap_or(lines.len());
+        (at, end)
+    };
+    let (mut lo, mut hi) = (0, tree.len());
+    let (dirs, file) = rel.split_at(rel.len() - 1);
+    let mut path = String::from("src/");
+    for d in dirs {
+        let want = format!("{d}/");
+        let text = tree[lo..hi].join("\n");
+        // The first entry of that name below this block's own line.
+        match (lo + 1..hi).find(|&k| entry(&tree[k]).is_some_and(|e| e.1 == want)) {
+            Some(k) => (lo, hi) = block(tree, k),
+            None if text.contains(&want) => {}
+            None => return Err(format!("{path}{want} is not named")),
+        }
+        path += &want;
+    }
+    let file = &file[0];
+    if file == "mod.rs" || file == "tests.rs" {
+        return Ok(());
+    }
+    let text = tree[lo..hi].join("\n");
+    if text
+        .split(|c: char| !(c.is_alphanumeric() || c == '_' || c == '.'))
+        .any(|w| w == file)
+    {
+        Ok(())
+    } else {
+        Err(format!("{path}{file} is not named"))
+    }
+}
+
+/// docs/architecture.md names every module of the tree (each folder and file of
+/// `src/`, `tests.rs` scaffolding aside), so a new module cannot go undocumented.
+#[test]
+fn the_architecture_document_names_every_module() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    files.sort();
+    let tree = architecture_tree();
+    let missing: Vec<String> = files
+        .iter()
+        .filter_map(|f| {
+            let rel: Vec<String> = f
+                .strip_prefix(&src)
+                .unwrap()
+                .iter()
+                .map(|c| c.to_string_lossy().into_owned())
+                .collect();
+            named_in(&tree, &rel).err()
+        })
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "docs/architecture.md does not name {} module(s):\n{}",
+        missing.len(),
+        missing.join("\n")
+    );
+}
+
+/// The reader of the tree finds a file in its folder's entry or text, and misses one
+/// named elsewhere.
+#[test]
+fn the_tree_reader_finds_files_in_their_folder_only() {
+    let tree: Vec<String> = "src/\n  a/      the a folder: x.rs\n    b/    holds y.rs\n  c/      z.rs\n  top.rs  w.rs"
+        .lines()
+        .map(str::to_string)
+        .collect();
+    let rel = |p: &str| p.split('/').map(str::to_string).collect::<Vec<_>>();
+    assert!(named_in(&tree, &rel("a/x.rs")).is_ok());
+    assert!(named_in(&tree, &rel("a/b/y.rs")).is_ok());
+    assert!(named_in(&tree, &rel("a/b/mod.rs")).is_ok());
+    assert!(named_in(&tree, &rel("top.rs")).is_ok());
+    assert!(named_in(&tree, &rel("a/z.rs")).is_err(), "z.rs is c's");
+    assert!(named_in(&tree, &rel("a/b/x.rs")).is_err(), "x.rs is a's, not b's");
+    assert!(named_in(&tree, &rel("d/mod.rs")).is_err(), "no folder d/");
+}

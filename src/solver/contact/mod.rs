@@ -1,11 +1,13 @@
-//! Contact laws: the [`ContactLaw`] trait, the narrow-phase geometry it receives,
-//! the registry of laws, and the conformance suite every law must pass.
+//! Contact laws: the [`ContactLaw`] trait, the narrow-phase geometry it receives
+//! (`geom.rs`), the laws (one file each) and the settings they read. The registry of
+//! laws is [`crate::solver::registry`]; the conformance suite every law must pass is
+//! `harness::conformance` (a layer above).
 //!
 //! A law is split the way YADE splits it: [`ContactLaw::params`] runs once when a
 //! pair enters the neighbour list (material mixing, damping coefficients),
 //! [`ContactLaw::force`] runs every step on the current [`ContactGeom`] and the
-//! pair's typed history. Adding a law is one file, one line in [`registry`], one call
-//! to [`conformance::check`] in a test and a page in `docs/` (see
+//! pair's typed history. Adding a law is one file, one line in the registry, one call
+//! to `harness::conformance::check` in a test and a page in `docs/` (see
 //! `docs/adding-a-contact-law.md`).
 
 pub mod geom;
