@@ -51,8 +51,9 @@ pub fn skipped(plan: &Plan) -> Vec<Skipped> {
 /// ([`crate::harness::deck::in_terms_of`]: LIGGGHTS's projected tangential spring, YADE's
 /// rotated one). The code is judged against a Rust run of that scene, on specimens of
 /// its own, and listed as not run on the scene as given; a count of replicas given
-/// for a scene holds for its variants. Returns the scenes and, per variant, a line
-/// saying why it is there.
+/// for a scene holds for its variants. A scene that no reference code of `solvers`
+/// expresses as given, but one does in its terms, is run in those terms only. Returns
+/// the scenes and, per variant (and per scene so left out), a line saying why.
 pub fn in_codes_terms(
     scenes: Vec<LoadedScene>,
     solvers: &[Code],
@@ -92,7 +93,28 @@ pub fn in_codes_terms(
             });
         }
     }
-    let mut all = scenes;
+    // A scene no reference code of the list expresses as given, run in a code's terms
+    // instead, is not run as given: its Rust runs would be judged against nothing.
+    let (mut all, mut dropped) = (Vec::new(), Vec::new());
+    for l in scenes {
+        let name = l.scene.name.clone().unwrap_or_default();
+        let elsewhere = variants
+            .iter()
+            .any(|v| v.scene.name.as_deref().is_some_and(|n| super::as_given(n) == name));
+        let as_given = solvers
+            .iter()
+            .any(|&c| c != Code::Rust && crate::harness::deck::check_expressible(c, &l.scene).is_ok());
+        if elsewhere && !as_given {
+            dropped.push(name);
+        } else {
+            all.push(l);
+        }
+    }
+    for name in dropped {
+        notes.push(format!(
+            "{name}: not run as given (no reference code of --codes expresses it); only in a code's terms"
+        ));
+    }
     all.extend(variants);
     (all, notes)
 }

@@ -331,6 +331,12 @@ pub fn family(scene: &str) -> &str {
     scene.split_once('@').map_or("", |(_, v)| v)
 }
 
+/// The scene as given of a scene name (`dense-1mpa-small-xc@project`:
+/// `dense-1mpa-small-xc`); the name itself for a scene as given.
+pub fn as_given(scene: &str) -> &str {
+    scene.split_once('@').map_or(scene, |(b, _)| b)
+}
+
 /// Runs grouped by scene, then by code (each code's replicas in their order).
 pub(crate) fn by_scene(runs: &[RunRecord]) -> BTreeMap<&str, BTreeMap<Code, Vec<&RunRecord>>> {
     let mut out: BTreeMap<&str, BTreeMap<Code, Vec<&RunRecord>>> = BTreeMap::new();
@@ -399,11 +405,10 @@ pub fn judge_runs(
         }
         // A code missing from a scene is a problem, unless it cannot express it (skipped)
         // or is judged on the same scene in another code's terms (`NAME` and `NAME@VALUE`).
-        let base = |n: &str| n.split_once('@').map_or(n, |(b, _)| b).to_string();
         let judged_beside = |s: Code| {
             by_scene
                 .iter()
-                .any(|(other, c)| other != scene && base(other) == base(scene) && c.contains_key(&s))
+                .any(|(other, c)| other != scene && as_given(other) == as_given(scene) && c.contains_key(&s))
         };
         for &s in &solvers {
             if !codes.contains_key(&s) && !skipped.iter().any(|k| k.scene == *scene && k.code == s) && !judged_beside(s)

@@ -194,6 +194,18 @@ fn a_code_is_judged_on_the_scene_in_its_own_terms() {
     );
     assert!(on("dense-1mpa-small-xc@project", Code::Yade).is_some(), "{skipped:?}");
     assert!(on("dense-1mpa-small-xc", Code::Yade).is_none(), "{skipped:?}");
+    // With LIGGGHTS alone, the scene as given would be Rust's only: not run.
+    let (only, notes) = in_codes_terms(
+        vec![preset("dense-1mpa-small-xc")],
+        &[Code::Rust, Code::Liggghts],
+        &mut Vec::new(),
+    );
+    let names: Vec<&str> = only.iter().filter_map(|l| l.scene.name.as_deref()).collect();
+    assert_eq!(names, ["dense-1mpa-small-xc@project"]);
+    assert!(notes.iter().any(|n| n.contains("not run as given")), "{notes:?}");
+    // Rust alone: the scene as given, nothing added.
+    let (alone, _) = in_codes_terms(vec![preset("dense-1mpa-small-xc")], &[Code::Rust], &mut Vec::new());
+    assert_eq!(alone.len(), 1);
 }
 
 /// The CSL is fitted per family of scenes (one tangential model per line): the scenes
