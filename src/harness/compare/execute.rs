@@ -30,10 +30,22 @@ pub fn skipped(plan: &Plan) -> Vec<Skipped> {
         for &c in plan.solvers.iter().filter(|c| **c != Code::Rust) {
             if let Err(e) = crate::harness::deck::check_expressible(c, &l.scene) {
                 let mut why = e.to_string();
-                if let Some((v, _)) = crate::harness::deck::in_terms_of(c, &l.scene) {
-                    if plan.scenes.iter().any(|o| o.scene.name == v.name) {
-                        why += &format!("; judged on {} instead", v.name.unwrap_or_default());
-                    }
+                // Where the code is judged instead: the scene in its terms, or (for a
+                // scene in another code's terms) the scene as given.
+                let name = l.scene.name.as_deref().unwrap_or_default();
+                let instead = crate::harness::deck::in_terms_of(c, &l.scene)
+                    .and_then(|(v, _)| v.name)
+                    .filter(|v| plan.scenes.iter().any(|o| o.scene.name.as_deref() == Some(v)))
+                    .or_else(|| {
+                        let given = super::as_given(name);
+                        plan.scenes
+                            .iter()
+                            .find(|o| given != name && o.scene.name.as_deref() == Some(given))
+                            .filter(|o| crate::harness::deck::check_expressible(c, &o.scene).is_ok())
+                            .map(|_| given.to_string())
+                    });
+                if let Some(v) = instead {
+                    why += &format!("; judged on {v} instead");
                 }
                 out.push(Skipped {
                     scene: l.scene.name.clone().unwrap_or_default(),

@@ -192,7 +192,8 @@ fn a_code_is_judged_on_the_scene_in_its_own_terms() {
         "{}",
         k.why
     );
-    assert!(on("dense-1mpa-small-xc@project", Code::Yade).is_some(), "{skipped:?}");
+    let k = on("dense-1mpa-small-xc@project", Code::Yade).expect("yade listed on the scene in liggghts's terms");
+    assert!(k.why.contains("judged on dense-1mpa-small-xc instead"), "{}", k.why);
     assert!(on("dense-1mpa-small-xc", Code::Yade).is_none(), "{skipped:?}");
     // With LIGGGHTS alone, the scene as given would be Rust's only: not run.
     let (only, notes) = in_codes_terms(
