@@ -11,6 +11,15 @@ use std::path::{Path, PathBuf};
 /// The layers, lowest first.
 const LAYERS: [&str; 5] = ["solver", "compile", "record", "study", "harness"];
 
+/// `src/` and every Rust file under it, sorted.
+fn src_files() -> (PathBuf, Vec<PathBuf>) {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    files.sort();
+    (src, files)
+}
+
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
@@ -74,10 +83,7 @@ fn references(code: &str) -> BTreeSet<(String, String)> {
 
 #[test]
 fn layers_import_only_downwards_and_modules_form_no_circle() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut files = Vec::new();
-    rust_files(&src, &mut files);
-    files.sort();
+    let (src, files) = src_files();
     let rank = |layer: &str| LAYERS.iter().position(|l| *l == layer).unwrap();
     let mut upward = Vec::new();
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
@@ -223,10 +229,7 @@ fn named_in(tree: &[String], rel: &[String]) -> Result<(), String> {
 /// `src/`, `tests.rs` scaffolding aside), so a new module cannot go undocumented.
 #[test]
 fn the_architecture_document_names_every_module() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut files = Vec::new();
-    rust_files(&src, &mut files);
-    files.sort();
+    let (src, files) = src_files();
     let tree = architecture_tree();
     let missing: Vec<String> = files
         .iter()
